@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.25)
+project(pointcal VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(POINTCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(POINTCAL_BUILD_BENCH "Build the benchmarks in bench/" ON)
+if(POINTCAL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Every dependency comes from Debian's packages (scripts/install-deps.sh).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(apriltag REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(GTest REQUIRED)
+
+include(cmake/pointcal_library.cmake)
+
+# One library target per folder, in pipeline order (DESIGN.md section 3):
+# a folder may depend only on those listed before it.
+foreach(dir kinematics vision servo solver datasets sim drivers app)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+
+enable_testing()
+add_subdirectory(tests)
+if(POINTCAL_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,17 @@
+# One Google Benchmark executable per file bench_*.cpp (run them by hand or
+# with `make bench`; they are not tests).
+find_package(benchmark REQUIRED)
+find_package(orocos_kdl QUIET)
+get_property(libraries GLOBAL PROPERTY POINTCAL_LIBRARIES)
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(source ${bench_sources})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${libraries} benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE POINTCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(orocos_kdl_FOUND)
+    target_link_libraries(${name} PRIVATE ${orocos_kdl_LIBRARIES})
+    target_include_directories(${name} PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+    target_compile_definitions(${name} PRIVATE POINTCAL_HAVE_KDL=1)
+  endif()
+endforeach()

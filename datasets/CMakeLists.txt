@@ -1,0 +1,1 @@
+pointcal_library(datasets DEPS pointcal::kinematics yaml-cpp)

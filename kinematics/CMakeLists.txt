@@ -1,0 +1,1 @@
+pointcal_library(kinematics DEPS Eigen3::Eigen)

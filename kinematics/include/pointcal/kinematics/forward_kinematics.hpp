@@ -1,0 +1,54 @@
+#pragma once
+/// Forward kinematics templated on the scalar: the same function runs with
+/// double and with ceres::Jet, so auto-diff goes through it.
+///
+/// Joint variables: theta_i = q_i + theta_offset_i + delta_i, where q are the
+/// controller's readings and delta the zero offsets pointcal calibrates
+/// (CONTRACT.md §1). Functions here take `joints` = q + delta (rad, one per
+/// joint) and add theta_offset themselves.
+
+#include <cassert>
+#include <span>
+#include <vector>
+
+#include "pointcal/kinematics/robot_model.hpp"
+#include "pointcal/kinematics/transform.hpp"
+
+namespace pointcal::kinematics {
+
+/// T_{i-1,i} of one joint at DH angle `theta_rad` (theta_offset already added).
+template <typename T>
+Isometry3<T> link_transform(DhConvention convention, const JointDh& joint, const T& theta_rad) {
+  Isometry3<T> Rz = Isometry3<T>::Identity();
+  Rz.linear() = rotation_z(theta_rad);
+  Rz.translation() = Vector3<T>(T(0), T(0), T(joint.d_mm));  // Rz(theta) Tz(d)
+  Isometry3<T> Rx = Isometry3<T>::Identity();
+  Rx.linear() = rotation_x(T(joint.alpha_rad));
+  Rx.translation() = Vector3<T>(T(joint.a_mm), T(0), T(0));  // Tx(a) Rx(alpha)
+  return convention == DhConvention::standard ? Isometry3<T>(Rz * Rx) : Isometry3<T>(Rx * Rz);
+}
+
+/// T_base_flange at `joints` = q + delta (rad). `joints.size()` must equal the joint count.
+template <typename T>
+Isometry3<T> flange_pose(const RobotModel& model, std::span<const T> joints) {
+  assert(static_cast<int>(joints.size()) == model.joint_count());
+  Isometry3<T> T_base_link = cast_isometry<T>(model.T_base_link0);
+  for (std::size_t i = 0; i < model.joints.size(); ++i) {
+    const JointDh& joint = model.joints[i];
+    T_base_link = T_base_link * link_transform<T>(model.convention, joint, joints[i] + T(joint.theta_offset_rad));
+  }
+  return T_base_link * cast_isometry<T>(model.T_linkN_flange);
+}
+
+/// T_base_flange at readings `q` with zero offsets `delta` (both rad).
+Eigen::Isometry3d flange_pose(const RobotModel& model, const Eigen::VectorXd& q,
+                              const Eigen::VectorXd& delta);
+
+/// T_base_flange at readings `q` with no offsets: what the controller believes.
+Eigen::Isometry3d flange_pose(const RobotModel& model, const Eigen::VectorXd& q);
+
+/// The frames T_base_link_i for i = 0..N (N+1 frames, link 0 = T_base_link0)
+/// at `joints` = q + delta; the flange is T_base_link_N * T_linkN_flange.
+std::vector<Eigen::Isometry3d> link_frames(const RobotModel& model, const Eigen::VectorXd& joints);
+
+}  // namespace pointcal::kinematics

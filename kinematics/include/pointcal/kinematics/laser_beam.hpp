@@ -1,0 +1,24 @@
+#pragma once
+/// The laser beam as mounted on the flange (CONTRACT.md §3).
+
+#include <optional>
+
+#include <Eigen/Core>
+
+namespace pointcal::kinematics {
+
+/// 1-sigma of a mount about its nominal (a line or a plane).
+struct MountTolerance {
+  double position_mm = 0.0;
+  double angle_rad = 0.0;
+};
+
+/// A line fixed in the flange frame: the light leaves `origin_flange_mm`
+/// travelling along the unit vector `direction_flange`.
+struct LaserBeam {
+  Eigen::Vector3d origin_flange_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d direction_flange = Eigen::Vector3d::UnitZ();
+  std::optional<MountTolerance> tolerance;  ///< absent: the mount is taken as exact
+};
+
+}  // namespace pointcal::kinematics

@@ -1,0 +1,1 @@
+pointcal_library(servo DEPS pointcal::kinematics pointcal::vision)

@@ -1,0 +1,21 @@
+# One GoogleTest executable per file test_*.cpp; each links every pointcal
+# library so that a test file never has to be registered by hand.
+include(GoogleTest)
+get_property(libraries GLOBAL PROPERTY POINTCAL_LIBRARIES)
+find_package(orocos_kdl QUIET)
+file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(source ${test_sources})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${libraries} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    POINTCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    POINTCAL_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  if(orocos_kdl_FOUND)
+    target_link_libraries(${name} PRIVATE ${orocos_kdl_LIBRARIES})
+    target_include_directories(${name} PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+    target_compile_definitions(${name} PRIVATE POINTCAL_HAVE_KDL=1)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()

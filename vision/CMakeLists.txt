@@ -1,0 +1,1 @@
+pointcal_library(vision DEPS pointcal::kinematics ${OpenCV_LIBS} apriltag::apriltag)
