@@ -1,1 +1,1 @@
-pointcal_library(datasets DEPS pointcal::kinematics yaml-cpp)
+pointcal_library(datasets DEPS pointcal::kinematics pointcal::vision pointcal::servo yaml-cpp)

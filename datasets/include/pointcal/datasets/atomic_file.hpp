@@ -1,0 +1,20 @@
+#pragma once
+/// Writing a file so that a reader (or a crash) only ever sees the old
+/// content or the complete new content (CONTRACT.md §7: no half-written output).
+
+#include <filesystem>
+#include <functional>
+#include <string_view>
+
+namespace pointcal::datasets {
+
+/// Writes `content` to a hidden temporary file in the same folder (named
+/// with the process id), flushes and fsyncs it, renames it over `path` and
+/// fsyncs the folder. The folder must exist. On any failure the temporary
+/// file is removed and a FileError naming `path` is thrown.
+/// `before_rename`, when given, runs after the fsync and before the rename:
+/// a test seam to simulate a crash at the worst moment.
+void write_file_atomically(const std::filesystem::path& path, std::string_view content,
+                           const std::function<void()>& before_rename = {});
+
+}  // namespace pointcal::datasets

@@ -1,0 +1,54 @@
+#pragma once
+/// Readers and writers of the contract's sections (CONTRACT.md §1–§5): each
+/// reader takes the section's own node (the value under `robot:` etc.),
+/// validates everything and throws FileError naming file and key path; each
+/// emitter writes the value (the caller writes the key) with doubles in
+/// their shortest round-trip form, so write -> read gives the same doubles.
+/// Units: mm and rad, as in the files.
+
+#include <Eigen/Geometry>
+#include <yaml-cpp/yaml.h>
+
+#include "pointcal/datasets/yaml_node.hpp"
+#include "pointcal/kinematics/fixture.hpp"
+#include "pointcal/kinematics/laser_beam.hpp"
+#include "pointcal/kinematics/robot_model.hpp"
+#include "pointcal/servo/record.hpp"
+#include "pointcal/vision/camera_model.hpp"
+
+namespace pointcal::datasets {
+
+/// `{translation: [x, y, z], quat_wxyz: [w, x, y, z]}` -> T_a_b. A quaternion
+/// whose norm differs from 1 by more than 1e-6 is an error; within that it is
+/// normalised so the rotation is orthonormal.
+Eigen::Isometry3d read_transform(const YamlNode& node);
+/// §2. convention dh|mdh; joints {d, a, alpha, theta_offset, min, max} all
+/// required; T_base_link0 / T_linkN_flange optional (identity).
+kinematics::RobotModel read_robot(const YamlNode& node);
+/// §3. direction must be a unit vector within 1e-6 (kept as written);
+/// tolerance optional {position_mm, angle_rad}, both >= 0.
+kinematics::LaserBeam read_laser(const YamlNode& node);
+/// §3. width, height > 0; fx, fy > 0; distortion optional (zeros), 5 values;
+/// T_flange_camera optional (identity).
+vision::CameraModel read_camera(const YamlNode& node);
+/// §4. PSD ids unique, tag ids unique, family tag36h11, target ids unique,
+/// every chain non-empty and naming declared PSDs; tags optional.
+kinematics::Fixture read_fixture(const YamlNode& node);
+/// §5 `noise:` {joint_rad, psd_mm}, both finite and >= 0.
+servo::HardwareNoise read_noise(const YamlNode& node);
+
+/// Emit a double in its shortest round-trip decimal form; non-finite -> std::invalid_argument.
+void emit_double(YAML::Emitter& out, double value);
+/// Emit a string, quoted only when a plain scalar would read back differently.
+void emit_string(YAML::Emitter& out, const std::string& value);
+/// Emit a flow sequence of doubles.
+void emit_doubles(YAML::Emitter& out, const Eigen::VectorXd& values);
+
+void emit(YAML::Emitter& out, const Eigen::Isometry3d& T_a_b);  ///< w >= 0
+void emit(YAML::Emitter& out, const kinematics::RobotModel& robot);
+void emit(YAML::Emitter& out, const kinematics::LaserBeam& laser);
+void emit(YAML::Emitter& out, const vision::CameraModel& camera);
+void emit(YAML::Emitter& out, const kinematics::Fixture& fixture);
+void emit(YAML::Emitter& out, const servo::HardwareNoise& noise);
+
+}  // namespace pointcal::datasets

@@ -1,0 +1,37 @@
+#pragma once
+/// The calibration result file (CONTRACT.md §6).
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <yaml-cpp/yaml.h>
+
+namespace pointcal::datasets {
+
+struct ResultFile {
+  Eigen::VectorXd joint_offsets_rad;                          ///< delta, one per joint; 0 where held fixed
+  std::vector<std::optional<double>> joint_offsets_sigma_rad; ///< 1-sigma; nullopt (null) where not estimated
+  std::vector<bool> identifiable;                             ///< one per joint
+  Eigen::Isometry3d T_base_fixture = Eigen::Isometry3d::Identity();  ///< mm
+  double residual_rms_mm = 0.0;                               ///< at the PSDs
+  int records_used = 0;
+  std::string method;                                         ///< the model that produced it, e.g. "full"
+  /// Further optional keys (a map, or null): written after the contract's
+  /// keys; on reading, every key the contract does not define lands here.
+  /// It must not repeat a contract key.
+  YAML::Node extra;
+};
+
+/// The text of result.yaml (validated first: equal lengths, finite values,
+/// sigma >= 0, residual >= 0, records_used >= 0, method non-empty).
+std::string result_to_yaml(const ResultFile& result);
+/// Writes atomically; throws FileError naming `path`.
+void write_result_file(const std::filesystem::path& path, const ResultFile& result);
+/// Reads and validates (format pointcal-result, version 1).
+ResultFile read_result_file(const std::filesystem::path& path);
+
+}  // namespace pointcal::datasets
