@@ -2,6 +2,7 @@
 /// The calibration result file (CONTRACT.md §6).
 
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,10 +21,10 @@ struct ResultFile {
   double residual_rms_mm = 0.0;                               ///< at the PSDs
   int records_used = 0;
   std::string method;                                         ///< the model that produced it, e.g. "full"
-  /// Further optional keys (a map, or null): written after the contract's
-  /// keys; on reading, every key the contract does not define lands here.
-  /// It must not repeat a contract key.
-  YAML::Node extra;
+  /// Further optional keys (correlations, warnings, ...), written after the
+  /// contract's keys in key order; on reading, every top-level key the
+  /// contract does not define lands here. A key may not repeat a contract key.
+  std::map<std::string, YAML::Node> extra;
 };
 
 /// The text of result.yaml (validated first: equal lengths, finite values,

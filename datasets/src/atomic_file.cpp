@@ -1,0 +1,83 @@
+#include "pointcal/datasets/atomic_file.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <string>
+#include <system_error>
+
+#include "pointcal/datasets/file_error.hpp"
+
+namespace pointcal::datasets {
+namespace {
+
+std::string errno_text(int err) { return std::strerror(err); }
+
+// Closes and removes the temporary file unless released: whatever throws
+// between open and rename leaves no debris behind.
+struct TempFile {
+  std::filesystem::path path;
+  int fd = -1;
+  bool keep = false;
+  ~TempFile() {
+    if (fd >= 0) ::close(fd);
+    if (!keep) {
+      std::error_code ignored;
+      std::filesystem::remove(path, ignored);
+    }
+  }
+};
+
+}  // namespace
+
+void write_file_atomically(const std::filesystem::path& path, std::string_view content,
+                           const std::function<void()>& before_rename) {
+  const std::string name = path.string();
+  if (!path.has_filename()) throw FileError(name, "", "not a file name");
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  // Hidden, in the same folder (rename is atomic only within one file
+  // system), unique per process and per call.
+  static std::atomic<unsigned long> counter{0};
+  TempFile temp;
+  temp.path = dir / ("." + path.filename().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
+                     std::to_string(counter.fetch_add(1)));
+  temp.fd = ::open(temp.path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (temp.fd < 0) {
+    temp.keep = true;  // nothing was created
+    throw FileError(name, "", "cannot create temporary file " + temp.path.string() + ": " + errno_text(errno));
+  }
+  const char* data = content.data();
+  std::size_t left = content.size();
+  while (left > 0) {
+    const ssize_t n = ::write(temp.fd, data, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw FileError(name, "", "cannot write temporary file " + temp.path.string() + ": " + errno_text(errno));
+    }
+    data += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  if (::fsync(temp.fd) != 0) throw FileError(name, "", "cannot fsync " + temp.path.string() + ": " + errno_text(errno));
+  const int fd = temp.fd;
+  temp.fd = -1;
+  if (::close(fd) != 0) throw FileError(name, "", "cannot close " + temp.path.string() + ": " + errno_text(errno));
+
+  if (before_rename) before_rename();
+
+  if (::rename(temp.path.c_str(), path.c_str()) != 0) {
+    throw FileError(name, "", "cannot rename " + temp.path.string() + " over it: " + errno_text(errno));
+  }
+  temp.keep = true;
+  // The rename is durable only once the folder's entry is on disk.
+  const int dir_fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd < 0) throw FileError(name, "", "cannot open its folder to fsync: " + errno_text(errno));
+  const int rc = ::fsync(dir_fd);
+  const int err = errno;
+  ::close(dir_fd);
+  if (rc != 0) throw FileError(name, "", "cannot fsync its folder: " + errno_text(err));
+}
+
+}  // namespace pointcal::datasets
