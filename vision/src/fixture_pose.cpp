@@ -1,0 +1,169 @@
+#include "pointcal/vision/fixture_pose.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <ceres/ceres.h>
+#include <opencv2/calib3d.hpp>
+
+#include "pointcal/kinematics/transform.hpp"
+#include "pointcal/vision/camera_geometry.hpp"
+#include "pointcal/vision/pnp.hpp"
+#include "pointcal/vision/reprojection_error.hpp"
+
+namespace pointcal::vision {
+
+const char* to_string(PoseStatus status) {
+  switch (status) {
+    case PoseStatus::ok: return "ok";
+    case PoseStatus::ambiguous: return "ambiguous";
+    case PoseStatus::inconsistent: return "inconsistent";
+    case PoseStatus::no_tags: return "no_tags";
+    case PoseStatus::failed: return "failed";
+  }
+  return "unknown";
+}
+
+namespace {
+
+struct TagCorners {
+  int id = 0;
+  std::array<Eigen::Vector3d, 4> fixture_mm;
+  std::array<Eigen::Vector2d, 4> image_px;
+};
+
+PointCorrespondences gather(const std::vector<TagCorners>& tags) {
+  PointCorrespondences c;
+  for (const auto& tag : tags)
+    for (int k = 0; k < 4; ++k) {
+      c.points_mm.push_back(tag.fixture_mm[k]);
+      c.pixels_px.push_back(tag.image_px[k]);
+    }
+  return c;
+}
+
+double tag_rms_px(const CameraModel& camera, const Eigen::Isometry3d& T_camera_fixture, const TagCorners& tag) {
+  double sum = 0;
+  for (int k = 0; k < 4; ++k) {
+    const auto pixel = project_fixture_point(camera, T_camera_fixture, tag.fixture_mm[k]);
+    if (!pixel) return std::numeric_limits<double>::infinity();
+    sum += (*pixel - tag.image_px[k]).squaredNorm();
+  }
+  return std::sqrt(sum / 4);
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string format_px(double v) {
+  std::ostringstream s;
+  s.precision(3);
+  s << v << " px";
+  return s.str();
+}
+
+}  // namespace
+
+FixturePose estimate_fixture_pose(const CameraModel& camera, const kinematics::Fixture& fixture,
+                                  const std::vector<TagDetection>& detections, const FixturePoseOptions& options) {
+  validate_camera(camera);
+  FixturePose result;
+  std::vector<TagCorners> tags;
+  for (const auto& det : detections) {
+    const auto it = std::find_if(fixture.tags.begin(), fixture.tags.end(), [&](const auto& t) { return t.id == det.id; });
+    if (it == fixture.tags.end()) {
+      result.tags_rejected.push_back({det.id, "not a tag of the fixture", 0.0});
+      continue;
+    }
+    tags.push_back({det.id, it->corners_fixture_mm(), det.corners_px});
+  }
+
+  // A tag whose own four corners do not fit a square of its drawn size is
+  // misdetected (occluded, cut, wrong size on the drawing): drop it first.
+  std::vector<TagCorners> consistent;
+  for (const auto& tag : tags) {
+    const auto fits = solve_pnp_refined(camera, gather({tag}), options.max_iterations);
+    const double rms = fits.empty() ? std::numeric_limits<double>::infinity() : fits.front().rms_px;
+    if (rms > options.outlier_min_px)
+      result.tags_rejected.push_back({tag.id, "its corners do not fit a square of its size (" + format_px(rms) + ")", rms});
+    else
+      consistent.push_back(tag);
+  }
+  tags = consistent;
+  if (tags.empty()) {
+    result.status = PoseStatus::no_tags;
+    result.messages.push_back("no fixture tag accepted");
+    return result;
+  }
+
+  while (true) {
+    const PointCorrespondences all = gather(tags);
+    const auto fits = solve_pnp_refined(camera, all, options.max_iterations);
+    if (fits.empty()) {
+      result.status = PoseStatus::failed;
+      result.messages.push_back("PnP found no pose in front of the camera");
+      return result;
+    }
+    const PnpSolution& best = fits.front();
+    std::vector<double> rms;
+    for (const auto& tag : tags) rms.push_back(tag_rms_px(camera, best.T_camera_object, tag));
+    const std::size_t worst = std::max_element(rms.begin(), rms.end()) - rms.begin();
+    const double threshold = std::max(options.outlier_min_px, options.outlier_factor * median(rms));
+
+    if (tags.size() >= 3 && rms[worst] > threshold) {
+      result.tags_rejected.push_back({tags[worst].id,
+                                      "reprojection outlier against the other tags (" + format_px(rms[worst]) +
+                                          " > " + format_px(threshold) + ")",
+                                      rms[worst]});
+      result.messages.push_back("tag " + std::to_string(tags[worst].id) + " rejected as a reprojection outlier");
+      tags.erase(tags.begin() + worst);
+      continue;
+    }
+
+    result.T_camera_fixture = best.T_camera_object;
+    result.reprojection_rms_px = best.rms_px;
+    for (std::size_t i = 0; i < tags.size(); ++i) {
+      result.tags_used.push_back(tags[i].id);
+      result.tag_rms_px.push_back(rms[i]);
+    }
+    const int n_residuals = 2 * static_cast<int>(all.points_mm.size());
+    const double sigma2 = options.corner_sigma_px
+                              ? *options.corner_sigma_px * *options.corner_sigma_px
+                              : best.rms_px * best.rms_px * n_residuals / std::max(1, n_residuals - 6);
+    const Eigen::Matrix<double, 6, 6> information = pose_information(camera, all, best.T_camera_object);
+    result.covariance = sigma2 * information.inverse();
+
+    if (tags.size() == 1) {
+      // A single planar square seen under perspective has two poses that fit
+      // (IPPE); which one is true cannot be decided from its corners alone.
+      result.status = PoseStatus::ambiguous;
+      if (fits.size() > 1) {
+        result.T_camera_fixture_alternative = fits[1].T_camera_object;
+        result.alternative_rms_px = fits[1].rms_px;
+      }
+      result.messages.push_back("one tag only: two planar pose solutions, best first");
+    } else if (rms[worst] > threshold) {
+      result.status = PoseStatus::inconsistent;
+      result.messages.push_back("the two tags disagree (" + format_px(rms[worst]) +
+                                "); too few tags to tell which is wrong");
+    } else {
+      result.status = PoseStatus::ok;
+    }
+    // Sorted ids for the caller; the per-tag RMS follows the same order.
+    std::vector<std::size_t> order(result.tags_used.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](auto a, auto b) { return result.tags_used[a] < result.tags_used[b]; });
+    std::vector<int> ids;
+    std::vector<double> tag_rms;
+    for (auto i : order) ids.push_back(result.tags_used[i]), tag_rms.push_back(result.tag_rms_px[i]);
+    result.tags_used = ids;
+    result.tag_rms_px = tag_rms;
+    return result;
+  }
+}
+
+}  // namespace pointcal::vision
