@@ -20,20 +20,44 @@
 namespace pointcal::kinematics {
 
 struct IkOptions {
-  double position_tolerance_mm = 1e-7;    ///< accepted flange position error
-  double orientation_tolerance_rad = 1e-9;  ///< accepted flange orientation error
+  double position_tolerance_mm = 1e-7;    ///< accepted flange position error (norm)
+  double orientation_tolerance_rad = 1e-9;  ///< accepted flange orientation error (rotation angle)
   int max_iterations = 200;               ///< per damped least-squares start
   int restarts = 16;                      ///< extra deterministic starts (numeric IK only)
-  double damping = 1e-3;                  ///< Levenberg damping of the numeric IK
+  double damping = 1e-3;                  ///< initial Levenberg damping, relative to the mean diagonal of J^T J
+  double max_step_rad = 0.5;              ///< largest joint change of one damped least-squares step
+  /// false: ignore the joint limits. The closed form then returns each branch
+  /// once with its angles wrapped into (-pi, pi] (no 2 pi copies), and the
+  /// numeric IK does not project onto the limits.
+  bool enforce_limits = true;
+  /// Solutions closer than this (max abs joint difference, rad) count as one.
+  double distinct_tolerance_rad = 1e-7;
 };
 
-/// True when `model` has the structure the closed form needs.
+/// True when `model` has the structure the closed form needs, after it is
+/// re-expressed in standard DH (to_standard_dh): 6 joints, a4 = a5 = a6 = 0
+/// and d5 = 0 (spherical wrist, flange on axis 6), sin(alpha2) = 0 and
+/// sin(alpha1) != 0 (shoulder and elbow axes parallel, perpendicular to
+/// axis 1), a2 != 0, hypot(a3, d4 sin(alpha3)) != 0, sin(alpha4) != 0 and
+/// sin(alpha5) != 0.
 bool has_closed_form_ik(const RobotModel& model);
 
 /// All distinct joint readings q (within limits) with
-/// flange_pose(model, q, delta) == T_base_flange, sorted by distance to `seed_q`.
-/// Empty when the pose is unreachable. `delta` are zero offsets to honour
-/// (pass zeros for the nominal model).
+/// flange_pose(model, q, delta) == T_base_flange, sorted by Euclidean distance
+/// to `seed_q`. Empty when the pose is unreachable. `delta` are zero offsets
+/// to honour (pass zeros for the nominal model). `T_base_flange` in mm.
+///
+/// Closed form (has_closed_form_ik): the complete set, including the 2 pi
+/// copies a joint range wider than 2 pi admits; at the wrist singularity
+/// (axes 4 and 6 aligned) joint 4 keeps the seed's value, at the shoulder
+/// singularity (wrist centre on axis 1) joint 1 does. Otherwise (any joint
+/// count): the distinct solutions damped least squares reaches from the seed
+/// and from `options.restarts` deterministic starts; for fewer than 6 joints
+/// only poses the arm reaches exactly. Every solution is checked by FK
+/// against the tolerances; the result never contains NaN.
+///
+/// Throws std::invalid_argument when the sizes of `delta` or `seed_q` differ
+/// from the joint count, an input is not finite, or an option is out of range.
 std::vector<Eigen::VectorXd> inverse_kinematics(const RobotModel& model, const Eigen::Isometry3d& T_base_flange,
                                                 const Eigen::VectorXd& delta, const Eigen::VectorXd& seed_q,
                                                 const IkOptions& options = {});
