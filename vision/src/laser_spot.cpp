@@ -1,0 +1,153 @@
+#include "pointcal/vision/laser_spot.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <ceres/ceres.h>
+#include <opencv2/imgproc.hpp>
+
+namespace pointcal::vision {
+
+namespace {
+
+void check_grey(const cv::Mat& image, const char* what) {
+  if (image.empty()) throw std::invalid_argument(std::string("laser spot: ") + what + " image is empty");
+  if (image.type() != CV_8UC1)
+    throw std::invalid_argument(std::string("laser spot: ") + what + " image must be 8-bit, one channel");
+}
+
+/// Residual of one pixel against a circular Gaussian plus a constant.
+struct GaussianSpotError {
+  GaussianSpotError(double u, double v, double value) : u(u), v(v), value(value) {}
+  template <typename T> bool operator()(const T* p, T* residual) const {
+    // p = (u0, v0, amplitude, log sigma, background)
+    const T du = T(u) - p[0], dv = T(v) - p[1];
+    const T s = exp(p[3]);
+    residual[0] = p[2] * exp(-(du * du + dv * dv) / (T(2) * s * s)) + p[4] - T(value);
+    return true;
+  }
+  static ceres::CostFunction* Create(double u, double v, double value) {
+    return new ceres::AutoDiffCostFunction<GaussianSpotError, 1, 5>(new GaussianSpotError(u, v, value));
+  }
+  double u, v, value;
+};
+
+/// Finds and centres the spot in a contrast image (float, background ~ 0).
+/// `raw` is the image whose saturation is checked.
+std::optional<LaserSpotDetection> spot_from_contrast(const cv::Mat& contrast, const cv::Mat& raw,
+                                                     const LaserSpotOptions& o) {
+  double peak = 0;
+  cv::minMaxLoc(contrast, nullptr, &peak);
+  if (peak < o.min_contrast_grey) return std::nullopt;
+
+  // Candidates: connected regions above half the detection threshold.
+  cv::Mat mask = contrast >= 0.5 * o.min_contrast_grey;
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  std::vector<double> peaks(n, 0.0);
+  std::vector<cv::Point> peak_at(n);
+  for (int r = 0; r < contrast.rows; ++r) {
+    const float* c = contrast.ptr<float>(r);
+    const int* l = labels.ptr<int>(r);
+    for (int col = 0; col < contrast.cols; ++col)
+      if (l[col] > 0 && c[col] > peaks[l[col]]) peaks[l[col]] = c[col], peak_at[l[col]] = {col, r};
+  }
+  int best = -1;
+  for (int i = 1; i < n; ++i)
+    if (peaks[i] >= o.min_contrast_grey && (best < 0 || peaks[i] > peaks[best])) best = i;
+  if (best < 0) return std::nullopt;
+  for (int i = 1; i < n; ++i)
+    if (i != best && peaks[i] >= o.min_contrast_grey && peaks[i] >= o.rival_fraction * peaks[best])
+      return std::nullopt;  // two spots (or a spot and a glint): refuse to guess
+
+  LaserSpotDetection spot;
+  spot.peak_contrast_grey = peaks[best];
+  const cv::Point p = peak_at[best];
+  const int x0 = stats.at<int>(best, cv::CC_STAT_LEFT), y0 = stats.at<int>(best, cv::CC_STAT_TOP);
+  const int bw = stats.at<int>(best, cv::CC_STAT_WIDTH), bh = stats.at<int>(best, cv::CC_STAT_HEIGHT);
+  for (int r = y0; r < y0 + bh; ++r)
+    for (int c = x0; c < x0 + bw; ++c)
+      if (labels.at<int>(r, c) == best && contrast.at<float>(r, c) >= 0.5 * peaks[best]) ++spot.area_px;
+  if (spot.area_px < o.min_area_px || spot.area_px > o.max_area_px) return std::nullopt;
+
+  const int rw = o.window_radius_px;
+  if (p.x - rw < 0 || p.y - rw < 0 || p.x + rw >= contrast.cols || p.y + rw >= contrast.rows)
+    return std::nullopt;  // a spot cut by the image border has a biased centre
+  for (int r = p.y - rw; r <= p.y + rw; ++r)
+    for (int c = p.x - rw; c <= p.x + rw; ++c)
+      if (raw.at<std::uint8_t>(r, c) >= o.saturation_grey) ++spot.saturated_px;
+  if (spot.saturated_px > o.max_saturated_px) return std::nullopt;
+
+  // Weights above a tenth of the peak: keeps the noise floor out of the
+  // centroid without biasing a symmetric spot.
+  const double floor = 0.1 * peaks[best];
+  double sw = 0, su = 0, sv = 0;
+  for (int r = p.y - rw; r <= p.y + rw; ++r)
+    for (int c = p.x - rw; c <= p.x + rw; ++c) {
+      const double w = std::max(0.0, contrast.at<float>(r, c) - floor);
+      sw += w, su += w * c, sv += w * r;
+    }
+  if (!(sw > 0)) return std::nullopt;
+  spot.pixel_px = Eigen::Vector2d(su / sw, sv / sw);
+
+  if (o.method == SpotCentreMethod::gaussian_fit) {
+    double params[5] = {spot.pixel_px.x(), spot.pixel_px.y(), peaks[best], std::log(1.0), 0.0};
+    ceres::Problem problem;
+    int used = 0;
+    for (int r = p.y - rw; r <= p.y + rw; ++r)
+      for (int c = p.x - rw; c <= p.x + rw; ++c) {
+        if (raw.at<std::uint8_t>(r, c) >= o.saturation_grey) continue;  // clipped: not Gaussian
+        problem.AddResidualBlock(GaussianSpotError::Create(c, r, contrast.at<float>(r, c)), nullptr, params);
+        ++used;
+      }
+    if (used < 8) return std::nullopt;
+    ceres::Solver::Options options;
+    options.linear_solver_type = ceres::DENSE_QR;
+    options.max_num_iterations = 50;
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &problem, &summary);
+    const Eigen::Vector2d fitted(params[0], params[1]);
+    if (!summary.IsSolutionUsable() || !fitted.allFinite() || (fitted - spot.pixel_px).norm() > rw)
+      return std::nullopt;
+    spot.pixel_px = fitted;
+  }
+  return spot;
+}
+
+}  // namespace
+
+std::optional<LaserSpotDetection> find_laser_spot(const cv::Mat& laser_on, const cv::Mat& laser_off,
+                                                  const LaserSpotOptions& options) {
+  check_grey(laser_on, "laser-on");
+  check_grey(laser_off, "laser-off");
+  if (laser_on.size() != laser_off.size())
+    throw std::invalid_argument("laser spot: laser-on and laser-off images differ in size");
+  cv::Mat contrast;
+  cv::subtract(laser_on, laser_off, contrast, cv::noArray(), CV_32F);
+  return spot_from_contrast(contrast, laser_on, options);
+}
+
+std::optional<LaserSpotDetection> find_laser_spot_single(const cv::Mat& image, const std::vector<TagDetection>& tags,
+                                                         const LaserSpotOptions& options) {
+  check_grey(image, "input");
+  if (options.background_radius_px < 1) throw std::invalid_argument("laser spot: background_radius_px must be >= 1");
+  // White top-hat: what is brighter than its neighbourhood on a scale
+  // smaller than the structuring element.
+  const int k = 2 * options.background_radius_px + 1;
+  cv::Mat background;
+  cv::morphologyEx(image, background, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {k, k}));
+  cv::Mat contrast;
+  cv::subtract(image, background, contrast, cv::noArray(), CV_32F);
+  for (const auto& tag : tags) {
+    std::vector<cv::Point> polygon;
+    for (const auto& c : tag.corners_px) {
+      const Eigen::Vector2d q = tag.centre_px + options.tag_mask_scale * (c - tag.centre_px);
+      polygon.emplace_back(static_cast<int>(std::lround(q.x())), static_cast<int>(std::lround(q.y())));
+    }
+    cv::fillConvexPoly(contrast, polygon, cv::Scalar(0));
+  }
+  return spot_from_contrast(contrast, image, options);
+}
+
+}  // namespace pointcal::vision
