@@ -7,7 +7,8 @@ file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(source ${test_sources})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE ${libraries} GTest::gtest GTest::gtest_main)
+  # Ceres explicitly: the auto-diff tests include ceres/jet.h whatever the libraries link.
+  target_link_libraries(${name} PRIVATE ${libraries} Ceres::ceres GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     POINTCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
