@@ -1,0 +1,396 @@
+#include "pointcal/sim/camera_renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <memory>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include <apriltag/apriltag.h>
+#include <apriltag/tag36h11.h>
+#include <opencv2/imgproc.hpp>
+
+namespace pointcal::sim {
+namespace {
+
+// libapriltag's family, created once and released at exit.
+struct Tag36h11Family {
+  apriltag_family_t* family = tag36h11_create();
+  ~Tag36h11Family() { tag36h11_destroy(family); }
+};
+apriltag_family_t* tag36h11_family() {
+  static Tag36h11Family holder;
+  return holder.family;
+}
+
+// Plumb-bob distortion of normalised coordinates and its Jacobian.
+void distort(const std::array<double, 5>& k, double x, double y, double& xd, double& yd, Eigen::Matrix2d& J) {
+  const double k1 = k[0], k2 = k[1], p1 = k[2], p2 = k[3], k3 = k[4];
+  const double r2 = x * x + y * y;
+  const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  const double dradial = k1 + r2 * (2 * k2 + 3 * k3 * r2);
+  xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+  yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+  J(0, 0) = radial + 2 * x * x * dradial + 2 * p1 * y + 6 * p2 * x;
+  J(0, 1) = 2 * x * y * dradial + 2 * p1 * x + 2 * p2 * y;
+  J(1, 0) = 2 * x * y * dradial + 2 * p1 * x + 2 * p2 * y;
+  J(1, 1) = radial + 2 * y * y * dradial + 6 * p1 * y + 2 * p2 * x;
+}
+
+// Newton inversion of the distortion from `start`; NaN where it does not
+// converge (beyond the fold of a strongly distorted model).
+Eigen::Vector2d undistort(const std::array<double, 5>& k, const Eigen::Vector2d& target, Eigen::Vector2d start) {
+  Eigen::Vector2d xy = start;
+  for (int it = 0; it < 50; ++it) {
+    double xd, yd;
+    Eigen::Matrix2d J;
+    distort(k, xy.x(), xy.y(), xd, yd, J);
+    const Eigen::Vector2d r(xd - target.x(), yd - target.y());
+    if (r.norm() < 1e-14) return xy;
+    if (!(J.determinant() > 0)) break;
+    xy -= J.inverse() * r;
+  }
+  double xd, yd;
+  Eigen::Matrix2d J;
+  distort(k, xy.x(), xy.y(), xd, yd, J);
+  if ((Eigen::Vector2d(xd, yd) - target).norm() < 1e-11 && J.determinant() > 0) return xy;
+  return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+}
+
+enum class PanelKind { plate, psd, tag };
+
+// A planar, rectangular part of the fixture in the camera frame.
+struct Panel {
+  PanelKind kind;
+  Eigen::Matrix3d R_panel_camera;  // camera -> panel rotation
+  Eigen::Vector3d origin_panel;    // R_panel_camera * origin_camera
+  Eigen::Vector3d normal_camera;
+  double normal_dot_origin;
+  Eigen::Vector2d centre_mm, half_mm;  // extent in panel coordinates
+  Eigen::Vector2d inner_half_mm;       // PSD active area
+  int priority;                        // wins over coplanar lower priorities
+  std::vector<std::uint8_t> cells;     // tag code, row 0 on top
+  int total_width = 0;
+  double cell_mm = 0.0;
+  double albedo[3];                    // main, dark, back face
+};
+
+struct Hit {
+  int material = -1;  // panel * 3 + {0 main, 1 dark, 2 back}; -1 nothing
+  double t = 0;
+  double cos_incidence = 1;
+};
+
+Hit cast(const std::vector<Panel>& panels, const Eigen::Vector3d& d) {
+  Hit best;
+  double best_t = std::numeric_limits<double>::infinity();
+  int best_priority = -1;
+  for (std::size_t i = 0; i < panels.size(); ++i) {
+    const Panel& p = panels[i];
+    const double denom = p.normal_camera.dot(d);
+    if (std::abs(denom) < 1e-12) continue;
+    const double t = p.normal_dot_origin / denom;
+    if (!(t > 0)) continue;
+    const bool nearer = t < best_t * (1 - 1e-9);
+    const bool coplanar_higher = t <= best_t * (1 + 1e-9) && p.priority > best_priority;
+    if (!nearer && !coplanar_higher) continue;
+    const Eigen::Vector3d local = t * (p.R_panel_camera * d) - p.origin_panel;
+    const double x = local.x() - p.centre_mm.x(), y = local.y() - p.centre_mm.y();
+    if (std::abs(x) > p.half_mm.x() || std::abs(y) > p.half_mm.y()) continue;
+    int sub = 0;
+    if (denom > 0) {
+      sub = 2;  // seen from behind
+    } else if (p.kind == PanelKind::psd) {
+      sub = (std::abs(x) <= p.inner_half_mm.x() && std::abs(y) <= p.inner_half_mm.y()) ? 1 : 0;
+    } else if (p.kind == PanelKind::tag) {
+      const int col = std::clamp(static_cast<int>(std::floor((x + p.half_mm.x()) / p.cell_mm)), 0, p.total_width - 1);
+      const int row = std::clamp(static_cast<int>(std::floor((p.half_mm.y() - y) / p.cell_mm)), 0, p.total_width - 1);
+      sub = p.cells[row * p.total_width + col] ? 0 : 1;
+    }
+    best_t = t;
+    best_priority = p.priority;
+    best.material = static_cast<int>(i) * 3 + sub;
+    best.t = t;
+    best.cos_incidence = std::abs(denom) / d.norm();
+  }
+  return best;
+}
+
+Panel make_panel(PanelKind kind, const Eigen::Isometry3d& T_camera_panel, const Eigen::Vector2d& centre_mm,
+                 const Eigen::Vector2d& half_mm, int priority) {
+  Panel p;
+  p.kind = kind;
+  p.R_panel_camera = T_camera_panel.linear().transpose();
+  p.origin_panel = p.R_panel_camera * T_camera_panel.translation();
+  p.normal_camera = T_camera_panel.linear().col(2);
+  p.normal_dot_origin = p.normal_camera.dot(T_camera_panel.translation());
+  p.centre_mm = centre_mm;
+  p.half_mm = half_mm;
+  p.inner_half_mm = half_mm;
+  p.priority = priority;
+  return p;
+}
+
+void check_options(const RenderOptions& o) {
+  auto bad = [](const std::string& what) { throw std::invalid_argument("render options: " + what); };
+  if (o.supersampling < 1 || o.supersampling > 64) bad("supersampling must be in 1..64");
+  for (double v : {o.plate_margin_mm, o.psd_housing_margin_mm, o.exposure_grey, o.plate_albedo,
+                   o.tag_black_albedo, o.tag_white_albedo, o.psd_window_albedo, o.psd_housing_albedo,
+                   o.back_face_albedo, o.background_grey, o.ambient_fraction, o.spot_peak_grey, o.blur_sigma_px,
+                   o.noise_grey}) {
+    if (!std::isfinite(v) || v < 0) bad("every level, albedo, margin and sigma must be finite and >= 0");
+  }
+  if (!(o.spot_sigma_mm > 0) || !std::isfinite(o.spot_sigma_mm)) bad("spot_sigma_mm must be > 0");
+  if (!o.lighting_gradient.allFinite()) bad("lighting_gradient must be finite");
+  if (o.plate_bounds_mm) {
+    const Eigen::Vector4d& b = *o.plate_bounds_mm;
+    if (!b.allFinite() || !(b[0] < b[1]) || !(b[2] < b[3])) bad("plate_bounds_mm must be finite with min < max");
+  }
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> tag36h11_cells(int tag_id, int& total_width, int& black_width) {
+  apriltag_family_t* family = tag36h11_family();
+  if (tag_id < 0 || tag_id >= static_cast<int>(family->ncodes)) {
+    throw std::invalid_argument("tag36h11 has no id " + std::to_string(tag_id) + " (ids 0.." +
+                                std::to_string(family->ncodes - 1) + ")");
+  }
+  image_u8_t* image = apriltag_to_image(family, tag_id);
+  total_width = family->total_width;
+  black_width = family->width_at_border;
+  std::vector<std::uint8_t> cells(static_cast<std::size_t>(total_width * total_width));
+  for (int r = 0; r < total_width; ++r)
+    for (int c = 0; c < total_width; ++c) cells[r * total_width + c] = image->buf[r * image->stride + c];
+  // Debian's libapriltag does not export image_u8_destroy; it is these two frees.
+  std::free(image->buf);
+  std::free(image);
+  return cells;
+}
+
+Eigen::Vector4d plate_bounds(const kinematics::Fixture& fixture, const RenderOptions& options) {
+  if (options.plate_bounds_mm) return *options.plate_bounds_mm;
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  auto add = [&](const Eigen::Vector3d& p) {
+    lo = lo.cwiseMin(p.head<2>());
+    hi = hi.cwiseMax(p.head<2>());
+  };
+  for (const auto& tag : fixture.tags) {
+    const double h = 0.5 * tag.size_mm * 10.0 / 8.0;  // tag36h11: 10 cells with the white ring, 8 black
+    for (double sx : {-h, h})
+      for (double sy : {-h, h}) add(tag.T_fixture_tag * Eigen::Vector3d(sx, sy, 0));
+  }
+  for (const auto& psd : fixture.psds) {
+    const Eigen::Vector2d h = 0.5 * psd.active_size_mm + Eigen::Vector2d::Constant(options.psd_housing_margin_mm);
+    for (double sx : {-h.x(), h.x()})
+      for (double sy : {-h.y(), h.y()}) add(psd.T_fixture_psd * Eigen::Vector3d(sx, sy, 0));
+  }
+  if (!lo.allFinite() || !hi.allFinite())
+    throw std::invalid_argument("fixture '" + fixture.name + "': no tags or PSDs to size the plate by");
+  const double m = options.plate_margin_mm;
+  return Eigen::Vector4d(lo.x() - m, hi.x() + m, lo.y() - m, hi.y() + m);
+}
+
+CameraRenderer::CameraRenderer(const vision::CameraModel& camera) : camera_(camera) {
+  const auto& c = camera;
+  if (c.width_px <= 0 || c.height_px <= 0) throw std::invalid_argument("camera: width and height must be > 0");
+  if (!(c.fx_px > 0) || !(c.fy_px > 0) || !std::isfinite(c.fx_px) || !std::isfinite(c.fy_px) ||
+      !std::isfinite(c.cx_px) || !std::isfinite(c.cy_px))
+    throw std::invalid_argument("camera: fx, fy must be finite and > 0, cx, cy finite");
+  for (double k : c.distortion)
+    if (!std::isfinite(k)) throw std::invalid_argument("camera: non-finite distortion coefficient");
+  grid_w_ = c.width_px + 1;
+  grid_h_ = c.height_px + 1;
+  xy_.resize(static_cast<std::size_t>(grid_w_) * grid_h_);
+  // Pixel corner (i, j) sits at (i - 0.5, j - 0.5); each row warm-starts from its neighbour.
+  for (int j = 0; j < grid_h_; ++j) {
+    Eigen::Vector2d previous = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+    for (int i = 0; i < grid_w_; ++i) {
+      const Eigen::Vector2d target((i - 0.5 - c.cx_px) / c.fx_px, (j - 0.5 - c.cy_px) / c.fy_px);
+      Eigen::Vector2d xy = undistort(c.distortion, target, previous.allFinite() ? previous : target);
+      if (!xy.allFinite()) xy = undistort(c.distortion, target, target);
+      xy_[static_cast<std::size_t>(j) * grid_w_ + i] = xy;
+      previous = xy;
+    }
+  }
+}
+
+Eigen::Vector3d CameraRenderer::pixel_ray(double u_px, double v_px) const {
+  const Eigen::Vector2d target((u_px - camera_.cx_px) / camera_.fx_px, (v_px - camera_.cy_px) / camera_.fy_px);
+  const Eigen::Vector2d xy = undistort(camera_.distortion, target, target);
+  return Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized();
+}
+
+cv::Mat CameraRenderer::render(const Eigen::Isometry3d& T_camera_fixture, const kinematics::Fixture& fixture,
+                               const std::vector<LaserSpot>& spots, const RenderOptions& options,
+                               std::uint64_t seed) const {
+  check_options(options);
+  if (!T_camera_fixture.matrix().allFinite()) throw std::invalid_argument("render: non-finite T_camera_fixture");
+  const RenderOptions& o = options;
+
+  // The parts: the plate (priority 0), PSD housings with their windows (1), tags (2).
+  std::vector<Panel> panels;
+  const Eigen::Vector4d b = plate_bounds(fixture, o);
+  {
+    Panel p = make_panel(PanelKind::plate, T_camera_fixture, Eigen::Vector2d(0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3])),
+                         Eigen::Vector2d(0.5 * (b[1] - b[0]), 0.5 * (b[3] - b[2])), 0);
+    p.albedo[0] = p.albedo[1] = o.plate_albedo;
+    p.albedo[2] = o.back_face_albedo;
+    panels.push_back(std::move(p));
+  }
+  for (const auto& psd : fixture.psds) {
+    const Eigen::Vector2d inner = 0.5 * psd.active_size_mm;
+    Panel p = make_panel(PanelKind::psd, T_camera_fixture * psd.T_fixture_psd, Eigen::Vector2d::Zero(),
+                         inner + Eigen::Vector2d::Constant(o.psd_housing_margin_mm), 1);
+    p.inner_half_mm = inner;
+    p.albedo[0] = o.psd_housing_albedo;
+    p.albedo[1] = o.psd_window_albedo;
+    p.albedo[2] = o.back_face_albedo;
+    panels.push_back(std::move(p));
+  }
+  for (const auto& tag : fixture.tags) {
+    if (tag.family != "tag36h11")
+      throw std::invalid_argument("render: tag " + std::to_string(tag.id) + " has family '" + tag.family +
+                                  "', only tag36h11 is drawn");
+    if (!(tag.size_mm > 0)) throw std::invalid_argument("render: tag " + std::to_string(tag.id) + " has size <= 0");
+    int total = 0, black = 0;
+    std::vector<std::uint8_t> cells = tag36h11_cells(tag.id, total, black);
+    const double cell = tag.size_mm / black;
+    Panel p = make_panel(PanelKind::tag, T_camera_fixture * tag.T_fixture_tag, Eigen::Vector2d::Zero(),
+                         Eigen::Vector2d::Constant(0.5 * total * cell), 2);
+    p.cells = std::move(cells);
+    p.total_width = total;
+    p.cell_mm = cell;
+    p.albedo[0] = o.tag_white_albedo;
+    p.albedo[1] = o.tag_black_albedo;
+    p.albedo[2] = o.back_face_albedo;
+    panels.push_back(std::move(p));
+  }
+
+  std::vector<Eigen::Vector3d> spot_camera;
+  std::vector<double> spot_peak;
+  for (const auto& s : spots) {
+    if (!s.position_fixture_mm.allFinite() || !std::isfinite(s.intensity) || s.intensity < 0)
+      throw std::invalid_argument("render: laser spot with non-finite position or negative intensity");
+    spot_camera.push_back(T_camera_fixture * s.position_fixture_mm);
+    spot_peak.push_back(o.spot_peak_grey * s.intensity);
+  }
+  const double spot_reach2 = std::pow(5.0 * o.spot_sigma_mm, 2);
+  const double inv_two_sigma2 = 1.0 / (2.0 * o.spot_sigma_mm * o.spot_sigma_mm);
+  auto spot_term = [&](const Eigen::Vector3d& p) {
+    double sum = 0;
+    for (std::size_t k = 0; k < spot_camera.size(); ++k) {
+      const double r2 = (p - spot_camera[k]).squaredNorm();
+      if (r2 < spot_reach2) sum += spot_peak[k] * std::exp(-r2 * inv_two_sigma2);
+    }
+    return sum;
+  };
+  const double ambient = std::min(o.ambient_fraction, 1.0);
+  // Grey of one sample before the image-space light gradient: surface term and spot term.
+  auto shade = [&](const Eigen::Vector3d& d, double& surface, double& spot) {
+    const Hit h = cast(panels, d);
+    if (h.material < 0) {
+      surface = -1;
+      spot = 0;
+      return;
+    }
+    const Panel& p = panels[h.material / 3];
+    surface = p.albedo[h.material % 3] * (ambient + (1 - ambient) * h.cos_incidence);
+    spot = spot_camera.empty() ? 0.0 : spot_term(h.t * d);
+  };
+
+  // Materials at every pixel corner decide where to supersample.
+  const int W = camera_.width_px, H = camera_.height_px;
+  std::vector<int> corner_material(xy_.size());
+  std::vector<std::uint8_t> corner_near_spot(xy_.size(), 0);
+  for (std::size_t idx = 0; idx < xy_.size(); ++idx) {
+    const Eigen::Vector2d& xy = xy_[idx];
+    if (!xy.allFinite()) {
+      corner_material[idx] = -2;
+      continue;
+    }
+    const Eigen::Vector3d d(xy.x(), xy.y(), 1.0);
+    const Hit h = cast(panels, d);
+    corner_material[idx] = h.material;
+    if (h.material >= 0 && !spot_camera.empty()) {
+      const Eigen::Vector3d p = h.t * d;
+      for (const auto& s : spot_camera)
+        if ((p - s).squaredNorm() < spot_reach2) corner_near_spot[idx] = 1;
+    }
+  }
+
+  cv::Mat image(H, W, CV_64FC1);
+  const int n = o.supersampling;
+  for (int r = 0; r < H; ++r) {
+    double* row = image.ptr<double>(r);
+    const double light_y = 1 + o.lighting_gradient.y() * ((r + 0.5) / H - 0.5);
+    for (int c = 0; c < W; ++c) {
+      const std::size_t i00 = static_cast<std::size_t>(r) * grid_w_ + c, i10 = i00 + 1, i01 = i00 + grid_w_,
+                        i11 = i01 + 1;
+      const double light = (1 + o.lighting_gradient.x() * ((c + 0.5) / W - 0.5)) * light_y;
+      const int m = corner_material[i00];
+      const bool invalid = m == -2 || corner_material[i10] == -2 || corner_material[i01] == -2 ||
+                           corner_material[i11] == -2;
+      if (invalid) {
+        row[c] = o.background_grey;
+        continue;
+      }
+      const Eigen::Vector2d &a = xy_[i00], &bb = xy_[i10], &cc = xy_[i01], &dd = xy_[i11];
+      const bool uniform = m == corner_material[i10] && m == corner_material[i01] && m == corner_material[i11] &&
+                           !(corner_near_spot[i00] | corner_near_spot[i10] | corner_near_spot[i01] |
+                             corner_near_spot[i11]);
+      // n*n samples on a rank-1 lattice (x stratified in n*n steps, y by the golden
+      // ratio): unlike a square grid it resolves an axis-aligned edge to 1/(n*n) px.
+      const int count = uniform ? 1 : n * n;
+      double sum = 0;
+      for (int s = 0; s < count; ++s) {
+        const double fx = (s + 0.5) / count;
+        const double fy = count == 1 ? 0.5 : std::fmod(0.5 + s * 0.6180339887498949, 1.0);
+        const Eigen::Vector2d xy = (1 - fy) * ((1 - fx) * a + fx * bb) + fy * ((1 - fx) * cc + fx * dd);
+        double surface, spot;
+        shade(Eigen::Vector3d(xy.x(), xy.y(), 1.0), surface, spot);
+        sum += surface < 0 ? o.background_grey : light * o.exposure_grey * surface + spot;
+      }
+      row[c] = sum / count;
+    }
+  }
+
+  for (const auto& occ : o.occluders) {
+    if (!occ.centre_px.allFinite() || !std::isfinite(occ.radius_px) || !std::isfinite(occ.grey))
+      throw std::invalid_argument("render: non-finite occluder");
+    const int c0 = std::max(0, static_cast<int>(std::floor(occ.centre_px.x() - occ.radius_px - 1)));
+    const int c1 = std::min(W - 1, static_cast<int>(std::ceil(occ.centre_px.x() + occ.radius_px + 1)));
+    const int r0 = std::max(0, static_cast<int>(std::floor(occ.centre_px.y() - occ.radius_px - 1)));
+    const int r1 = std::min(H - 1, static_cast<int>(std::ceil(occ.centre_px.y() + occ.radius_px + 1)));
+    for (int r = r0; r <= r1; ++r)
+      for (int c = c0; c <= c1; ++c) {
+        const double dist = std::hypot(c - occ.centre_px.x(), r - occ.centre_px.y());
+        const double cover = std::clamp(occ.radius_px - dist + 0.5, 0.0, 1.0);  // anti-aliased rim
+        double& v = image.at<double>(r, c);
+        v = (1 - cover) * v + cover * occ.grey;
+      }
+  }
+  if (o.blur_sigma_px > 0) cv::GaussianBlur(image, image, cv::Size(0, 0), o.blur_sigma_px, 0, cv::BORDER_REPLICATE);
+  if (o.noise_grey > 0) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> noise(0.0, o.noise_grey);
+    for (int r = 0; r < H; ++r) {
+      double* row = image.ptr<double>(r);
+      for (int c = 0; c < W; ++c) row[c] += noise(rng);
+    }
+  }
+  cv::Mat out;
+  image.convertTo(out, CV_8UC1);  // rounds; the sensor saturates at 0 and 255
+  return out;
+}
+
+cv::Mat render_camera_image(const vision::CameraModel& camera, const Eigen::Isometry3d& T_camera_fixture,
+                            const kinematics::Fixture& fixture, const std::vector<LaserSpot>& spots,
+                            const RenderOptions& options, std::uint64_t seed) {
+  return CameraRenderer(camera).render(T_camera_fixture, fixture, spots, options, seed);
+}
+
+}  // namespace pointcal::sim
