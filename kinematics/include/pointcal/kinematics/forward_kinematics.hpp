@@ -8,6 +8,7 @@
 /// joint) and add theta_offset themselves.
 
 #include <cassert>
+#include <cmath>
 #include <span>
 #include <vector>
 
@@ -19,13 +20,21 @@ namespace pointcal::kinematics {
 /// T_{i-1,i} of one joint at DH angle `theta_rad` (theta_offset already added).
 template <typename T>
 Isometry3<T> link_transform(DhConvention convention, const JointDh& joint, const T& theta_rad) {
-  Isometry3<T> Rz = Isometry3<T>::Identity();
-  Rz.linear() = rotation_z(theta_rad);
-  Rz.translation() = Vector3<T>(T(0), T(0), T(joint.d_mm));  // Rz(theta) Tz(d)
-  Isometry3<T> Rx = Isometry3<T>::Identity();
-  Rx.linear() = rotation_x(T(joint.alpha_rad));
-  Rx.translation() = Vector3<T>(T(joint.a_mm), T(0), T(0));  // Tx(a) Rx(alpha)
-  return convention == DhConvention::standard ? Isometry3<T>(Rz * Rx) : Isometry3<T>(Rx * Rz);
+  using std::cos;
+  using std::sin;
+  // The products written out: alpha is a constant of the model, so its
+  // cosine and sine stay double (no trigonometry on Jets that carry no derivative).
+  const T ct = cos(theta_rad), st = sin(theta_rad);
+  const double ca = std::cos(joint.alpha_rad), sa = std::sin(joint.alpha_rad);
+  Isometry3<T> link = Isometry3<T>::Identity();
+  if (convention == DhConvention::standard) {  // Rz(theta) Tz(d) Tx(a) Rx(alpha)
+    link.linear() << ct, -st * ca, st * sa, st, ct * ca, -ct * sa, T(0), T(sa), T(ca);
+    link.translation() << T(joint.a_mm) * ct, T(joint.a_mm) * st, T(joint.d_mm);
+  } else {  // Rx(alpha) Tx(a) Rz(theta) Tz(d)
+    link.linear() << ct, -st, T(0), st * ca, ct * ca, T(-sa), st * sa, ct * sa, T(ca);
+    link.translation() << T(joint.a_mm), T(-sa * joint.d_mm), T(ca * joint.d_mm);
+  }
+  return link;
 }
 
 /// T_base_flange at `joints` = q + delta (rad). `joints.size()` must equal the joint count.
