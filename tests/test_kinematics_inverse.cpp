@@ -195,6 +195,21 @@ TEST(InverseKinematics, WristSingularityKeepsTheSeedsAxis4) {
   }
 }
 
+TEST(InverseKinematics, ShoulderSingularityKeepsTheSeedsAxis1) {
+  // Wrist centre on axis 1 (0, 0, 690): every q1 works; the seed's is kept.
+  const RobotModel robot = irb120();
+  const Eigen::Vector3d p_wrist(0, 0, 690);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(2.0, Eigen::Vector3d(0.2, 1, 0.4).normalized()).toRotationMatrix();
+  T.translation() = p_wrist + 72.0 * T.linear().col(2);  // the flange is d6 = 72 mm along axis 6 from the wrist
+  Eigen::VectorXd seed = zeros(robot);
+  seed[0] = 0.4;
+  const auto solutions = inverse_kinematics(robot, T, zeros(robot), seed);
+  ASSERT_FALSE(solutions.empty());
+  expect_all_reproduce(robot, solutions, T, zeros(robot));
+  for (const auto& s : solutions) EXPECT_NEAR(s[0], 0.4, 1e-12);
+}
+
 TEST(InverseKinematics, HonoursZeroOffsets) {
   std::mt19937 rng(17);
   for (const RobotModel& robot : {irb120(), puma560_mdh(), ur5()}) {
