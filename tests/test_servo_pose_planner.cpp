@@ -1,0 +1,149 @@
+// The planner's poses checked by independent means: beam tracing through the
+// nominal optics (zero readings = the laser on the ideal line), direct
+// projection of the PSD into the camera, FK for clearance and limits.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include "pointcal/kinematics/beam_optics.hpp"
+#include "pointcal/kinematics/forward_kinematics.hpp"
+#include "pointcal/servo/pose_planner.hpp"
+#include "pointcal/vision/camera_geometry.hpp"
+#include "test_servo_cell.hpp"
+
+namespace {
+
+using namespace pointcal;
+
+servo::PosePlanOptions small_plan() {
+  servo::PosePlanOptions o;
+  o.poses_per_target = {{"A", 5}, {"B", 5}, {"P", 4}};
+  return o;
+}
+
+TEST(ServoPosePlanner, EveryPoseCentresTheNominalBeamOnItsChain) {
+  const auto cell = test::servo_cell();
+  const auto T_base_fixture = test::servo_T_base_fixture();
+  const auto plan = servo::plan_poses(cell, T_base_fixture, test::servo_view_joints(), small_plan());
+  ASSERT_EQ(plan.poses.size(), 14u) << (plan.messages.empty() ? "" : plan.messages[0]);
+  std::map<std::string, int> count;
+  for (const auto& pose : plan.poses) {
+    ++count[pose.target];
+    const auto& target = cell.fixture.targets[static_cast<std::size_t>(pose.target_index)];
+    ASSERT_EQ(pose.target, target.id);
+    const Eigen::Isometry3d T_base_flange = kinematics::flange_pose(cell.robot, pose.joints);
+    kinematics::Ray<double> ray{T_base_flange * cell.laser.origin_flange_mm,
+                                T_base_flange.linear() * cell.laser.direction_flange};
+    std::vector<Eigen::Isometry3d> frames;
+    for (const auto& id : target.chain)
+      frames.push_back(T_base_fixture * cell.fixture.psds[cell.fixture.psd_index(id)].T_fixture_psd);
+    std::vector<Eigen::Vector2d> readings(frames.size());
+    std::vector<Eigen::Vector3d> points(frames.size());
+    ASSERT_EQ(kinematics::trace_chain<double>(ray, frames, readings, points), static_cast<int>(frames.size()));
+    for (const auto& r : readings) EXPECT_LT(r.norm(), 1e-6) << pose.target;
+    // The laser origin is distance_mm before the first PSD's centre.
+    const double distance = (frames[0].translation() - ray.origin).norm();
+    EXPECT_NEAR(distance, pose.distance_mm, 1e-6);
+    EXPECT_GE(distance, 110.0 - 1e-9);
+    EXPECT_LE(distance, 200.0 + 1e-9);
+  }
+  EXPECT_EQ(count["A"], 5);
+  EXPECT_EQ(count["B"], 5);
+  EXPECT_EQ(count["P"], 4);
+}
+
+TEST(ServoPosePlanner, PosesRespectLimitsClearanceAndCameraView) {
+  const auto cell = test::servo_cell();
+  const auto T_base_fixture = test::servo_T_base_fixture();
+  auto options = small_plan();
+  const auto plan = servo::plan_poses(cell, T_base_fixture, test::servo_view_joints(), options);
+  ASSERT_FALSE(plan.poses.empty());
+  for (const auto& pose : plan.poses) {
+    for (int i = 0; i < 6; ++i) {
+      EXPECT_GE(pose.joints[i], cell.robot.joints[i].min_rad + options.joint_limit_margin_rad);
+      EXPECT_LE(pose.joints[i], cell.robot.joints[i].max_rad - options.joint_limit_margin_rad);
+    }
+    const Eigen::Isometry3d T_fixture_flange = T_base_fixture.inverse() * kinematics::flange_pose(cell.robot, pose.joints);
+    const Eigen::Isometry3d T_fixture_camera = T_fixture_flange * cell.camera.T_flange_camera;
+    EXPECT_GE(T_fixture_flange.translation().z(), options.clearance_mm);
+    EXPECT_GE(T_fixture_camera.translation().z(), options.clearance_mm);
+    const auto& psd = cell.fixture.psds[cell.fixture.psd_index(cell.fixture.targets[pose.target_index].chain[0])];
+    const auto pixel = vision::project_fixture_point(cell.camera, T_fixture_camera.inverse(), psd.T_fixture_psd.translation());
+    ASSERT_TRUE(pixel.has_value());
+    EXPECT_GT(pixel->x(), 0);
+    EXPECT_LT(pixel->x(), cell.camera.width_px);
+    EXPECT_GT(pixel->y(), 0);
+    EXPECT_LT(pixel->y(), cell.camera.height_px);
+  }
+}
+
+TEST(ServoPosePlanner, PointTargetDirectionsLieInTheCone) {
+  const auto cell = test::servo_cell();
+  auto options = small_plan();
+  options.poses_per_target = {{"A", 0}, {"B", 0}, {"P", 6}};
+  const auto plan = servo::plan_poses(cell, test::servo_T_base_fixture(), test::servo_view_joints(), options);
+  ASSERT_EQ(plan.poses.size(), 6u);
+  int distinct_directions = 0;
+  for (std::size_t i = 0; i < plan.poses.size(); ++i) {
+    const double polar = std::acos(-plan.poses[i].direction_fixture.z());
+    EXPECT_GE(polar, options.cone_min_rad - 1e-9);
+    EXPECT_LE(polar, options.cone_max_rad + 1e-9);
+    bool fresh = true;
+    for (std::size_t j = 0; j < i; ++j)
+      fresh = fresh && (plan.poses[j].direction_fixture - plan.poses[i].direction_fixture).norm() > 1e-6;
+    distinct_directions += fresh;
+  }
+  EXPECT_GE(distinct_directions, 2);
+}
+
+TEST(ServoPosePlanner, PosesVaryDistanceRollAndBranch) {
+  const auto cell = test::servo_cell();
+  auto options = small_plan();
+  options.poses_per_target = {{"A", 8}, {"B", 0}, {"P", 0}};
+  const auto plan = servo::plan_poses(cell, test::servo_T_base_fixture(), test::servo_view_joints(), options);
+  ASSERT_EQ(plan.poses.size(), 8u);
+  double dmin = 1e9, dmax = -1e9, rmin = 1e9, rmax = -1e9;
+  for (const auto& p : plan.poses) {
+    dmin = std::min(dmin, p.distance_mm), dmax = std::max(dmax, p.distance_mm);
+    rmin = std::min(rmin, p.roll_rad), rmax = std::max(rmax, p.roll_rad);
+  }
+  EXPECT_GT(dmax - dmin, 30.0);
+  EXPECT_GT(rmax - rmin, 1.0);
+}
+
+TEST(ServoPosePlanner, TourIsShorterThanRandomOrders) {
+  const auto cell = test::servo_cell();
+  const auto q0 = test::servo_view_joints();
+  const auto plan = servo::plan_poses(cell, test::servo_T_base_fixture(), q0, small_plan());
+  auto tour = [&](const std::vector<std::size_t>& order) {
+    double length = 0;
+    Eigen::VectorXd at = q0;
+    for (auto i : order) length += (plan.poses[i].joints - at).norm(), at = plan.poses[i].joints;
+    return length;
+  };
+  std::vector<std::size_t> order(plan.poses.size());
+  std::iota(order.begin(), order.end(), 0);
+  const double planned = tour(order);
+  std::mt19937 rng(3);
+  double random_mean = 0;
+  for (int k = 0; k < 20; ++k) {
+    std::shuffle(order.begin(), order.end(), rng);
+    random_mean += tour(order) / 20;
+  }
+  EXPECT_LT(planned, 0.7 * random_mean);
+}
+
+TEST(ServoPosePlanner, BadRequestsThrow) {
+  const auto cell = test::servo_cell();
+  auto options = small_plan();
+  options.distance_min_mm = 300;
+  EXPECT_THROW(servo::plan_poses(cell, test::servo_T_base_fixture(), test::servo_view_joints(), options),
+               std::invalid_argument);
+  EXPECT_THROW(servo::plan_poses(cell, test::servo_T_base_fixture(), Eigen::VectorXd::Zero(5), small_plan()),
+               std::invalid_argument);
+}
+
+}  // namespace
