@@ -347,7 +347,9 @@ void emit(YAML::Emitter& out, const kinematics::Fixture& fixture) {
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;
-  out << YAML::Key << "tags" << YAML::Value << YAML::BeginSeq;
+  out << YAML::Key << "tags" << YAML::Value;
+  if (fixture.tags.empty()) out << YAML::Flow;  // "tags: []", not a dangling block
+  out << YAML::BeginSeq;
   for (const auto& tag : fixture.tags) {
     out << YAML::Flow << YAML::BeginMap;
     out << YAML::Key << "id" << YAML::Value << tag.id;
