@@ -1,7 +1,6 @@
 #include "pointcal/kinematics/inverse_kinematics.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -173,15 +172,25 @@ bool damped_least_squares(const RobotModel& std_model, const Eigen::Isometry3d& 
   return within_tolerance(e, options);
 }
 
+/// The i-th prime (i = 0 gives 2): the bases of the Halton sequence.
+int nth_prime(int i) {
+  int candidate = 1;
+  for (int found = -1; found < i;) {
+    ++candidate;
+    bool prime = true;
+    for (int d = 2; d * d <= candidate; ++d) prime = prime && candidate % d != 0;
+    if (prime) ++found;
+  }
+  return candidate;
+}
+
 /// Deterministic spread of starts: a Halton sequence over each joint's range,
 /// restricted to one turn about the range's middle.
 Eigen::VectorXd restart_point(const RobotModel& model, int index) {
-  static constexpr std::array<int, 12> primes = {2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37};
   const int n = model.joint_count();
   Eigen::VectorXd q(n);
   for (int i = 0; i < n; ++i) {
-    const int base = primes[static_cast<std::size_t>(i) % primes.size()] +
-                     (i >= static_cast<int>(primes.size()) ? 41 * (i / static_cast<int>(primes.size())) : 0);
+    const int base = nth_prime(i);
     double f = 1.0, r = 0.0;
     for (int k = index + 1; k > 0; k /= base) {
       f /= base;
