@@ -49,7 +49,7 @@ Eigen::Vector2d undistort(const std::array<double, 5>& k, const Eigen::Vector2d&
     Eigen::Matrix2d J;
     distort(k, xy.x(), xy.y(), xd, yd, J);
     const Eigen::Vector2d r(xd - target.x(), yd - target.y());
-    if (r.norm() < 1e-14) return xy;
+    if (r.norm() < 1e-13) return xy;  // 1e-13 normalised = 1e-10 px
     if (!(J.determinant() > 0)) break;
     xy -= J.inverse() * r;
   }
@@ -344,11 +344,24 @@ cv::Mat CameraRenderer::render(const Eigen::Isometry3d& T_camera_fixture, const 
                              corner_near_spot[i11]);
       // n*n samples on a rank-1 lattice (x stratified in n*n steps, y by the golden
       // ratio): unlike a square grid it resolves an axis-aligned edge to 1/(n*n) px.
-      const int count = uniform ? 1 : n * n;
+      if (uniform) {
+        // One part covers the whole pixel: shade it at the centre on that part alone.
+        const Eigen::Vector2d xy = 0.25 * (a + bb + cc + dd);
+        const Eigen::Vector3d d(xy.x(), xy.y(), 1.0);
+        if (m < 0) {
+          row[c] = o.background_grey;
+        } else {
+          const Panel& p = panels[m / 3];
+          const double cos_incidence = std::abs(p.normal_camera.dot(d)) / d.norm();
+          row[c] = light * o.exposure_grey * p.albedo[m % 3] * (ambient + (1 - ambient) * cos_incidence);
+        }
+        continue;
+      }
+      const int count = n * n;
       double sum = 0;
       for (int s = 0; s < count; ++s) {
         const double fx = (s + 0.5) / count;
-        const double fy = count == 1 ? 0.5 : std::fmod(0.5 + s * 0.6180339887498949, 1.0);
+        const double fy = std::fmod(0.5 + s * 0.6180339887498949, 1.0);
         const Eigen::Vector2d xy = (1 - fy) * ((1 - fx) * a + fx * bb) + fy * ((1 - fx) * cc + fx * dd);
         double surface, spot;
         shade(Eigen::Vector3d(xy.x(), xy.y(), 1.0), surface, spot);
