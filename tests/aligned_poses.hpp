@@ -26,6 +26,7 @@
 #include "pointcal/kinematics/target_geometry.hpp"
 #include "pointcal/kinematics/transform.hpp"
 #include "pointcal/servo/record.hpp"
+#include "test_robots.hpp"
 
 namespace pointcal::test {
 
@@ -218,6 +219,16 @@ inline kinematics::Fixture perturbed_fixture(const kinematics::Fixture& drawing,
     psd.T_fixture_psd = psd.T_fixture_psd * D;
   }
   return f;
+}
+
+/// The default cell (IRB 120, V fixture, default laser) with true offsets
+/// drawn uniformly in +-2 mrad (seeded); geometry as drawn.
+inline TrueWorld default_world(unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> offset(-2e-3, 2e-3);
+  TrueWorld w{irb120(), Eigen::VectorXd::Zero(6), default_T_base_fixture(), dual_psd_fixture(), default_laser()};
+  for (int i = 0; i < 6; ++i) w.delta_rad[i] = offset(rng);
+  return w;
 }
 
 }  // namespace pointcal::test

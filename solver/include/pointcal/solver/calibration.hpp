@@ -1,0 +1,127 @@
+#pragma once
+/// Joint zero offsets from aligned records (issue 6): one Ceres problem,
+/// whitened by the full per-record noise, with identifiability and
+/// covariance. A problem description goes in, a result value comes out; no
+/// I/O. The online session and `pointcal calibrate` call the same function.
+///
+/// Units mm and rad; T_a_b maps b to a (CONTRACT.md §1). Joint indices in
+/// this interface are 0-based; names in messages are 1-based (delta_1 ...).
+
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "pointcal/kinematics/fixture.hpp"
+#include "pointcal/kinematics/laser_beam.hpp"
+#include "pointcal/kinematics/robot_model.hpp"
+#include "pointcal/servo/record.hpp"
+
+namespace pointcal::solver {
+
+/// What the solver is told: the nominal cell, the records and the noise.
+struct CalibrationProblem {
+  kinematics::RobotModel robot;        ///< nominal kinematics (any joint count)
+  kinematics::LaserBeam laser;         ///< nominal mount; its tolerance is the prior when freed
+  kinematics::Fixture fixture;         ///< the drawing; PSD tolerances are priors when freed
+  std::vector<servo::Record> records;  ///< aligned poses; readings of the target chain's PSDs
+  servo::HardwareNoise noise;          ///< 1-sigma joint (rad) and PSD (mm) noise
+  std::optional<Eigen::Isometry3d> T_base_fixture_guess;  ///< e.g. from vision; absent: closed-form start
+};
+
+enum class RobustLoss { none, huber, cauchy };
+
+struct SolverOptions {
+  bool free_psd_geometry = false;   ///< estimate PSD centre (2) and tilt (2) where the PSD has a tolerance
+  bool free_laser_mount = false;    ///< estimate the mount's 4 dof when the laser has a tolerance
+  std::vector<int> fixed_joints;    ///< 0-based joints whose offset is held at 0
+  std::optional<double> offset_bound_rad;  ///< |delta_i| <= bound (e.g. 0.0785); active -> warning
+  RobustLoss loss = RobustLoss::none;
+  double loss_scale = 3.0;          ///< in whitened units (sigmas)
+  bool joint_noise_in_weights = true;  ///< false: weight by PSD noise only (to show what that does)
+  int weight_updates = 2;           ///< whitening recomputed at the estimate this many times (>= 1)
+  int max_iterations = 200;         ///< per Ceres solve
+  double null_tolerance = 1e-8;     ///< relative singular value below which a direction is null
+  double weak_tolerance = 1e-4;     ///< relative singular value below which it is reported as weak
+  double correlation_threshold = 0.9;
+  bool analyse = true;              ///< SVD, gauges and covariance (off: estimate only, for benchmarks)
+};
+
+/// One free scalar parameter at the solution.
+struct NamedParameter {
+  std::string name;
+  double value = 0.0;                 ///< rotations of T_base_fixture: 0, the tangent at the estimate
+  std::optional<double> sigma;        ///< 1-sigma; absent when the covariance failed
+  std::optional<double> prior_sigma;  ///< the tolerance it was given, if any
+};
+
+struct PsdResidual {
+  std::string psd;
+  Eigen::Vector2d residual_mm = Eigen::Vector2d::Zero();  ///< predicted minus read, PSD frame
+};
+
+struct RecordResidual {
+  int record_id = 0;
+  std::string target;
+  std::vector<PsdResidual> psds;
+  double whitened_norm = 0.0;  ///< |W r|, in sigmas of the record's full noise
+  double loss_weight = 1.0;    ///< rho'(|W r|^2) of the robust loss; 1 without one
+};
+
+struct Correlation {
+  std::string first, second;
+  double rho = 0.0;
+};
+
+/// A (near-)null direction of the column-scaled whitened Jacobian.
+struct WeakDirection {
+  double relative_singular_value = 0.0;
+  std::vector<std::pair<std::string, double>> components;  ///< |component| > 0.1, largest first
+  std::string description;                                 ///< "0.71 delta_1 - 0.70 T_base_fixture.rot_z ..."
+};
+
+struct CalibrationResult {
+  std::string method = "full";
+  bool converged = false;
+  std::string status;                      ///< Ceres' report or why it failed
+  double initial_cost = 0.0, final_cost = 0.0;  ///< 0.5 |whitened residual|^2 (incl. priors)
+  int iterations = 0;                      ///< over all stages
+  Eigen::VectorXd offsets_rad;             ///< 0 where held fixed
+  std::vector<std::optional<double>> offsets_sigma_rad;  ///< nullopt where not estimated
+  std::vector<bool> identifiable;
+  std::vector<std::string> identifiability;  ///< per joint: why (not) identifiable
+  std::vector<std::string> gauges;           ///< offsets held fixed because the SVD found them null
+  Eigen::Isometry3d T_base_fixture = Eigen::Isometry3d::Identity();
+  std::vector<NamedParameter> parameters;  ///< every free parameter in label order
+  double residual_rms_mm = 0.0;            ///< raw PSD residuals, RMS over coordinates
+  std::vector<RecordResidual> records;
+  int records_used = 0;
+  double chi2 = 0.0;                       ///< sum of squared whitened residuals (data and priors)
+  int dof = 0;                             ///< residual count minus free parameters
+  double reduced_chi2 = 0.0;               ///< chi2 / dof; ~1 when the noise model fits
+  std::vector<std::string> warnings;
+  std::vector<int> downweighted_records;   ///< record ids with loss weight < 0.5
+  Eigen::MatrixXd offset_correlation;      ///< joints x joints; NaN where not estimated
+  std::vector<Correlation> strong_correlations;  ///< |rho| above the threshold, any parameters
+  std::vector<std::string> parameter_names;      ///< columns of the Jacobian analysed
+  Eigen::VectorXd singular_values;         ///< of the column-scaled whitened Jacobian, descending
+  double condition_number = 0.0;           ///< largest / smallest singular value
+  std::vector<WeakDirection> weak_directions;
+};
+
+/// Solves the offsets. Throws std::invalid_argument naming the record for
+/// misuse (unknown target, wrong joint count, non-finite numbers, no lit
+/// PSD of the chain); numerical outcomes (not converged, rank deficient,
+/// covariance failed) are in the result's status and warnings.
+CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptions& options = {});
+
+/// The fixture poses the closed-form start proposes from the records' beam
+/// lines at zero offsets (several when a rotation is left free by the data,
+/// e.g. all known beam directions parallel). Empty when the records cannot
+/// locate any PSD. Exposed for tests and the servo planner.
+std::vector<Eigen::Isometry3d> fixture_pose_candidates(const CalibrationProblem& problem);
+
+}  // namespace pointcal::solver

@@ -1,0 +1,160 @@
+#pragma once
+/// The residual of one aligned record (issue 6): for each lit PSD of the
+/// record's target chain, the predicted crossing of the beam minus the
+/// reading, in that PSD's frame (mm), whitened by a constant square-root
+/// information matrix. Auto-diffed through the templated kinematics.
+///
+/// Parameter blocks, in this order (n = joint count, m = chain length used):
+///   [0, n)       delta_i            zero offset of joint i (rad), size 1 each
+///   n            q_base_fixture     rotation of T_base_fixture, Eigen order x y z w, size 4
+///   n + 1        t_base_fixture     translation of T_base_fixture (mm), size 3
+///   n + 2 + k    psd deviation of chain[k], size 4: centre offset (x, y) in the
+///                PSD's drawn plane (mm), tilt about the drawn x and y axes (rad):
+///                T_fixture_psd = T_fixture_psd_drawn * Trans(x, y, 0) * Rot([tx, ty, 0])
+///   n + 2 + m    laser mount deviation, size 4: origin moved along e1, e2 (mm),
+///                direction rotated about e1, e2 (rad), with (e1, e2, d) = laser_mount_basis(d)
+
+#include <memory>
+#include <span>
+#include <vector>
+
+#include <ceres/dynamic_autodiff_cost_function.h>
+#include <ceres/rotation.h>
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "pointcal/kinematics/beam_optics.hpp"
+#include "pointcal/kinematics/forward_kinematics.hpp"
+#include "pointcal/kinematics/laser_beam.hpp"
+#include "pointcal/kinematics/robot_model.hpp"
+
+namespace pointcal::solver {
+
+/// Columns e1, e2, d: an orthonormal frame about the unit laser direction d,
+/// e1 from the flange axis least aligned with d. The mount's 4 dof live in it.
+inline Eigen::Matrix3d laser_mount_basis(const Eigen::Vector3d& direction_flange) {
+  const Eigen::Vector3d d = direction_flange.normalized();
+  Eigen::Index axis = 0;
+  d.cwiseAbs().minCoeff(&axis);
+  Eigen::Vector3d e1 = Eigen::Vector3d::Unit(axis);
+  e1 = (e1 - e1.dot(d) * d).normalized();
+  Eigen::Matrix3d B;
+  B << e1, d.cross(e1), d;
+  return B;
+}
+
+/// A PSD frame moved by a 4-dof deviation block (see the file comment).
+template <typename T>
+kinematics::Isometry3<T> deviated_psd(const Eigen::Isometry3d& T_fixture_psd_drawn, const T* deviation) {
+  const T angle_axis[3] = {deviation[2], deviation[3], T(0)};
+  kinematics::Isometry3<T> D = kinematics::Isometry3<T>::Identity();
+  kinematics::Matrix3<T> R;
+  ceres::AngleAxisToRotationMatrix(angle_axis, R.data());  // column-major, as Eigen's default
+  D.linear() = R;
+  D.translation() = kinematics::Vector3<T>(deviation[0], deviation[1], T(0));
+  return kinematics::cast_isometry<T>(T_fixture_psd_drawn) * D;
+}
+
+/// The laser line in the flange frame moved by a 4-dof mount deviation.
+template <typename T>
+kinematics::Ray<T> deviated_laser(const kinematics::LaserBeam& nominal, const Eigen::Matrix3d& basis,
+                                  const T* deviation) {
+  const Eigen::Vector3d e1 = basis.col(0), e2 = basis.col(1), d = basis.col(2);
+  kinematics::Ray<T> ray;
+  ray.origin = nominal.origin_flange_mm.cast<T>() + deviation[0] * e1.cast<T>() + deviation[1] * e2.cast<T>();
+  const kinematics::Vector3<T> axis = deviation[2] * e1.cast<T>() + deviation[3] * e2.cast<T>();
+  const kinematics::Vector3<T> d_nominal = d.cast<T>();
+  ceres::AngleAxisRotatePoint(axis.data(), d_nominal.data(), ray.direction.data());
+  return ray;
+}
+
+/// One record's chain residual. Holds its measurement and constants only.
+class ChainResidual {
+ public:
+  static constexpr int kStride = 8;  ///< Jet width of the dynamic auto-diff
+
+  /// `T_fixture_psd_drawn[k]` are the drawn frames of the chain's PSDs up to
+  /// the last lit one; `lit[k]` says which have a reading; `readings_mm`
+  /// holds the lit ones in chain order; `joints_q_rad` the joint readings;
+  /// `sqrt_information` (2 * lit count square) multiplies the raw residual.
+  ChainResidual(std::shared_ptr<const kinematics::RobotModel> robot, const kinematics::LaserBeam& laser,
+                std::vector<Eigen::Isometry3d> T_fixture_psd_drawn, std::vector<bool> lit,
+                Eigen::VectorXd joints_q_rad, std::vector<Eigen::Vector2d> readings_mm,
+                Eigen::MatrixXd sqrt_information)
+      : robot_(std::move(robot)),
+        laser_(laser),
+        laser_basis_(laser_mount_basis(laser.direction_flange)),
+        T_fixture_psd_drawn_(std::move(T_fixture_psd_drawn)),
+        lit_(std::move(lit)),
+        q_(std::move(joints_q_rad)),
+        readings_(std::move(readings_mm)),
+        sqrt_information_(std::move(sqrt_information)) {}
+
+  int joint_count() const { return robot_->joint_count(); }
+  int chain_length() const { return static_cast<int>(T_fixture_psd_drawn_.size()); }
+  int residual_count() const { return 2 * static_cast<int>(readings_.size()); }
+
+  /// The parameter block sizes in order (see the file comment).
+  std::vector<int> block_sizes() const {
+    std::vector<int> sizes(static_cast<std::size_t>(joint_count()), 1);
+    sizes.push_back(4);
+    sizes.push_back(3);
+    for (int k = 0; k < chain_length(); ++k) sizes.push_back(4);
+    sizes.push_back(4);
+    return sizes;
+  }
+
+  template <typename T> bool operator()(T const* const* parameters, T* residuals) const {
+    const int n = joint_count(), m = chain_length();
+    std::vector<T> joints(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) joints[i] = T(q_[i]) + parameters[i][0];
+    const kinematics::Isometry3<T> T_base_flange =
+        kinematics::flange_pose<T>(*robot_, std::span<const T>(joints.data(), joints.size()));
+    const kinematics::Ray<T> beam_flange = deviated_laser<T>(laser_, laser_basis_, parameters[n + 2 + m]);
+    kinematics::Ray<T> beam_base{T_base_flange * beam_flange.origin, T_base_flange.linear() * beam_flange.direction};
+
+    const Eigen::Quaternion<T> q_base_fixture(parameters[n][3], parameters[n][0], parameters[n][1], parameters[n][2]);
+    kinematics::Isometry3<T> T_base_fixture = kinematics::Isometry3<T>::Identity();
+    T_base_fixture.linear() = q_base_fixture.normalized().toRotationMatrix();
+    T_base_fixture.translation() = kinematics::Vector3<T>(parameters[n + 1][0], parameters[n + 1][1], parameters[n + 1][2]);
+    std::vector<kinematics::Isometry3<T>> T_base_psd;
+    T_base_psd.reserve(static_cast<std::size_t>(m));
+    for (int k = 0; k < m; ++k)
+      T_base_psd.push_back(T_base_fixture * deviated_psd<T>(T_fixture_psd_drawn_[k], parameters[n + 2 + k]));
+
+    std::vector<Eigen::Matrix<T, 2, 1>> crossings(static_cast<std::size_t>(m));
+    std::vector<kinematics::Vector3<T>> points(static_cast<std::size_t>(m));
+    if (kinematics::trace_chain<T>(beam_base, T_base_psd, crossings, points) < m) return false;
+
+    Eigen::Matrix<T, Eigen::Dynamic, 1> raw(residual_count());
+    int row = 0, reading = 0;
+    for (int k = 0; k < m; ++k) {
+      if (!lit_[k]) continue;
+      raw.template segment<2>(row) = crossings[k] - readings_[reading++].cast<T>();
+      row += 2;
+    }
+    Eigen::Map<Eigen::Matrix<T, Eigen::Dynamic, 1>>(residuals, residual_count()) =
+        sqrt_information_.cast<T>() * raw;
+    return true;
+  }
+
+  /// The dynamic auto-diff cost function of this residual (caller owns it).
+  static ceres::DynamicAutoDiffCostFunction<ChainResidual, kStride>* Create(const ChainResidual& residual) {
+    auto* cost = new ceres::DynamicAutoDiffCostFunction<ChainResidual, kStride>(new ChainResidual(residual));
+    for (int size : residual.block_sizes()) cost->AddParameterBlock(size);
+    cost->SetNumResiduals(residual.residual_count());
+    return cost;
+  }
+
+ private:
+  std::shared_ptr<const kinematics::RobotModel> robot_;
+  kinematics::LaserBeam laser_;
+  Eigen::Matrix3d laser_basis_;
+  std::vector<Eigen::Isometry3d> T_fixture_psd_drawn_;
+  std::vector<bool> lit_;
+  Eigen::VectorXd q_;
+  std::vector<Eigen::Vector2d> readings_;
+  Eigen::MatrixXd sqrt_information_;
+};
+
+}  // namespace pointcal::solver

@@ -1,0 +1,204 @@
+#include "pointcal/solver/paper_method.hpp"
+
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include <ceres/ceres.h>
+#include <Eigen/SVD>
+
+#include "pointcal/kinematics/forward_kinematics.hpp"
+#include "pointcal/solver/chain_residual.hpp"
+#include "prepared_records.hpp"
+
+namespace pointcal::solver {
+
+namespace {
+
+/// All midpoints minus their mean: one residual block over every offset,
+/// since the mean couples all pairs.
+struct MidpointSpread {
+  std::shared_ptr<const kinematics::RobotModel> robot;
+  kinematics::LaserBeam laser;
+  std::vector<Eigen::VectorXd> joints_q_rad;  // per record
+  std::vector<std::pair<int, int>> pairs;     // record indices
+
+  template <typename T> bool operator()(T const* const* offsets, T* residuals) const {
+    const int n = robot->joint_count();
+    std::vector<kinematics::Vector3<T>> origin(joints_q_rad.size()), direction(joints_q_rad.size());
+    std::vector<T> joints(static_cast<std::size_t>(n));
+    for (std::size_t r = 0; r < joints_q_rad.size(); ++r) {
+      for (int i = 0; i < n; ++i) joints[i] = T(joints_q_rad[r][i]) + offsets[i][0];
+      const kinematics::Isometry3<T> T_base_flange =
+          kinematics::flange_pose<T>(*robot, std::span<const T>(joints.data(), joints.size()));
+      origin[r] = T_base_flange * laser.origin_flange_mm.cast<T>();
+      direction[r] = T_base_flange.linear() * laser.direction_flange.normalized().cast<T>();
+    }
+    std::vector<kinematics::Vector3<T>> mid(pairs.size());
+    kinematics::Vector3<T> mean = kinematics::Vector3<T>::Zero();
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const auto& o1 = origin[pairs[k].first];
+      const auto& u1 = direction[pairs[k].first];
+      const auto& o2 = origin[pairs[k].second];
+      const auto& u2 = direction[pairs[k].second];
+      const kinematics::Vector3<T> w = o1 - o2;
+      const T b = u1.dot(u2), d = u1.dot(w), e = u2.dot(w);
+      const T denom = T(1) - b * b;
+      const T s = (b * e - d) / denom, t = (e - b * d) / denom;
+      mid[k] = T(0.5) * ((o1 + s * u1) + (o2 + t * u2));
+      mean += mid[k];
+    }
+    mean /= T(static_cast<double>(pairs.size()));
+    for (std::size_t k = 0; k < pairs.size(); ++k)
+      for (int c = 0; c < 3; ++c) residuals[3 * k + c] = mid[k][c] - mean[c];
+    return true;
+  }
+};
+
+}  // namespace
+
+CalibrationResult calibrate_paper(const CalibrationProblem& problem, const PaperOptions& options) {
+  CalibrationResult result;
+  result.method = "paper";
+  const int n = problem.robot.joint_count();
+  std::vector<std::string> warnings;
+  const std::vector<detail::PreparedRecord> records = detail::prepare_records(problem, warnings);
+  result.warnings = warnings;
+  result.offsets_rad = Eigen::VectorXd::Zero(n);
+  result.offsets_sigma_rad.assign(static_cast<std::size_t>(n), std::nullopt);
+  result.identifiable.assign(static_cast<std::size_t>(n), false);
+  result.identifiability.assign(static_cast<std::size_t>(n), "not estimated");
+  result.offset_correlation = Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
+  result.records_used = static_cast<int>(records.size());
+  if (problem.T_base_fixture_guess) {
+    result.T_base_fixture = *problem.T_base_fixture_guess;
+  } else {
+    const auto candidates = fixture_pose_candidates(problem);
+    if (!candidates.empty()) result.T_base_fixture = candidates.front();
+  }
+  result.warnings.push_back("T_base_fixture is not estimated by the paper method: the start estimate is reported");
+
+  // Pairs of records of different targets whose lines are not parallel.
+  std::vector<std::pair<int, int>> all_pairs;
+  int parallel = 0;
+  for (std::size_t i = 0; i < records.size(); ++i)
+    for (std::size_t j = i + 1; j < records.size(); ++j) {
+      if (records[i].target_index == records[j].target_index) continue;
+      Eigen::Vector3d oi, ui, oj, uj;
+      detail::beam_line_base(problem.robot, problem.laser, records[i].joints_q_rad, oi, ui);
+      detail::beam_line_base(problem.robot, problem.laser, records[j].joints_q_rad, oj, uj);
+      if (ui.cross(uj).norm() < std::sin(options.parallel_tolerance_rad)) {
+        ++parallel;
+        continue;
+      }
+      all_pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
+    }
+  if (parallel)
+    result.warnings.push_back(std::to_string(parallel) + " record pair(s) of different targets have (nearly) parallel "
+                              "beams and no common perpendicular: skipped");
+  std::vector<std::pair<int, int>> pairs;
+  if (static_cast<int>(all_pairs.size()) > options.max_pairs) {
+    const double stride = static_cast<double>(all_pairs.size()) / options.max_pairs;
+    for (int k = 0; k < options.max_pairs; ++k) pairs.push_back(all_pairs[static_cast<std::size_t>(k * stride)]);
+    result.warnings.push_back("paper method: " + std::to_string(options.max_pairs) + " of " +
+                              std::to_string(all_pairs.size()) + " line pairs used");
+  } else {
+    pairs = all_pairs;
+  }
+  if (pairs.size() < 2) {
+    result.status = "paper method: fewer than two usable line pairs (needs records of at least two targets with "
+                    "non-parallel beams)";
+    return result;
+  }
+
+  auto* functor = new MidpointSpread{std::make_shared<const kinematics::RobotModel>(problem.robot), problem.laser, {}, pairs};
+  for (const auto& r : records) functor->joints_q_rad.push_back(r.joints_q_rad);
+  auto* cost = new ceres::DynamicAutoDiffCostFunction<MidpointSpread, ChainResidual::kStride>(functor);
+  for (int i = 0; i < n; ++i) cost->AddParameterBlock(1);
+  cost->SetNumResiduals(3 * static_cast<int>(pairs.size()));
+  std::vector<double> offsets(static_cast<std::size_t>(n), 0.0);
+  std::vector<double*> blocks;
+  for (double& d : offsets) blocks.push_back(&d);
+  ceres::Problem p;
+  p.AddResidualBlock(cost, nullptr, blocks);
+  for (double* d : blocks) {
+    p.SetParameterLowerBound(d, 0, -options.bound_rad);
+    p.SetParameterUpperBound(d, 0, options.bound_rad);
+  }
+  ceres::Solver::Options o;
+  o.linear_solver_type = ceres::DENSE_QR;
+  o.max_num_iterations = options.max_iterations;
+  o.function_tolerance = 1e-12;
+  o.gradient_tolerance = 1e-14;
+  o.parameter_tolerance = 1e-12;
+  o.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  {
+    double c0 = 0;
+    p.Evaluate(ceres::Problem::EvaluateOptions(), &c0, nullptr, nullptr, nullptr);
+    result.initial_cost = c0;
+  }
+  ceres::Solve(o, &p, &summary);
+  result.iterations = static_cast<int>(summary.iterations.size());
+  result.final_cost = summary.final_cost;
+  result.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
+  result.status = result.converged ? summary.BriefReport() : "not converged: " + summary.message;
+  for (int i = 0; i < n; ++i) {
+    result.offsets_rad[i] = offsets[i];
+    result.parameter_names.push_back("delta_" + std::to_string(i + 1));
+    result.parameters.push_back({"delta_" + std::to_string(i + 1), offsets[i], std::nullopt, std::nullopt});
+    if (std::abs(std::abs(offsets[i]) - options.bound_rad) < 1e-9)
+      result.warnings.push_back("delta_" + std::to_string(i + 1) + " ends on its bound of " +
+                                std::to_string(options.bound_rad) + " rad: the bound, not the data, sets it");
+  }
+  const int rows = 3 * static_cast<int>(pairs.size());
+  result.residual_rms_mm = std::sqrt(2 * summary.final_cost / rows);
+  result.chi2 = 2 * summary.final_cost;  // mm^2: the method has no noise model
+  result.dof = rows - 3 - n;             // the mean takes 3
+  result.reduced_chi2 = std::numeric_limits<double>::quiet_NaN();
+
+  // Its own conditioning: SVD of the (unscaled, all columns in rad) Jacobian.
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = blocks;
+  ceres::CRSMatrix crs;
+  p.Evaluate(eo, nullptr, nullptr, nullptr, &crs);
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+  for (int r = 0; r < crs.num_rows; ++r)
+    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) J(r, crs.cols[k]) = crs.values[k];
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeFullV);
+  result.singular_values = Eigen::VectorXd::Zero(n);
+  result.singular_values.head(svd.singularValues().size()) = svd.singularValues();
+  const double smax = result.singular_values[0];
+  const double smin = result.singular_values[n - 1];
+  result.condition_number = smin > 0 ? smax / smin : std::numeric_limits<double>::infinity();
+  std::vector<bool> null_offset(static_cast<std::size_t>(n), false);
+  for (int k = n - 1; k >= 0; --k) {
+    const double rel = smax > 0 ? result.singular_values[k] / smax : 0.0;
+    if (rel >= 1.0 / options.ill_conditioned_above) break;
+    WeakDirection w;
+    w.relative_singular_value = rel;
+    const Eigen::VectorXd v = k < svd.matrixV().cols() ? Eigen::VectorXd(svd.matrixV().col(k)) : Eigen::VectorXd::Zero(n);
+    std::ostringstream text;
+    text.precision(2);
+    for (int i = 0; i < n; ++i)
+      if (std::abs(v[i]) > 0.1) {
+        w.components.emplace_back("delta_" + std::to_string(i + 1), v[i]);
+        text << (v[i] < 0 ? " - " : " + ") << std::fixed << std::abs(v[i]) << " delta_" << i + 1;
+        if (std::abs(v[i]) > 0.3) null_offset[i] = true;
+      }
+    w.description = text.str();
+    result.weak_directions.push_back(w);
+  }
+  if (result.condition_number > options.ill_conditioned_above)
+    result.warnings.push_back("paper method ill-conditioned: condition number " + std::to_string(result.condition_number) +
+                              " (" + std::to_string(result.weak_directions.size()) + " weak direction(s))");
+  for (int i = 0; i < n; ++i) {
+    result.identifiable[i] = !null_offset[i];
+    result.identifiability[i] = null_offset[i] ? "weak or null direction of the paper method's Jacobian"
+                                               : "determined (paper method: no sigma)";
+  }
+  return result;
+}
+
+}  // namespace pointcal::solver
