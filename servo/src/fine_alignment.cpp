@@ -1,0 +1,256 @@
+#include "pointcal/servo/fine_alignment.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <Eigen/SVD>
+
+#include "pointcal/kinematics/beam_optics.hpp"
+#include "pointcal/kinematics/forward_kinematics.hpp"
+
+namespace pointcal::servo {
+
+// ---------------------------------------------------------------- ChainModel
+
+ChainModel::ChainModel(const CellModel& model, const kinematics::Target& target, const Eigen::Isometry3d& T_base_fixture,
+                       const Eigen::VectorXd& q_reference, double difference_step_rad)
+    : robot_(model.robot), laser_(model.laser), T_base_psd_(chain_psd_frames_base(model, target, T_base_fixture)),
+      step_rad_(difference_step_rad) {
+  laser_.direction_flange.normalize();
+  Eigen::Index axis = 0;
+  laser_.direction_flange.cwiseAbs().minCoeff(&axis);
+  reference_axis_flange_ = Eigen::Vector3d::Unit(axis);
+  const Eigen::Isometry3d T = kinematics::flange_pose(robot_, q_reference);
+  const Eigen::Vector3d u = T.linear() * laser_.direction_flange;
+  const Eigen::Vector3d r = T.linear() * reference_axis_flange_;
+  roll_zero_base_ = (r - r.dot(u) * u).normalized();
+}
+
+std::optional<Eigen::VectorXd> ChainModel::predict(const Eigen::VectorXd& q) const {
+  const Eigen::Isometry3d T = kinematics::flange_pose(robot_, q);
+  const kinematics::Ray<double> ray{T * laser_.origin_flange_mm, T.linear() * laser_.direction_flange};
+  std::vector<Eigen::Vector2d> readings(T_base_psd_.size());
+  std::vector<Eigen::Vector3d> points(T_base_psd_.size());
+  if (kinematics::trace_chain<double>(ray, T_base_psd_, readings, points) != static_cast<int>(T_base_psd_.size()))
+    return std::nullopt;
+  Eigen::VectorXd e(rows());
+  for (std::size_t k = 0; k < readings.size(); ++k) e.segment<2>(2 * static_cast<Eigen::Index>(k)) = readings[k];
+  return e;
+}
+
+std::optional<Eigen::MatrixXd> ChainModel::jacobian(const Eigen::VectorXd& q) const {
+  Eigen::MatrixXd J(rows(), q.size());
+  for (Eigen::Index i = 0; i < q.size(); ++i) {
+    Eigen::VectorXd qp = q, qm = q;
+    qp[i] += step_rad_;
+    qm[i] -= step_rad_;
+    const auto ep = predict(qp), em = predict(qm);
+    if (!ep || !em) return std::nullopt;
+    J.col(i) = (*ep - *em) / (2 * step_rad_);
+  }
+  return J;
+}
+
+Eigen::VectorXd ChainModel::secondary(const Eigen::VectorXd& q) const {
+  const Eigen::Isometry3d T = kinematics::flange_pose(robot_, q);
+  const Eigen::Vector3d o = T * laser_.origin_flange_mm;
+  const Eigen::Vector3d u = T.linear() * laser_.direction_flange;
+  Eigen::Vector3d r = T.linear() * reference_axis_flange_;
+  r = (r - r.dot(u) * u).normalized();
+  Eigen::VectorXd s(2);
+  s[0] = (T_base_psd_[0].translation() - o).dot(u);
+  s[1] = std::atan2(roll_zero_base_.cross(r).dot(u), roll_zero_base_.dot(r));
+  return s;
+}
+
+// ------------------------------------------------------------------- helpers
+
+double AdaptiveGain::operator()(double x) const {
+  const double span = at_zero - at_infinity;
+  if (std::abs(span) < 1e-12) return at_zero;
+  return span * std::exp(-slope_at_zero_per_mm * x / span) + at_infinity;
+}
+
+const char* to_string(FineStatus status) {
+  switch (status) {
+    case FineStatus::stepping: return "stepping";
+    case FineStatus::settling: return "settling";
+    case FineStatus::converged: return "converged";
+    case FineStatus::diverged: return "diverged";
+    case FineStatus::iteration_limit: return "iteration limit";
+    case FineStatus::joint_limit: return "joint limit";
+    case FineStatus::lost: return "PSD lost";
+    case FineStatus::model_failed: return "model cannot trace the chain";
+  }
+  return "?";
+}
+
+Eigen::VectorXd damped_step(const Eigen::MatrixXd& J, const Eigen::VectorXd& e, double gain, double damping,
+                            double rank_tolerance, int* rank, Eigen::VectorXd* singular_values) {
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::VectorXd s = svd.singularValues();
+  const double s_max = s.size() ? s[0] : 0.0;
+  const double lambda = damping * s_max;
+  Eigen::VectorXd inverse(s.size());
+  int r = 0;
+  for (Eigen::Index i = 0; i < s.size(); ++i) {
+    const bool counts = s[i] > rank_tolerance * s_max && s[i] > 0;
+    r += counts;
+    inverse[i] = counts ? s[i] / (s[i] * s[i] + lambda * lambda) : 0.0;
+  }
+  if (rank) *rank = r;
+  if (singular_values) *singular_values = s;
+  return -gain * (svd.matrixV() * inverse.asDiagonal() * (svd.matrixU().transpose() * e));
+}
+
+double saturate_step(const Eigen::VectorXd& q, Eigen::VectorXd& step, double max_step_rad,
+                     const std::vector<std::pair<double, double>>& limits, double margin_rad) {
+  double scale = 1.0;
+  const double largest = step.cwiseAbs().maxCoeff();
+  if (largest > max_step_rad) scale = max_step_rad / largest;
+  for (Eigen::Index i = 0; i < q.size(); ++i) {
+    const double lo = limits[static_cast<std::size_t>(i)].first + margin_rad;
+    const double hi = limits[static_cast<std::size_t>(i)].second - margin_rad;
+    const double d = scale * step[i];
+    if (q[i] + d > hi) scale = d > 0 ? std::max(0.0, std::min(scale, scale * (hi - q[i]) / d)) : scale;
+    if (q[i] + d < lo) scale = d < 0 ? std::max(0.0, std::min(scale, scale * (lo - q[i]) / d)) : scale;
+  }
+  step *= scale;
+  return scale;
+}
+
+// ------------------------------------------------------------- FineAlignment
+
+FineAlignment::FineAlignment(std::shared_ptr<const ReadingModel> model,
+                             std::vector<std::pair<double, double>> joint_limits, FineAlignmentOptions options)
+    : model_(std::move(model)), limits_(std::move(joint_limits)), options_(options) {
+  auto require = [](bool ok, const char* what) {
+    if (!ok) throw std::invalid_argument(std::string("FineAlignment: ") + what);
+  };
+  require(model_ != nullptr, "no reading model");
+  require(options_.tolerance_mm > 0, "tolerance_mm must be positive");
+  require(options_.stable_readings >= 1, "stable_readings must be at least 1");
+  require(options_.max_joint_step_rad > 0 && std::isfinite(options_.max_joint_step_rad),
+          "max_joint_step_rad must be positive and finite");
+  require(options_.gain > 0 && options_.adaptive_gain.at_zero > 0 && options_.adaptive_gain.at_infinity > 0,
+          "gains must be positive");
+  require(options_.damping >= 0 && options_.rank_tolerance >= 0, "damping and rank_tolerance must not be negative");
+  require(options_.max_iterations >= 1, "max_iterations must be at least 1");
+  require(options_.divergence_ratio > 1, "divergence_ratio must exceed 1");
+  for (const auto& [lo, hi] : limits_) require(lo <= hi && std::isfinite(lo) && std::isfinite(hi), "bad joint limits");
+  ever_lit_.assign(static_cast<std::size_t>(model_->rows() / 2), false);
+}
+
+FineStatus FineAlignment::stop(FineStatus status, std::string message) {
+  status_ = status;
+  message_ = std::move(message);
+  step_ = Eigen::VectorXd::Zero(next_q_.size());
+  return status_;
+}
+
+void FineAlignment::restart(double gain_scale) {
+  gain_scale_ *= gain_scale;
+  status_ = FineStatus::stepping;
+  within_count_ = 0;
+  best_norm_ = 0.0;
+  message_.clear();
+}
+
+FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std::optional<Eigen::Vector2d>>& readings) {
+  if (q.size() != static_cast<Eigen::Index>(limits_.size()))
+    throw std::invalid_argument("FineAlignment::update: " + std::to_string(q.size()) + " joints, limits for " +
+                                std::to_string(limits_.size()));
+  if (static_cast<int>(readings.size()) * 2 != model_->rows())
+    throw std::invalid_argument("FineAlignment::update: " + std::to_string(readings.size()) + " readings for a chain of " +
+                                std::to_string(model_->rows() / 2));
+  next_q_ = q;
+  const std::size_t chain = readings.size();
+  bool all_lit = true;
+  for (std::size_t k = 0; k < chain; ++k) {
+    if (!readings[k] && ever_lit_[k])
+      return stop(FineStatus::lost, "PSD " + std::to_string(k + 1) + " of the chain went dark");
+    all_lit = all_lit && readings[k].has_value();
+  }
+  std::optional<Eigen::VectorXd> predicted;
+  if (!all_lit) predicted = model_->predict(q);
+  Eigen::VectorXd e(model_->rows());
+  for (std::size_t k = 0; k < chain; ++k) {
+    const Eigen::Index row = 2 * static_cast<Eigen::Index>(k);
+    if (readings[k]) {
+      if (!readings[k]->allFinite()) throw std::invalid_argument("FineAlignment::update: non-finite PSD reading");
+      e.segment<2>(row) = *readings[k];
+      ever_lit_[k] = true;
+    } else {
+      if (!predicted) return stop(FineStatus::model_failed, "the model cannot predict the dark PSDs");
+      e.segment<2>(row) = predicted->segment<2>(row);
+    }
+  }
+  error_ = e;
+  measured_ = all_lit;
+  history_.push_back(e.norm());
+
+  // Broyden: make the Jacobian reproduce the observed motion.
+  if (options_.broyden && previous_q_ && jacobian_.size()) {
+    const Eigen::VectorXd dq = q - *previous_q_;
+    if (dq.norm() > options_.broyden_min_step_rad) {
+      const Eigen::VectorXd mismatch = (e - *previous_error_) - jacobian_ * dq;
+      correction_ += mismatch * dq.transpose() / dq.squaredNorm();
+    }
+  }
+  // Only an observation with every PSD lit so far is a place to come back to.
+  previous_q_ = q;
+  previous_error_ = e;
+
+  if (all_lit && e.cwiseAbs().maxCoeff() <= options_.tolerance_mm) {
+    if (++within_count_ >= options_.stable_readings) return stop(FineStatus::converged, "");
+    step_ = Eigen::VectorXd::Zero(q.size());
+    return status_ = FineStatus::settling;
+  }
+  within_count_ = 0;
+  const double norm = e.norm();
+  if (best_norm_ == 0.0 || norm < best_norm_) best_norm_ = norm;
+  if (iterations_ >= 2 && norm > options_.divergence_ratio * best_norm_)
+    return stop(FineStatus::diverged, "error grew from " + std::to_string(best_norm_) + " to " + std::to_string(norm) + " mm");
+  if (iterations_ >= options_.max_iterations)
+    return stop(FineStatus::iteration_limit, std::to_string(iterations_) + " steps, error " + std::to_string(norm) + " mm");
+
+  const auto J_model = model_->jacobian(q);
+  if (!J_model) return stop(FineStatus::model_failed, "the model cannot trace the chain at these joints");
+  if (correction_.size() == 0) correction_ = Eigen::MatrixXd::Zero(J_model->rows(), J_model->cols());
+  jacobian_ = *J_model + correction_;
+
+  gain_ = gain_scale_ * (options_.adaptive ? options_.adaptive_gain(norm) : options_.gain);
+  Eigen::VectorXd step =
+      damped_step(jacobian_, e, gain_, options_.damping, options_.rank_tolerance, &rank_, &singular_values_);
+
+  if (options_.null_space == NullSpaceTask::hold_line) {
+    const Eigen::VectorXd s = model_->secondary(q);
+    if (s.size()) {
+      if (secondary_target_.size() != s.size()) secondary_target_ = s;
+      Eigen::MatrixXd J2(s.size(), q.size());
+      for (Eigen::Index i = 0; i < q.size(); ++i) {
+        Eigen::VectorXd qp = q, qm = q;
+        qp[i] += 1e-6;
+        qm[i] -= 1e-6;
+        J2.col(i) = (model_->secondary(qp) - model_->secondary(qm)) / 2e-6;
+      }
+      const Eigen::MatrixXd J_pinv = jacobian_.completeOrthogonalDecomposition().pseudoInverse();
+      const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(q.size(), q.size()) - J_pinv * jacobian_;
+      const Eigen::MatrixXd J2P = J2 * P;
+      const Eigen::VectorXd e2 = s - secondary_target_;
+      step += J2P.completeOrthogonalDecomposition().pseudoInverse() *
+              (-options_.secondary_gain * e2 - J2 * step);
+    }
+  }
+
+  const double scale = saturate_step(q, step, options_.max_joint_step_rad, limits_, options_.joint_limit_margin_rad);
+  if (scale <= 1e-6) return stop(FineStatus::joint_limit, "the step is blocked by a joint limit");
+  step_ = step;
+  next_q_ = q + step;
+  ++iterations_;
+  return status_ = FineStatus::stepping;
+}
+
+}  // namespace pointcal::servo
