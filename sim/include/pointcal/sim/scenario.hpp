@@ -1,0 +1,86 @@
+#pragma once
+/// The simulator's world as a file (CONTRACT.md §8; every key and default in
+/// data/scenarios/README.md): the nominal sections the pipeline is told, the
+/// `truth:` the simulator runs, the session plan, the seed, and optional
+/// `sim:` settings for the hardware's behaviour and the images.
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "pointcal/datasets/yaml_node.hpp"
+#include "pointcal/kinematics/fixture.hpp"
+#include "pointcal/kinematics/laser_beam.hpp"
+#include "pointcal/kinematics/robot_model.hpp"
+#include "pointcal/servo/record.hpp"
+#include "pointcal/sim/world.hpp"
+#include "pointcal/vision/camera_model.hpp"
+
+namespace pointcal::sim {
+
+/// A PSD as really built, where it differs from the drawing.
+struct PsdTruth {
+  std::string id;
+  Eigen::Isometry3d T_fixture_psd = Eigen::Isometry3d::Identity();
+};
+
+struct ScenarioTruth {
+  Eigen::VectorXd joint_offsets_rad;                     ///< delta, one per joint
+  Eigen::Isometry3d T_base_fixture = Eigen::Isometry3d::Identity();
+  std::optional<kinematics::LaserBeam> laser;            ///< absent: the nominal mount
+  std::optional<Eigen::Isometry3d> T_flange_camera;      ///< absent: the nominal hand-eye
+  std::vector<PsdTruth> psds;                            ///< the rest get drawn manufacturing errors
+};
+
+/// What the session is asked to do.
+struct SessionPlan {
+  std::vector<Eigen::VectorXd> view_joints;                 ///< readings from which the camera sees the fixture
+  std::vector<std::pair<std::string, int>> poses_per_target;  ///< in file order
+  Eigen::Vector2d distance_range_mm = Eigen::Vector2d(100.0, 250.0);  ///< laser origin to the first PSD
+  Eigen::Vector2d roll_range_rad = Eigen::Vector2d(-M_PI, M_PI);      ///< about the beam
+};
+
+struct Scenario {
+  std::string file;                    ///< where it was read from, for messages
+  kinematics::RobotModel robot;        ///< nominal
+  kinematics::LaserBeam laser;         ///< nominal mount
+  vision::CameraModel camera;          ///< nominal intrinsics and hand-eye
+  kinematics::Fixture fixture;         ///< the drawing
+  servo::HardwareNoise noise;          ///< joint repeatability and PSD noise
+  ScenarioTruth truth;
+  SessionPlan session;
+  std::uint64_t seed = 1;
+  WorldOptions world;                  ///< sim: settings (noise fields mirror `noise:`)
+  double psd_centre_error_mm = 0.1;    ///< sim.psd_centre_error_mm: max drawn centre offset
+  double psd_tilt_error_rad = 0.5 * M_PI / 180.0;  ///< sim.psd_tilt_error_rad: max drawn tilt
+};
+
+/// Reads and validates a scenario file; errors are datasets::FileError
+/// naming the file and key path.
+Scenario load_scenario(const std::filesystem::path& path);
+/// The same from a parsed document (its root).
+Scenario read_scenario(const datasets::YamlNode& root);
+
+/// The drawing with manufacturing errors: PSDs listed in `given` take that
+/// frame; every other PSD's electrical centre moves in its plane by a
+/// uniformly drawn distance in [0, max_centre_mm] in a random direction and
+/// its normal tilts by [0, max_tilt_rad] about a random in-plane axis.
+/// Throws std::invalid_argument for a given id not on the drawing.
+kinematics::Fixture manufactured_fixture(const kinematics::Fixture& drawing, const std::vector<PsdTruth>& given,
+                                         double max_centre_mm, double max_tilt_rad, std::uint64_t seed);
+
+/// The true world of a scenario (manufacturing errors drawn from its seed).
+WorldTruth world_truth(const Scenario& scenario);
+
+/// The simulated cell, its readings at session.view_joints[0] (or the
+/// middle of the limits when none are given), laser off.
+std::unique_ptr<World> make_world(const Scenario& scenario);
+
+}  // namespace pointcal::sim

@@ -1,0 +1,192 @@
+#include "pointcal/sim/scenario.hpp"
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include "pointcal/datasets/contract_sections.hpp"
+
+namespace pointcal::sim {
+namespace {
+
+double non_negative(const datasets::YamlNode& node) {
+  const double v = node.as_double();
+  if (v < 0) node.fail("a number >= 0");
+  return v;
+}
+
+Eigen::Vector2d range(const datasets::YamlNode& node) {
+  const Eigen::Vector2d r = node.as_vector2();
+  if (!(r[0] <= r[1])) node.fail("[min, max] with min <= max");
+  return r;
+}
+
+template <typename F> void optional_key(const datasets::YamlNode& map, const std::string& key, F&& read) {
+  if (auto child = map.optional(key)) read(*child);
+}
+
+void read_image_options(const datasets::YamlNode& n, RenderOptions& r) {
+  optional_key(n, "noise_grey", [&](const auto& v) { r.noise_grey = non_negative(v); });
+  optional_key(n, "blur_sigma_px", [&](const auto& v) { r.blur_sigma_px = non_negative(v); });
+  optional_key(n, "lighting_gradient", [&](const auto& v) { r.lighting_gradient = v.as_vector2(); });
+  optional_key(n, "exposure_grey", [&](const auto& v) { r.exposure_grey = non_negative(v); });
+  optional_key(n, "background_grey", [&](const auto& v) { r.background_grey = non_negative(v); });
+  optional_key(n, "ambient_fraction", [&](const auto& v) { r.ambient_fraction = non_negative(v); });
+  optional_key(n, "spot_sigma_mm", [&](const auto& v) {
+    r.spot_sigma_mm = v.as_double();
+    if (!(r.spot_sigma_mm > 0)) v.fail("a number > 0");
+  });
+  optional_key(n, "spot_peak_grey", [&](const auto& v) { r.spot_peak_grey = non_negative(v); });
+  optional_key(n, "supersampling", [&](const auto& v) {
+    r.supersampling = v.as_int();
+    if (r.supersampling < 1 || r.supersampling > 64) v.fail("an integer in 1..64");
+  });
+  optional_key(n, "plate_margin_mm", [&](const auto& v) { r.plate_margin_mm = non_negative(v); });
+  optional_key(n, "plate_bounds_mm", [&](const auto& v) {
+    const Eigen::VectorXd b = v.as_doubles(4);
+    if (!(b[0] < b[1]) || !(b[2] < b[3])) v.fail("[x_min, x_max, y_min, y_max] with min < max");
+    r.plate_bounds_mm = Eigen::Vector4d(b[0], b[1], b[2], b[3]);
+  });
+  optional_key(n, "occluders", [&](const auto& list) {
+    for (const auto& o : list.elements()) {
+      ImageOccluder occ;
+      occ.centre_px = o["centre_px"].as_vector2();
+      occ.radius_px = non_negative(o["radius_px"]);
+      if (auto g = o.optional("grey")) occ.grey = non_negative(*g);
+      r.occluders.push_back(occ);
+    }
+  });
+}
+
+}  // namespace
+
+Scenario read_scenario(const datasets::YamlNode& root) {
+  Scenario s;
+  s.file = root.file();
+  if (root["format"].as_string() != "pointcal-scenario") root["format"].fail("'pointcal-scenario'");
+  if (root["version"].as_int() != 1) root["version"].fail("version 1");
+  s.robot = datasets::read_robot(root["robot"]);
+  s.laser = datasets::read_laser(root["laser"]);
+  s.camera = datasets::read_camera(root["camera"]);  // the simulator always renders images
+  s.fixture = datasets::read_fixture(root["fixture"]);
+  if (auto noise = root.optional("noise")) s.noise = datasets::read_noise(*noise);
+  const int n = s.robot.joint_count();
+
+  const datasets::YamlNode truth = root["truth"];
+  s.truth.joint_offsets_rad = truth["joint_offsets"].as_doubles(static_cast<std::size_t>(n));
+  s.truth.T_base_fixture = datasets::read_transform(truth["T_base_fixture"]);
+  if (auto laser = truth.optional("laser")) s.truth.laser = datasets::read_laser(*laser);
+  if (auto he = truth.optional("T_flange_camera")) s.truth.T_flange_camera = datasets::read_transform(*he);
+  if (auto psds = truth.optional("psds")) {
+    for (const auto& p : psds->elements()) {
+      PsdTruth t;
+      t.id = p["id"].as_string();
+      if (s.fixture.psd_index(t.id) < 0) p["id"].fail("the id of a PSD on the fixture drawing");
+      t.T_fixture_psd = datasets::read_transform(p["T_fixture_psd"]);
+      s.truth.psds.push_back(t);
+    }
+  }
+
+  const datasets::YamlNode session = root["session"];
+  for (const auto& q : session["view_joints"].elements()) {
+    const Eigen::VectorXd joints = q.as_doubles(static_cast<std::size_t>(n));
+    if (!s.robot.within_limits(joints)) q.fail("joint readings within the robot's limits");
+    s.session.view_joints.push_back(joints);
+  }
+  if (s.session.view_joints.empty()) session["view_joints"].fail("at least one joint reading");
+  for (const auto& [target, count] : session["poses_per_target"].entries()) {
+    if (s.fixture.target_index(target) < 0)
+      session["poses_per_target"][target].fail("a target id of the fixture (key '" + target + "')");
+    const int c = count.as_int();
+    if (c < 0) count.fail("a count >= 0");
+    s.session.poses_per_target.emplace_back(target, c);
+  }
+  optional_key(session, "distance_range_mm", [&](const auto& v) {
+    s.session.distance_range_mm = range(v);
+    if (!(s.session.distance_range_mm[0] > 0)) v.fail("distances > 0");
+  });
+  optional_key(session, "roll_range_rad", [&](const auto& v) { s.session.roll_range_rad = range(v); });
+
+  {
+    const datasets::YamlNode seed = root["seed"];
+    const int value = seed.as_int();
+    if (value < 0) seed.fail("a seed >= 0");
+    s.seed = static_cast<std::uint64_t>(value);
+  }
+
+  s.world.joint_repeatability_rad = s.noise.joint_rad;
+  s.world.psd_noise_mm = s.noise.psd_mm;
+  if (auto sim = root.optional("sim")) {
+    WorldOptions& w = s.world;
+    optional_key(*sim, "joint_speed_rad_s", [&](const auto& v) {
+      w.joint_speed_rad_s = v.as_double();
+      if (!(w.joint_speed_rad_s > 0)) v.fail("a speed > 0");
+    });
+    optional_key(*sim, "settle_s", [&](const auto& v) { w.settle_s = non_negative(v); });
+    optional_key(*sim, "joint_resolution_rad", [&](const auto& v) { w.joint_resolution_rad = non_negative(v); });
+    optional_key(*sim, "psd_resolution_mm", [&](const auto& v) { w.psd_resolution_mm = non_negative(v); });
+    optional_key(*sim, "psd_intensity_noise", [&](const auto& v) { w.psd_intensity_noise = non_negative(v); });
+    optional_key(*sim, "psd_housing_margin_mm", [&](const auto& v) {
+      w.optics.psd_housing_margin_mm = non_negative(v);
+      w.render.psd_housing_margin_mm = w.optics.psd_housing_margin_mm;
+    });
+    optional_key(*sim, "max_bounces", [&](const auto& v) {
+      w.optics.max_bounces = v.as_int();
+      if (w.optics.max_bounces < 0) v.fail("a count >= 0");
+    });
+    optional_key(*sim, "psd_centre_error_mm", [&](const auto& v) { s.psd_centre_error_mm = non_negative(v); });
+    optional_key(*sim, "psd_tilt_error_rad", [&](const auto& v) { s.psd_tilt_error_rad = non_negative(v); });
+    optional_key(*sim, "image", [&](const auto& v) { read_image_options(v, w.render); });
+  }
+  return s;
+}
+
+Scenario load_scenario(const std::filesystem::path& path) {
+  return read_scenario(datasets::YamlNode::load_file(path));
+}
+
+kinematics::Fixture manufactured_fixture(const kinematics::Fixture& drawing, const std::vector<PsdTruth>& given,
+                                         double max_centre_mm, double max_tilt_rad, std::uint64_t seed) {
+  kinematics::Fixture real = drawing;
+  std::mt19937_64 rng(seed ^ 0x66697874757265ULL);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (auto& psd : real.psds) {
+    // Draw for every PSD, so that giving one PSD's truth leaves the others' draws unchanged.
+    const double r = max_centre_mm * unit(rng), phi = 2 * M_PI * unit(rng);
+    const double tilt = max_tilt_rad * unit(rng), psi = 2 * M_PI * unit(rng);
+    Eigen::Isometry3d error = Eigen::Isometry3d::Identity();
+    error.translation() = Eigen::Vector3d(r * std::cos(phi), r * std::sin(phi), 0.0);
+    error.linear() = Eigen::AngleAxisd(tilt, Eigen::Vector3d(std::cos(psi), std::sin(psi), 0.0)).toRotationMatrix();
+    psd.T_fixture_psd = psd.T_fixture_psd * error;
+  }
+  for (const auto& g : given) {
+    const int i = real.psd_index(g.id);
+    if (i < 0) throw std::invalid_argument("truth.psds: no PSD '" + g.id + "' on fixture '" + drawing.name + "'");
+    real.psds[i].T_fixture_psd = g.T_fixture_psd;
+  }
+  return real;
+}
+
+WorldTruth world_truth(const Scenario& s) {
+  WorldTruth t;
+  t.robot = s.robot;
+  t.joint_offsets_rad = s.truth.joint_offsets_rad;
+  t.laser = s.truth.laser.value_or(s.laser);
+  t.camera = s.camera;
+  if (s.truth.T_flange_camera) t.camera.T_flange_camera = *s.truth.T_flange_camera;
+  t.fixture = manufactured_fixture(s.fixture, s.truth.psds, s.psd_centre_error_mm, s.psd_tilt_error_rad, s.seed);
+  t.T_base_fixture = s.truth.T_base_fixture;
+  return t;
+}
+
+std::unique_ptr<World> make_world(const Scenario& s) {
+  Eigen::VectorXd start(s.robot.joint_count());
+  if (!s.session.view_joints.empty()) {
+    start = s.session.view_joints.front();
+  } else {
+    for (int i = 0; i < start.size(); ++i) start[i] = 0.5 * (s.robot.joints[i].min_rad + s.robot.joints[i].max_rad);
+  }
+  return std::make_unique<World>(world_truth(s), s.camera, s.world, s.seed, start);
+}
+
+}  // namespace pointcal::sim
