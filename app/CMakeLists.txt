@@ -1,13 +1,21 @@
 # The `pointcal` command line. Each subcommand lives in its own
-# app/src/command_*.cpp and registers itself (command_registry.hpp); the
-# report and other app-level code are in app/src too.
+# app/src/command_*.cpp and registers itself (command_registry.hpp); those
+# and main.cpp make the executable. The rest of app/src (the calibration job,
+# the report, its charts) is the library pointcal::app, which tests link too.
 get_property(libraries GLOBAL PROPERTY POINTCAL_LIBRARIES)
 file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-list(FILTER app_sources EXCLUDE REGEX ".*/main\\.cpp$")
-add_library(pointcal_app OBJECT ${app_sources})
+set(command_sources ${app_sources})
+list(FILTER command_sources INCLUDE REGEX ".*/(command_[^/]*|main)\\.cpp$")
+list(FILTER app_sources EXCLUDE REGEX ".*/(command_[^/]*|main)\\.cpp$")
+
+add_library(pointcal_app STATIC ${app_sources})
 target_include_directories(pointcal_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pointcal_app PUBLIC ${libraries} CLI11::CLI11)
 target_compile_options(pointcal_app PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(pointcal_app PUBLIC POINTCAL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
-add_executable(pointcal src/main.cpp)
+add_library(pointcal::app ALIAS pointcal_app)
+set_property(GLOBAL APPEND PROPERTY POINTCAL_LIBRARIES pointcal::app)
+
+add_executable(pointcal ${command_sources})
 target_link_libraries(pointcal PRIVATE pointcal_app)
+target_compile_options(pointcal PRIVATE -Wall -Wextra -Wpedantic)

@@ -1,0 +1,60 @@
+#pragma once
+/// The calibration stage shared by `pointcal calibrate` and `pointcal demo`:
+/// a recorded dataset in, result.yaml, report.html and report.md out. The
+/// online and offline paths call this same function.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "pointcal/app/report.hpp"
+#include "pointcal/datasets/dataset.hpp"
+#include "pointcal/solver/calibration.hpp"
+#include "pointcal/solver/paper_method.hpp"
+
+namespace pointcal::app {
+
+struct CalibrationJobOptions {
+  std::string method = "full";             ///< "full" or "paper"
+  solver::SolverOptions solver;            ///< the full model's options
+  solver::PaperOptions paper;              ///< the baseline's options
+  std::optional<double> joint_noise_rad;   ///< overrides the dataset's noise block
+  std::optional<double> psd_noise_mm;      ///< overrides the dataset's noise block
+  int folds = 5;                           ///< k-fold validation; 0 turns it off
+  bool tool_accuracy = true;               ///< the workspace accuracy section
+  bool vision = true;                      ///< re-run vision on the dataset's frames (offline)
+  bool hand_eye = false;                   ///< estimate T_flange_camera from the frames first
+};
+
+struct CalibrationJob {
+  datasets::Dataset dataset;
+  solver::CalibrationProblem problem;
+  solver::CalibrationResult result;
+  std::optional<solver::ToolAccuracy> accuracy;
+  std::optional<solver::CrossValidation> validation;
+  std::optional<VisionSummary> vision;
+  std::optional<Eigen::Isometry3d> T_flange_camera_estimate;  ///< with hand_eye
+  std::filesystem::path result_path, report_html_path, report_markdown_path;
+  std::string summary;  ///< the terminal summary
+};
+
+/// Builds the solver's problem from a dataset: the nominal cell, the records,
+/// the noise (dataset block, else HardwareNoise's documented defaults, then
+/// the overrides). Throws std::invalid_argument for a non-positive noise.
+solver::CalibrationProblem problem_from_dataset(const datasets::Dataset& dataset,
+                                                const CalibrationJobOptions& options);
+
+/// Offline vision on the dataset's laser-off frames: T_base_fixture from
+/// each frame's tags (nominal kinematics and hand-eye), combined over the
+/// frames; what was used and what was rejected and why. With
+/// `T_flange_camera` given it replaces the dataset's hand-eye.
+VisionSummary fixture_from_frames(const datasets::Dataset& dataset, const std::filesystem::path& dataset_dir,
+                                  const std::optional<Eigen::Isometry3d>& T_flange_camera = std::nullopt);
+
+/// Reads `dataset_dir`, solves, and writes out_dir/result.yaml, report.html
+/// and report.md (atomically). Throws with one clear message when the
+/// dataset is bad or the solve does not converge (nothing is written then).
+CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, const std::filesystem::path& out_dir,
+                                   const CalibrationJobOptions& options);
+
+}  // namespace pointcal::app

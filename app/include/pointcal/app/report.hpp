@@ -1,0 +1,41 @@
+#pragma once
+/// The calibration report: one self-contained HTML page (inline SVG, no
+/// scripts, no network, readable printed) and a Markdown twin with the same
+/// numbers for a terminal or a ticket.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pointcal/datasets/dataset.hpp"
+#include "pointcal/solver/calibration.hpp"
+#include "pointcal/solver/cross_validation.hpp"
+#include "pointcal/solver/tool_accuracy.hpp"
+
+namespace pointcal::app {
+
+/// What the offline vision pass made of the dataset's frames.
+struct VisionSummary {
+  std::optional<Eigen::Isometry3d> T_base_fixture;  ///< from the frames, if any gave one
+  std::vector<std::string> used;                    ///< image paths that contributed
+  std::vector<std::string> rejected;                ///< "path: why"
+};
+
+struct ReportInputs {
+  std::filesystem::path dataset_dir;
+  const datasets::Dataset* dataset = nullptr;          ///< required
+  const solver::CalibrationResult* result = nullptr;   ///< required
+  std::optional<solver::ToolAccuracy> accuracy;
+  std::optional<solver::CrossValidation> validation;
+  std::optional<VisionSummary> vision;
+  std::string generated_at;                            ///< ISO 8601, shown in the header
+};
+
+std::string report_html(const ReportInputs& inputs);
+std::string report_markdown(const ReportInputs& inputs);
+
+/// The terminal summary `calibrate` and `demo` print.
+std::string terminal_summary(const ReportInputs& inputs);
+
+}  // namespace pointcal::app

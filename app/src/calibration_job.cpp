@@ -1,0 +1,214 @@
+#include "pointcal/app/calibration_job.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "pointcal/datasets/atomic_file.hpp"
+#include "pointcal/datasets/result_file.hpp"
+#include "pointcal/kinematics/forward_kinematics.hpp"
+#include "pointcal/solver/cross_validation.hpp"
+#include "pointcal/solver/tool_accuracy.hpp"
+#include "pointcal/vision/fixture_pose.hpp"
+#include "pointcal/vision/hand_eye.hpp"
+#include "pointcal/vision/tag_detector.hpp"
+
+namespace pointcal::app {
+namespace {
+
+std::string utc_now() {
+  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+// Mean of rigid transforms: translations averaged, rotations by the
+// normalised sum of sign-aligned quaternions (exact enough for poses that
+// agree to a degree, which is what several views of one fixture give).
+Eigen::Isometry3d mean_pose(const std::vector<Eigen::Isometry3d>& poses) {
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  Eigen::Vector4d q_sum = Eigen::Vector4d::Zero();
+  const Eigen::Quaterniond q0(poses.front().linear());
+  for (const auto& T : poses) {
+    t += T.translation();
+    Eigen::Quaterniond q(T.linear());
+    if (q.dot(q0) < 0) q.coeffs() = -q.coeffs();
+    q_sum += q.coeffs();
+  }
+  Eigen::Quaterniond q_mean;
+  q_mean.coeffs() = q_sum.normalized();
+  return kinematics::make_isometry(t / static_cast<double>(poses.size()), q_mean);
+}
+
+YAML::Node yaml_of(const std::vector<std::string>& list) {
+  YAML::Node node(YAML::NodeType::Sequence);
+  for (const auto& s : list) node.push_back(s);
+  return node;
+}
+
+datasets::ResultFile result_file_of(const solver::CalibrationResult& r, const std::optional<VisionSummary>& vision) {
+  datasets::ResultFile f;
+  f.joint_offsets_rad = r.offsets_rad;
+  f.joint_offsets_sigma_rad = r.offsets_sigma_rad;
+  f.identifiable = r.identifiable;
+  f.T_base_fixture = r.T_base_fixture;
+  f.residual_rms_mm = r.residual_rms_mm;
+  f.records_used = r.records_used;
+  f.method = r.method;
+  // Optional keys beyond the contract's, for people and tools that want more.
+  f.extra["identifiability"] = yaml_of(r.identifiability);
+  f.extra["gauges"] = yaml_of(r.gauges);
+  f.extra["warnings"] = yaml_of(r.warnings);
+  if (std::isfinite(r.reduced_chi2)) f.extra["reduced_chi2"] = r.reduced_chi2;
+  if (std::isfinite(r.condition_number)) f.extra["condition_number"] = r.condition_number;
+  f.extra["iterations"] = r.iterations;
+  YAML::Node correlations(YAML::NodeType::Sequence);
+  for (const auto& c : r.strong_correlations) {
+    YAML::Node entry;
+    entry["first"] = c.first;
+    entry["second"] = c.second;
+    entry["rho"] = c.rho;
+    correlations.push_back(entry);
+  }
+  f.extra["strong_correlations"] = correlations;
+  YAML::Node down(YAML::NodeType::Sequence);
+  for (int id : r.downweighted_records) down.push_back(id);
+  f.extra["downweighted_records"] = down;
+  if (vision) {
+    f.extra["vision_frames_used"] = static_cast<int>(vision->used.size());
+    f.extra["vision_frames_rejected"] = yaml_of(vision->rejected);
+  }
+  return f;
+}
+
+}  // namespace
+
+solver::CalibrationProblem problem_from_dataset(const datasets::Dataset& dataset, const CalibrationJobOptions& options) {
+  solver::CalibrationProblem p;
+  p.robot = dataset.robot;
+  p.laser = dataset.laser;
+  p.fixture = dataset.fixture;
+  p.records = dataset.records;
+  p.noise = dataset.noise.value_or(servo::HardwareNoise{});
+  if (options.joint_noise_rad) p.noise.joint_rad = *options.joint_noise_rad;
+  if (options.psd_noise_mm) p.noise.psd_mm = *options.psd_noise_mm;
+  if (!(p.noise.joint_rad >= 0.0) || !std::isfinite(p.noise.joint_rad))
+    throw std::invalid_argument("joint noise must be a finite number >= 0 rad");
+  if (!(p.noise.psd_mm > 0.0) || !std::isfinite(p.noise.psd_mm))
+    throw std::invalid_argument("PSD noise must be a finite number > 0 mm");
+  return p;
+}
+
+VisionSummary fixture_from_frames(const datasets::Dataset& dataset, const std::filesystem::path& dataset_dir,
+                                  const std::optional<Eigen::Isometry3d>& T_flange_camera) {
+  VisionSummary summary;
+  if (!dataset.camera || dataset.frames.empty()) return summary;
+  const vision::CameraModel& camera = *dataset.camera;
+  const Eigen::Isometry3d hand_eye = T_flange_camera.value_or(camera.T_flange_camera);
+  vision::TagDetector detector(dataset.fixture);
+  std::vector<Eigen::Isometry3d> poses;
+  for (const auto& frame : dataset.frames) {
+    if (frame.laser_on) continue;  // laser-on frames carry the spot; the pose comes from the dark ones
+    const cv::Mat image = cv::imread((dataset_dir / frame.image).string(), cv::IMREAD_GRAYSCALE);
+    if (image.empty()) {
+      summary.rejected.push_back(frame.image + ": unreadable or not an image");
+      continue;
+    }
+    if (image.cols != camera.width_px || image.rows != camera.height_px) {
+      summary.rejected.push_back(frame.image + ": " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                                 " px, the camera is " + std::to_string(camera.width_px) + "x" +
+                                 std::to_string(camera.height_px));
+      continue;
+    }
+    const auto detections = detector.detect(image);
+    const vision::FixturePose pose = vision::estimate_fixture_pose(camera, dataset.fixture, detections);
+    if (pose.status != vision::PoseStatus::ok) {
+      summary.rejected.push_back(frame.image + ": " + vision::to_string(pose.status) +
+                                 (pose.messages.empty() ? "" : " (" + pose.messages.front() + ")"));
+      continue;
+    }
+    poses.push_back(kinematics::flange_pose(dataset.robot, frame.joints) * hand_eye * pose.T_camera_fixture);
+    summary.used.push_back(frame.image);
+  }
+  if (!poses.empty()) summary.T_base_fixture = mean_pose(poses);
+  return summary;
+}
+
+CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, const std::filesystem::path& out_dir,
+                                   const CalibrationJobOptions& options) {
+  if (options.method != "full" && options.method != "paper")
+    throw std::invalid_argument("--method: expected full or paper, got '" + options.method + "'");
+  CalibrationJob job;
+  job.dataset = datasets::read_dataset(dataset_dir);
+  job.problem = problem_from_dataset(job.dataset, options);
+
+  if (options.vision && job.dataset.camera && !job.dataset.frames.empty()) {
+    std::optional<Eigen::Isometry3d> hand_eye;
+    if (options.hand_eye) {
+      std::vector<vision::HandEyeView> views;
+      vision::TagDetector detector(job.dataset.fixture);
+      for (const auto& frame : job.dataset.frames) {
+        if (frame.laser_on) continue;
+        const cv::Mat image = cv::imread((dataset_dir / frame.image).string(), cv::IMREAD_GRAYSCALE);
+        if (image.empty()) continue;  // reported by fixture_from_frames below
+        views.push_back({kinematics::flange_pose(job.dataset.robot, frame.joints), detector.detect(image)});
+      }
+      const auto he = vision::calibrate_hand_eye(*job.dataset.camera, job.dataset.fixture, views);
+      if (!he.converged) {
+        throw std::runtime_error("--hand-eye: the hand-eye estimate from " + std::to_string(views.size()) +
+                                 " frames did not converge" + (he.messages.empty() ? "" : ": " + he.messages.front()));
+      }
+      hand_eye = he.T_flange_camera;
+      job.T_flange_camera_estimate = he.T_flange_camera;
+    }
+    job.vision = fixture_from_frames(job.dataset, dataset_dir, hand_eye);
+    if (job.vision->T_base_fixture) job.problem.T_base_fixture_guess = job.vision->T_base_fixture;
+  }
+
+  job.result = options.method == "paper" ? solver::calibrate_paper(job.problem, options.paper)
+                                         : solver::calibrate(job.problem, options.solver);
+  if (!job.result.converged) {
+    throw std::runtime_error(dataset_dir.string() + ": the " + options.method + " calibration did not converge: " +
+                             job.result.status);
+  }
+
+  std::optional<Eigen::VectorXd> truth;
+  if (job.dataset.ground_truth) truth = job.dataset.ground_truth->joint_offsets_rad;
+  if (options.tool_accuracy && options.method == "full") {
+    job.accuracy = solver::tool_accuracy(job.dataset.robot, job.result, truth);
+  }
+  if (options.folds >= 2 && options.method == "full" &&
+      static_cast<int>(job.problem.records.size()) >= 4 * options.folds) {
+    solver::SolverOptions fold_options = options.solver;
+    fold_options.analyse = true;  // gauges must be found in every fold as in the full solve
+    job.validation = solver::cross_validate(job.problem, fold_options, options.folds, job.result.residual_rms_mm);
+  }
+
+  ReportInputs inputs;
+  inputs.dataset_dir = dataset_dir;
+  inputs.dataset = &job.dataset;
+  inputs.result = &job.result;
+  inputs.accuracy = job.accuracy;
+  inputs.validation = job.validation;
+  inputs.vision = job.vision;
+  inputs.generated_at = utc_now();
+
+  std::filesystem::create_directories(out_dir);
+  job.result_path = out_dir / "result.yaml";
+  job.report_html_path = out_dir / "report.html";
+  job.report_markdown_path = out_dir / "report.md";
+  datasets::write_result_file(job.result_path, result_file_of(job.result, job.vision));
+  datasets::write_file_atomically(job.report_html_path, report_html(inputs));
+  datasets::write_file_atomically(job.report_markdown_path, report_markdown(inputs));
+  job.summary = terminal_summary(inputs);
+  return job;
+}
+
+}  // namespace pointcal::app
