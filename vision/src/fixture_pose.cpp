@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include <ceres/ceres.h>
@@ -114,14 +115,32 @@ FixturePose estimate_fixture_pose(const CameraModel& camera, const kinematics::F
     const std::size_t worst = std::max_element(rms.begin(), rms.end()) - rms.begin();
     const double threshold = std::max(options.outlier_min_px, options.outlier_factor * median(rms));
 
-    if (tags.size() >= 3 && rms[worst] > threshold) {
-      result.tags_rejected.push_back({tags[worst].id,
-                                      "reprojection outlier against the other tags (" + format_px(rms[worst]) +
-                                          " > " + format_px(threshold) + ")",
-                                      rms[worst]});
-      result.messages.push_back("tag " + std::to_string(tags[worst].id) + " rejected as a reprojection outlier");
-      tags.erase(tags.begin() + worst);
-      continue;
+    if (tags.size() >= 3 && rms[worst] > options.outlier_min_px) {
+      // A bad tag pulls the joint fit towards itself and spreads its error over
+      // the good ones, so judge each tag against the pose of the others.
+      std::size_t suspect = tags.size();
+      double others_best = std::numeric_limits<double>::infinity(), suspect_rms = 0;
+      for (std::size_t i = 0; i < tags.size(); ++i) {
+        std::vector<TagCorners> others = tags;
+        others.erase(others.begin() + i);
+        const auto fits_without = solve_pnp_refined(camera, gather(others), options.max_iterations);
+        if (fits_without.empty()) continue;
+        if (fits_without.front().rms_px < others_best) {
+          others_best = fits_without.front().rms_px;
+          suspect = i;
+          suspect_rms = tag_rms_px(camera, fits_without.front().T_camera_object, tags[i]);
+        }
+      }
+      const double loo_threshold = std::max(options.outlier_min_px, options.outlier_factor * others_best);
+      if (suspect < tags.size() && suspect_rms > loo_threshold) {
+        result.tags_rejected.push_back({tags[suspect].id,
+                                        "reprojection outlier against the other tags (" + format_px(suspect_rms) +
+                                            " > " + format_px(loo_threshold) + ")",
+                                        suspect_rms});
+        result.messages.push_back("tag " + std::to_string(tags[suspect].id) + " rejected as a reprojection outlier");
+        tags.erase(tags.begin() + suspect);
+        continue;
+      }
     }
 
     result.T_camera_fixture = best.T_camera_object;
@@ -148,8 +167,8 @@ FixturePose estimate_fixture_pose(const CameraModel& camera, const kinematics::F
       result.messages.push_back("one tag only: two planar pose solutions, best first");
     } else if (rms[worst] > threshold) {
       result.status = PoseStatus::inconsistent;
-      result.messages.push_back("the two tags disagree (" + format_px(rms[worst]) +
-                                "); too few tags to tell which is wrong");
+      result.messages.push_back("tag " + std::to_string(tags[worst].id) + " disagrees with the others (" +
+                                format_px(rms[worst]) + ") and no single tag explains it");
     } else {
       result.status = PoseStatus::ok;
     }

@@ -21,9 +21,11 @@ struct FixturePoseOptions {
   /// 1-sigma of one corner coordinate (px) for the covariance; absent: estimated
   /// from the residuals (sum of squares / (2 * corners - 6)).
   std::optional<double> corner_sigma_px;
-  /// A tag is an outlier when its corner RMS exceeds
-  /// max(outlier_min_px, outlier_factor * median tag RMS): first alone (its four
-  /// corners do not fit a square of its size), then against the other tags.
+  /// Outliers, in two steps. A tag alone: its four corners fit a square of its
+  /// size to better than outlier_min_px. Then, with 3 or more tags and one
+  /// beyond outlier_min_px in the joint fit: the tag whose removal fits the
+  /// others best is rejected when its RMS under their pose exceeds
+  /// max(outlier_min_px, outlier_factor * their RMS); repeated.
   double outlier_min_px = 1.0;
   double outlier_factor = 5.0;
   int max_iterations = 50;
@@ -32,7 +34,8 @@ struct FixturePoseOptions {
 enum class PoseStatus {
   ok,         ///< T_camera_fixture is the pose
   ambiguous,  ///< one tag only: two planar solutions fit; both are given, best first
-  inconsistent,  ///< two tags that disagree beyond the outlier threshold: the pose is their joint fit
+  inconsistent,  ///< a tag beyond max(outlier_min_px, outlier_factor * median tag RMS) that no
+                 ///< single rejection explains (e.g. two tags only): the pose is the joint fit
   no_tags,    ///< no detection of a fixture tag survived
   failed,     ///< PnP or the refinement failed (message says why)
 };
