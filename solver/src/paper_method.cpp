@@ -23,6 +23,8 @@ struct MidpointSpread {
   kinematics::LaserBeam laser;
   std::vector<Eigen::VectorXd> joints_q_rad;  // per record
   std::vector<std::pair<int, int>> pairs;     // record indices
+  std::vector<int> group;                     // per pair: its meeting point (chain[0] PSD)
+  int groups = 0;
 
   template <typename T> bool operator()(T const* const* offsets, T* residuals) const {
     const int n = robot->joint_count();
@@ -36,7 +38,8 @@ struct MidpointSpread {
       direction[r] = T_base_flange.linear() * laser.direction_flange.normalized().cast<T>();
     }
     std::vector<kinematics::Vector3<T>> mid(pairs.size());
-    kinematics::Vector3<T> mean = kinematics::Vector3<T>::Zero();
+    std::vector<kinematics::Vector3<T>> mean(static_cast<std::size_t>(groups), kinematics::Vector3<T>::Zero());
+    std::vector<double> count(static_cast<std::size_t>(groups), 0.0);
     for (std::size_t k = 0; k < pairs.size(); ++k) {
       const auto& o1 = origin[pairs[k].first];
       const auto& u1 = direction[pairs[k].first];
@@ -47,11 +50,12 @@ struct MidpointSpread {
       const T denom = T(1) - b * b;
       const T s = (b * e - d) / denom, t = (e - b * d) / denom;
       mid[k] = T(0.5) * ((o1 + s * u1) + (o2 + t * u2));
-      mean += mid[k];
+      mean[group[k]] += mid[k];
+      count[group[k]] += 1.0;
     }
-    mean /= T(static_cast<double>(pairs.size()));
+    for (int g = 0; g < groups; ++g) mean[g] /= T(count[g]);
     for (std::size_t k = 0; k < pairs.size(); ++k)
-      for (int c = 0; c < 3; ++c) residuals[3 * k + c] = mid[k][c] - mean[c];
+      for (int c = 0; c < 3; ++c) residuals[3 * k + c] = mid[k][c] - mean[group[k]][c];
     return true;
   }
 };
@@ -81,10 +85,15 @@ CalibrationResult calibrate_paper(const CalibrationProblem& problem, const Paper
 
   // Pairs of records of different targets whose lines are not parallel.
   std::vector<std::pair<int, int>> all_pairs;
-  int parallel = 0;
+  int parallel = 0, apart = 0;
   for (std::size_t i = 0; i < records.size(); ++i)
     for (std::size_t j = i + 1; j < records.size(); ++j) {
       if (records[i].target_index == records[j].target_index) continue;
+      // Only lines through the same point (the same first PSD) meet.
+      if (records[i].chain_psd[0] != records[j].chain_psd[0]) {
+        ++apart;
+        continue;
+      }
       Eigen::Vector3d oi, ui, oj, uj;
       detail::beam_line_base(problem.robot, problem.laser, records[i].joints_q_rad, oi, ui);
       detail::beam_line_base(problem.robot, problem.laser, records[j].joints_q_rad, oj, uj);
@@ -97,6 +106,9 @@ CalibrationResult calibrate_paper(const CalibrationProblem& problem, const Paper
   if (parallel)
     result.warnings.push_back(std::to_string(parallel) + " record pair(s) of different targets have (nearly) parallel "
                               "beams and no common perpendicular: skipped");
+  if (apart)
+    result.warnings.push_back(std::to_string(apart) + " record pair(s) of different targets aim at different first "
+                              "PSDs (their lines need not meet): not paired");
   std::vector<std::pair<int, int>> pairs;
   if (static_cast<int>(all_pairs.size()) > options.max_pairs) {
     const double stride = static_cast<double>(all_pairs.size()) / options.max_pairs;
@@ -112,8 +124,19 @@ CalibrationResult calibrate_paper(const CalibrationProblem& problem, const Paper
     return result;
   }
 
-  auto* functor = new MidpointSpread{std::make_shared<const kinematics::RobotModel>(problem.robot), problem.laser, {}, pairs};
+  auto* functor = new MidpointSpread;
+  functor->robot = std::make_shared<const kinematics::RobotModel>(problem.robot);
+  functor->laser = problem.laser;
+  functor->pairs = pairs;
   for (const auto& r : records) functor->joints_q_rad.push_back(r.joints_q_rad);
+  {
+    std::vector<int> group_of_psd(problem.fixture.psds.size(), -1);
+    for (const auto& [i, j] : pairs) {
+      int& g = group_of_psd[static_cast<std::size_t>(records[i].chain_psd[0])];
+      if (g < 0) g = functor->groups++;
+      functor->group.push_back(g);
+    }
+  }
   auto* cost = new ceres::DynamicAutoDiffCostFunction<MidpointSpread, ChainResidual::kStride>(functor);
   for (int i = 0; i < n; ++i) cost->AddParameterBlock(1);
   cost->SetNumResiduals(3 * static_cast<int>(pairs.size()));
@@ -155,7 +178,7 @@ CalibrationResult calibrate_paper(const CalibrationProblem& problem, const Paper
   const int rows = 3 * static_cast<int>(pairs.size());
   result.residual_rms_mm = std::sqrt(2 * summary.final_cost / rows);
   result.chi2 = 2 * summary.final_cost;  // mm^2: the method has no noise model
-  result.dof = rows - 3 - n;             // the mean takes 3
+  result.dof = rows - 3 * functor->groups - n;  // each group's mean takes 3
   result.reduced_chi2 = std::numeric_limits<double>::quiet_NaN();
 
   // Its own conditioning: SVD of the (unscaled, all columns in rad) Jacobian.

@@ -4,7 +4,10 @@
 /// delta (nominal laser); for pairs of records of different targets, the
 /// midpoint of the common perpendicular of their lines; residual = those
 /// midpoints minus their mean (mm, unweighted); bounded least squares with
-/// |delta_i| <= bound. No fixture pose, no PSD readings, no noise model.
+/// |delta_i| <= bound. Generalised to fixtures with several meeting points:
+/// only records whose chains start at the same PSD (lines through the same
+/// point) are paired, and each such group has its own mean.
+/// No fixture pose, no PSD readings, no noise model.
 /// It reports its own conditioning (singular values of its Jacobian).
 
 #include "pointcal/solver/calibration.hpp"
