@@ -132,11 +132,15 @@ std::optional<LaserSpotDetection> find_laser_spot_single(const cv::Mat& image, c
                                                          const LaserSpotOptions& options) {
   check_grey(image, "input");
   if (options.background_radius_px < 1) throw std::invalid_argument("laser spot: background_radius_px must be >= 1");
-  // White top-hat: what is brighter than its neighbourhood on a scale
-  // smaller than the structuring element.
+  // Background: the grey opening (removes anything smaller than the square),
+  // then dilated by the same square so that thin bright structure the opening
+  // removed (the tip of a plate corner, an edge) is covered by the bright
+  // surface next to it. The spot is what stands above that.
   const int k = 2 * options.background_radius_px + 1;
+  const cv::Mat square = cv::getStructuringElement(cv::MORPH_RECT, {k, k});
   cv::Mat background;
-  cv::morphologyEx(image, background, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {k, k}));
+  cv::morphologyEx(image, background, cv::MORPH_OPEN, square);
+  cv::dilate(background, background, square);
   cv::Mat contrast;
   cv::subtract(image, background, contrast, cv::noArray(), CV_32F);
   for (const auto& tag : tags) {

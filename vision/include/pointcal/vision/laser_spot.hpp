@@ -15,7 +15,10 @@
 namespace pointcal::vision {
 
 enum class SpotCentreMethod {
-  centroid,      ///< intensity-weighted centroid over the window (default: measured best, see tests)
+  /// Intensity-weighted centroid over the window. Default: on the simulator's
+  /// frames (test_vision_sim) it is as accurate as the fit (worst 0.041 px vs
+  /// 0.039 px over 4 spots), much cheaper, and unaffected by saturation.
+  centroid,
   gaussian_fit,  ///< least-squares 2D Gaussian over the window's unsaturated pixels
 };
 
@@ -52,7 +55,10 @@ std::optional<LaserSpotDetection> find_laser_spot(const cv::Mat& laser_on, const
                                                   const LaserSpotOptions& options = {});
 
 /// The spot from one image (8-bit, one channel), ignoring the areas of the
-/// detected tags. Same nullopt rules as the pair version.
+/// detected tags: contrast above the local bright surface (grey opening then
+/// dilation), so it needs a spot brighter than the surface around it (the
+/// white plate: yes; a dark PSD window inside a grey housing: not always; use
+/// the pair there). Same nullopt rules as the pair version.
 std::optional<LaserSpotDetection> find_laser_spot_single(const cv::Mat& image, const std::vector<TagDetection>& tags,
                                                          const LaserSpotOptions& options = {});
 
