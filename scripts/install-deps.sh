@@ -10,6 +10,7 @@ packages=(
   libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   liborocos-kdl-dev   # second, independent FK/Jacobian in tests and benchmarks
   visp-images-data    # real AprilTag photograph with reference corners (tests)
+  protobuf-compiler libprotobuf-dev   # drivers: ABB EGM messages (egm.proto)
   chromium            # headless screenshot of the HTML report (tests)
 )
 

@@ -1,0 +1,139 @@
+#include "pointcal/drivers/peers/egm_controller_peer.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <optional>
+
+#include "pointcal/drivers/driver_error.hpp"
+
+namespace pointcal::drivers::peers {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kRadPerDeg = M_PI / 180.0;
+
+std::vector<double> to_deg(const Eigen::VectorXd& rad) {
+  std::vector<double> deg(static_cast<std::size_t>(rad.size()));
+  for (Eigen::Index i = 0; i < rad.size(); ++i) deg[static_cast<std::size_t>(i)] = rad[i] / kRadPerDeg;
+  return deg;
+}
+
+}  // namespace
+
+EgmControllerPeer::EgmControllerPeer(servo::RobotArm& arm, EgmControllerPeerOptions options)
+    : arm_(arm), options_(options), socket_(options.local, "EGM controller peer") {
+  thread_ = std::thread([this] { run(); });
+}
+
+EgmControllerPeer::~EgmControllerPeer() {
+  stop_ = true;
+  thread_.join();
+}
+
+void EgmControllerPeer::set_modes(egm::MotorState motors, egm::MciState mci, egm::RapidState rapid) {
+  std::lock_guard lock(mutex_);
+  motors_ = motors;
+  mci_ = mci;
+  rapid_ = rapid;
+}
+
+void EgmControllerPeer::set_silent(bool silent) {
+  std::lock_guard lock(mutex_);
+  silent_ = silent;
+}
+
+void EgmControllerPeer::run() {
+  const auto locked = [this](auto&& f) {
+    if (options_.arm_mutex) {
+      std::lock_guard lock(*options_.arm_mutex);
+      return f();
+    }
+    return f();
+  };
+  Eigen::VectorXd feedback = locked([&] { return arm_.read_joints(); });
+  Eigen::VectorXd commanded = feedback, reference = feedback, settled_at = feedback;
+  int steady_cycles = 0;
+  std::uint32_t seqno = 0;
+  const auto start = Clock::now();
+  auto next = start;
+  const auto cycle = std::chrono::duration_cast<Clock::duration>(Seconds(options_.cycle_s));
+  while (!stop_) {
+    next += cycle;
+    // Take every reference that arrives during this cycle; the last one wins.
+    Eigen::VectorXd latest = reference;
+    while (true) {
+      const Seconds left = next - Clock::now();
+      std::optional<std::string> datagram;
+      try {
+        datagram = socket_.receive(left.count() > 0 ? left : Seconds(0));
+      } catch (const DriverError&) {
+        datagram.reset();
+      }
+      if (!datagram) break;
+      try {
+        const egm::SensorMessage m = egm::decode_sensor(*datagram, "EGM controller peer");
+        if (static_cast<Eigen::Index>(m.planned_joints_deg.size()) == reference.size()) {
+          for (Eigen::Index i = 0; i < latest.size(); ++i) latest[i] = m.planned_joints_deg[static_cast<std::size_t>(i)] * kRadPerDeg;
+          ++references_;
+        }
+      } catch (const DriverError&) {
+        // A real controller ignores a bad datagram too.
+      }
+      if (left.count() <= 0) break;
+    }
+    egm::MotorState motors;
+    egm::MciState mci;
+    egm::RapidState rapid;
+    bool silent;
+    {
+      std::lock_guard lock(mutex_);
+      motors = motors_;
+      mci = mci_;
+      rapid = rapid_;
+      silent = silent_;
+    }
+    const bool guided = motors == egm::MotorState::on && mci == egm::MciState::running &&
+                        rapid == egm::RapidState::running;
+    if (guided) {
+      steady_cycles = (latest == reference) ? steady_cycles + 1 : 0;
+      reference = latest;
+      const Eigen::VectorXd remaining = reference - commanded;
+      const double far = remaining.cwiseAbs().maxCoeff();
+      const double step = options_.speed_rad_s * options_.cycle_s;
+      if (far > 0.0) {
+        commanded = far <= step ? reference : Eigen::VectorXd(commanded + remaining * (step / far));
+        feedback = commanded;
+      }
+      if (commanded == reference && steady_cycles >= options_.hold_cycles && reference != settled_at) {
+        try {
+          feedback = locked([&] { return arm_.move_to(reference); });
+          ++arm_moves_;
+        } catch (const std::exception&) {
+          // Refused target (limit): the controller stops EGM with an error.
+          std::lock_guard lock(mutex_);
+          mci_ = egm::MciState::error;
+          feedback = locked([&] { return arm_.read_joints(); });
+          commanded = reference = feedback;
+        }
+        settled_at = reference;
+      }
+    }
+    if (silent) continue;
+    egm::RobotMessage out;
+    out.seqno = ++seqno;
+    out.time_ms = static_cast<std::uint32_t>(std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - start).count());
+    out.feedback_joints_deg = to_deg(feedback);
+    out.planned_joints_deg = to_deg(reference);
+    out.motors = motors;
+    out.mci = mci;
+    out.rapid = rapid;
+    out.convergence_met = (feedback - reference).cwiseAbs().maxCoeff() <= options_.convergence_rad;
+    try {
+      socket_.send_to(egm::encode(out), options_.sensor);
+    } catch (const DriverError&) {
+      // The sensor is not there (yet): keep cycling, as a controller does.
+    }
+  }
+}
+
+}  // namespace pointcal::drivers::peers
