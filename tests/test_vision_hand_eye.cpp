@@ -56,7 +56,7 @@ TEST(HandEye, ExactViewsRecoverTheMount) {
   std::mt19937 rng(1);
   const auto result = vision::calibrate_hand_eye(scene.camera, scene.fixture, scene.views(0.0, rng));
   ASSERT_TRUE(result.converged);
-  EXPECT_EQ(result.views_used.size(), 6u);
+  EXPECT_EQ(result.views_used.size(), 6u) << (result.messages.empty() ? "" : result.messages[0]);
   EXPECT_LT((result.T_flange_camera.translation() - scene.T_flange_camera.translation()).norm(), 1e-6);
   EXPECT_LT(rotation_error_rad(result.T_flange_camera, scene.T_flange_camera), 1e-9);
   EXPECT_LT((result.T_base_fixture.translation() - scene.T_base_fixture.translation()).norm(), 1e-6);

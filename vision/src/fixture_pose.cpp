@@ -87,7 +87,11 @@ FixturePose estimate_fixture_pose(const CameraModel& camera, const kinematics::F
   // misdetected (occluded, cut, wrong size on the drawing): drop it first.
   std::vector<TagCorners> consistent;
   for (const auto& tag : tags) {
-    const auto fits = solve_pnp_refined(camera, gather({tag}), options.max_iterations);
+    // IPPE is exact for a perfect square, so its closed form is enough to judge one.
+    // Refine only when it is not (IPPE can fail on an exactly fronto-parallel view).
+    auto fits = solve_pnp_closed_form(camera, gather({tag}));
+    if (fits.empty() || fits.front().rms_px > options.outlier_min_px)
+      fits = solve_pnp_refined(camera, gather({tag}), options.max_iterations);
     const double rms = fits.empty() ? std::numeric_limits<double>::infinity() : fits.front().rms_px;
     if (rms > options.outlier_min_px)
       result.tags_rejected.push_back({tag.id, "its corners do not fit a square of its size (" + format_px(rms) + ")", rms});

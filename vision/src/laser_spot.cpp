@@ -45,13 +45,15 @@ std::optional<LaserSpotDetection> spot_from_contrast(const cv::Mat& contrast, co
   cv::Mat mask = contrast >= 0.5 * o.min_contrast_grey;
   cv::Mat labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  // Each region's peak, searched in its bounding box only.
   std::vector<double> peaks(n, 0.0);
   std::vector<cv::Point> peak_at(n);
-  for (int r = 0; r < contrast.rows; ++r) {
-    const float* c = contrast.ptr<float>(r);
-    const int* l = labels.ptr<int>(r);
-    for (int col = 0; col < contrast.cols; ++col)
-      if (l[col] > 0 && c[col] > peaks[l[col]]) peaks[l[col]] = c[col], peak_at[l[col]] = {col, r};
+  for (int i = 1; i < n; ++i) {
+    const cv::Rect box(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
+                       stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
+    cv::Point at;
+    cv::minMaxLoc(contrast(box), nullptr, &peaks[i], nullptr, &at, labels(box) == i);
+    peak_at[i] = at + box.tl();
   }
   int best = -1;
   for (int i = 1; i < n; ++i)

@@ -75,8 +75,7 @@ PnpSolution refine_pose(const CameraModel& camera, const PointCorrespondences& c
   return out;
 }
 
-std::vector<PnpSolution> solve_pnp_refined(const CameraModel& camera, const PointCorrespondences& c,
-                                           int max_iterations) {
+std::vector<PnpSolution> solve_pnp_closed_form(const CameraModel& camera, const PointCorrespondences& c) {
   check(c);
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;
@@ -95,12 +94,28 @@ std::vector<PnpSolution> solve_pnp_refined(const CameraModel& camera, const Poin
   }
   std::vector<PnpSolution> out;
   for (std::size_t k = 0; k < rvecs.size(); ++k) {
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    PnpSolution s;
     const Eigen::Vector3d r(rvecs[k].at<double>(0), rvecs[k].at<double>(1), rvecs[k].at<double>(2));
-    T.linear() = kinematics::rotation_from_vector(r);
-    T.translation() = Eigen::Vector3d(tvecs[k].at<double>(0), tvecs[k].at<double>(1), tvecs[k].at<double>(2));
-    if (!std::isfinite(rms_px(camera, c, T))) continue;
-    PnpSolution refined = refine_pose(camera, c, T, max_iterations);
+    s.T_camera_object.linear() = kinematics::rotation_from_vector(r);
+    s.T_camera_object.translation() =
+        Eigen::Vector3d(tvecs[k].at<double>(0), tvecs[k].at<double>(1), tvecs[k].at<double>(2));
+    s.rms_px = rms_px(camera, c, s.T_camera_object);
+    if (std::isfinite(s.rms_px)) out.push_back(s);
+  }
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.rms_px < b.rms_px; });
+  return out;
+}
+
+std::vector<PnpSolution> solve_pnp_refined(const CameraModel& camera, const PointCorrespondences& c,
+                                           int max_iterations) {
+  const auto candidates = solve_pnp_closed_form(camera, c);
+  std::vector<PnpSolution> out;
+  for (const auto& candidate : candidates) {
+    // A far worse closed-form candidate is the mirror solution of a well
+    // conditioned view: not worth refining.
+    // With 4 points (one tag) both are kept: that ambiguity is real.
+    if (!out.empty() && c.points_mm.size() > 4 && candidate.rms_px > 4 * candidates.front().rms_px + 0.5) continue;
+    PnpSolution refined = refine_pose(camera, c, candidate.T_camera_object, max_iterations);
     if (std::isfinite(refined.rms_px)) out.push_back(refined);
   }
   std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.rms_px < b.rms_px; });

@@ -24,12 +24,17 @@ struct PnpSolution {
   bool converged = false;  ///< Ceres reported convergence
 };
 
-/// Candidate poses, each refined, lowest RMS first; a planar object gives two
-/// (IPPE's two solutions), a non-planar one one. Empty when no candidate puts
+/// Candidate poses, refined, lowest RMS first; a planar object gives up to two
+/// (IPPE's two solutions; with more than 4 points the second is kept only when
+/// its closed-form RMS is within 4x + 0.5 px of the first), a non-planar one one. Empty when no candidate puts
 /// every point in front of the camera. Throws std::invalid_argument for fewer
 /// than 4 points, mismatched sizes or non-finite values.
 std::vector<PnpSolution> solve_pnp_refined(const CameraModel& camera, const PointCorrespondences& correspondences,
                                            int max_iterations = 50);
+
+/// The closed-form candidates alone (no refinement), lowest RMS first: cheap,
+/// for consistency checks.
+std::vector<PnpSolution> solve_pnp_closed_form(const CameraModel& camera, const PointCorrespondences& correspondences);
 
 /// Refines a pose by Levenberg-Marquardt on the reprojection error.
 PnpSolution refine_pose(const CameraModel& camera, const PointCorrespondences& correspondences,
