@@ -104,7 +104,9 @@ void EgmControllerPeer::run() {
         commanded = far <= step ? reference : Eigen::VectorXd(commanded + remaining * (step / far));
         feedback = commanded;
       }
-      if (commanded == reference && steady_cycles >= options_.hold_cycles && reference != settled_at) {
+      // Within rounding of where the arm already is (degrees on the wire): no move.
+      const bool new_target = (reference - settled_at).cwiseAbs().maxCoeff() > 1e-9;
+      if (commanded == reference && steady_cycles >= options_.hold_cycles && new_target) {
         try {
           feedback = locked([&] { return arm_.move_to(reference); });
           ++arm_moves_;
