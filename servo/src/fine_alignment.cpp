@@ -187,14 +187,19 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
       e.segment<2>(row) = predicted->segment<2>(row);
     }
   }
+  // A PSD lighting up swaps predicted rows for measured ones: the jump is
+  // the model's error, not motion, so it neither updates J nor counts as divergence.
+  const bool lit_set_changed = all_lit != all_lit_before_;
+  all_lit_before_ = all_lit;
+  if (lit_set_changed) best_norm_ = 0.0;
   error_ = e;
   measured_ = all_lit;
   history_.push_back(e.norm());
 
   // Broyden: make the Jacobian reproduce the observed motion.
-  if (options_.broyden && previous_q_ && jacobian_.size()) {
+  if (options_.broyden && previous_q_ && jacobian_.size() && !lit_set_changed) {
     const Eigen::VectorXd dq = q - *previous_q_;
-    if (dq.norm() > options_.broyden_min_step_rad) {
+    if ((jacobian_ * dq).norm() >= options_.broyden_min_motion_mm) {
       const Eigen::VectorXd mismatch = (e - *previous_error_) - jacobian_ * dq;
       correction_ += mismatch * dq.transpose() / dq.squaredNorm();
     }
@@ -211,7 +216,7 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
   within_count_ = 0;
   const double norm = e.norm();
   if (best_norm_ == 0.0 || norm < best_norm_) best_norm_ = norm;
-  if (iterations_ >= 2 && norm > options_.divergence_ratio * best_norm_)
+  if (iterations_ >= 2 && norm > options_.divergence_ratio * best_norm_ && norm > options_.divergence_floor_mm)
     return stop(FineStatus::diverged, "error grew from " + std::to_string(best_norm_) + " to " + std::to_string(norm) + " mm");
   if (iterations_ >= options_.max_iterations)
     return stop(FineStatus::iteration_limit, std::to_string(iterations_) + " steps, error " + std::to_string(norm) + " mm");

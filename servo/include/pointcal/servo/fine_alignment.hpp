@@ -68,8 +68,8 @@ class ChainModel final : public ReadingModel {
 /// with x the error norm (mm): l0 near the goal, linf far from it, slope0 = -dlambda/dx at 0.
 struct AdaptiveGain {
   double at_zero = 1.0;
-  double at_infinity = 0.5;
-  double slope_at_zero_per_mm = 2.0;
+  double at_infinity = 0.7;
+  double slope_at_zero_per_mm = 0.1;
   double operator()(double error_norm_mm) const;
 };
 
@@ -89,11 +89,15 @@ struct FineAlignmentOptions {
   double damping = 1e-3;         ///< DLS damping, relative to the largest singular value
   double rank_tolerance = 1e-6;  ///< singular values below this times the largest do not count
   bool broyden = true;           ///< correct the model Jacobian from observed motion
-  double broyden_min_step_rad = 1e-7;  ///< smaller observed motion: no update (noise)
+  /// No update unless the model predicts the observed move to change the
+  /// readings by at least this (mm): smaller moves are lost in the landing
+  /// scatter of the arm's repeatability and PSD noise, and would corrupt J.
+  double broyden_min_motion_mm = 0.05;
   NullSpaceTask null_space = NullSpaceTask::minimum_motion;
   double secondary_gain = 0.5;
-  int max_iterations = 30;       ///< steps before giving up
-  double divergence_ratio = 4.0; ///< error norm above this times its best so far: diverged
+  int max_iterations = 25;       ///< steps before giving up
+  double divergence_ratio = 4.0; ///< error norm above this times its best so far ...
+  double divergence_floor_mm = 0.05;  ///< ... and above this: diverged (below, it is noise)
 };
 
 enum class FineStatus {

@@ -1,0 +1,145 @@
+#pragma once
+/// The online calibration session: find the fixture, plan the poses, and for
+/// each pose move there, align coarsely on the camera and finely on the PSDs,
+/// and record. Failure is normal: a pose that cannot be aligned gets its own
+/// message and is skipped; the summary lists what happened. Every command to
+/// the arm goes through an ArmGuard (limits and step size, whatever the
+/// estimates say).
+///
+/// The session knows only servo's device interfaces; where records go is the
+/// caller's RecordSink (the app writes a contract dataset with it).
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <opencv2/core/mat.hpp>
+
+#include "pointcal/servo/arm_guard.hpp"
+#include "pointcal/servo/cell_model.hpp"
+#include "pointcal/servo/coarse_alignment.hpp"
+#include "pointcal/servo/devices.hpp"
+#include "pointcal/servo/fine_alignment.hpp"
+#include "pointcal/servo/fixture_localisation.hpp"
+#include "pointcal/servo/pose_planner.hpp"
+#include "pointcal/servo/record.hpp"
+#include "pointcal/vision/laser_spot.hpp"
+
+namespace pointcal::servo {
+
+/// Where the session's output goes. append() must make the record durable
+/// before it returns (the next pose starts only then).
+class RecordSink {
+ public:
+  virtual ~RecordSink() = default;
+  virtual void append(const Record& record) = 0;
+  /// A camera frame; the sink stores `image` and fills frame.image. Called
+  /// only when wants_images().
+  virtual void append_frame(const cv::Mat& image, CameraFrame frame) = 0;
+  /// Stores an image of a record; returns its path relative to the dataset.
+  virtual std::string save_record_image(const cv::Mat& image, int record_id) = 0;
+  virtual bool wants_images() const { return false; }
+};
+
+/// The cell's devices, owned by the caller.
+struct Devices {
+  RobotArm& arm;
+  PsdArray& psds;
+  Camera& camera;
+  Laser& laser;
+};
+
+struct SessionOptions {
+  std::vector<Eigen::VectorXd> view_joints;  ///< one or more views from which the camera sees the fixture
+  /// Views to add around a view that sees no tag: each joint by +-step (in
+  /// turn) until a view sees the fixture or `max_search_views` were tried.
+  double search_step_rad = 0.12;
+  int max_search_views = 12;
+  /// Skip localisation and start from this estimate (tests, robustness sweeps).
+  std::optional<Eigen::Isometry3d> initial_T_base_fixture;
+  /// Re-estimate the fixture from the tags seen at each pose and fuse it in.
+  bool relocalise_each_pose = true;
+  FixtureFusionOptions fusion;
+  PosePlanOptions plan;
+  ArmGuardOptions guard;
+  CoarseOptions coarse;
+  FineAlignmentOptions fine;
+  vision::LaserSpotOptions spot;
+  int max_reacquisitions = 3;  ///< back-offs after a PSD is lost before the pose is given up
+};
+
+enum class PoseResult {
+  aligned,
+  ik_failure,        ///< no IK solution for the pose under the current estimate
+  guard_refused,     ///< the guard refused a command (limit or step size)
+  spot_not_found,    ///< the camera saw no laser spot
+  psd_not_lit,       ///< coarse alignment did not light the first PSD
+  psd_lost,          ///< a PSD went dark during fine alignment and could not be re-acquired
+  diverged,
+  not_converged,     ///< iteration limit
+  joint_limit,       ///< the fine step was blocked by a joint limit
+  model_failed,      ///< the model could not trace the chain
+};
+const char* to_string(PoseResult result);
+
+struct PoseOutcome {
+  int pose_index = 0;
+  std::string target;
+  PoseResult result = PoseResult::aligned;
+  std::string message;          ///< empty when aligned
+  int moves = 0;
+  double seconds = 0.0;
+  int coarse_steps = 0, fine_steps = 0, reacquisitions = 0;
+  double final_error_mm = 0.0;  ///< largest reading coordinate at the end
+  std::vector<double> error_mm; ///< chain error norm at each fine observation
+  std::optional<int> record_id;
+};
+
+struct SessionSummary {
+  bool fixture_found = false;
+  std::string fixture_message;           ///< why not, when not found
+  Eigen::Isometry3d T_base_fixture = Eigen::Isometry3d::Identity();  ///< the estimate at the end
+  int views_used = 0, views_tried = 0;
+  std::vector<std::string> plan_messages;
+  int planned = 0, aligned = 0;
+  std::vector<PoseOutcome> poses;
+  int moves = 0;                         ///< all moves, localisation included
+  int moves_after_first_sighting = 0;
+  double seconds = 0.0;
+  int guard_refusals = 0;
+  double largest_servo_step_rad = 0.0;
+};
+
+/// One line of progress per stage of a pose.
+struct PoseProgress {
+  int pose_index = 0, pose_count = 0;
+  std::string target;
+  std::string stage;      ///< "transfer", "coarse", "fine", "aligned", "failed"
+  int iterations = 0;
+  double residual_mm = 0.0;
+  std::string message;
+};
+using ProgressCallback = std::function<void(const PoseProgress&)>;
+
+class Session {
+ public:
+  /// Throws std::invalid_argument for an invalid model, no view joints
+  /// (unless initial_T_base_fixture), or view joints of the wrong size.
+  Session(CellModel model, SessionOptions options);
+
+  /// Runs the whole session. Device exceptions propagate (a device failure
+  /// is not a numerical outcome); everything else ends up in the summary.
+  SessionSummary run(Devices devices, RecordSink& sink, const ProgressCallback& progress = {});
+
+  const CellModel& model() const { return model_; }
+  const SessionOptions& options() const { return options_; }
+
+ private:
+  CellModel model_;
+  SessionOptions options_;
+};
+
+}  // namespace pointcal::servo

@@ -1,0 +1,337 @@
+#include "pointcal/servo/session.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "pointcal/vision/tag_detector.hpp"
+
+namespace pointcal::servo {
+
+const char* to_string(PoseResult result) {
+  switch (result) {
+    case PoseResult::aligned: return "aligned";
+    case PoseResult::ik_failure: return "IK failure";
+    case PoseResult::guard_refused: return "command refused by the arm guard";
+    case PoseResult::spot_not_found: return "laser spot not found";
+    case PoseResult::psd_not_lit: return "first PSD not lit";
+    case PoseResult::psd_lost: return "PSD lost";
+    case PoseResult::diverged: return "diverged";
+    case PoseResult::not_converged: return "not converged";
+    case PoseResult::joint_limit: return "joint limit";
+    case PoseResult::model_failed: return "model failed";
+  }
+  return "?";
+}
+
+namespace {
+
+std::string fmt(double v, int precision = 4) {
+  std::ostringstream s;
+  s.precision(precision);
+  s << v;
+  return s.str();
+}
+
+// One run of the session: devices, guard, the fixture estimate and the summary.
+class Run {
+ public:
+  Run(const CellModel& model, const SessionOptions& options, Devices devices, RecordSink& sink,
+      const ProgressCallback& progress)
+      : model_(model), o_(options), d_(devices), guard_(devices.arm, options.guard), sink_(sink), progress_(progress),
+        detector_(model.fixture) {}
+
+  SessionSummary run() {
+    d_.laser.set_on(false);
+    if (o_.initial_T_base_fixture) {
+      estimate_.T_base_fixture = *o_.initial_T_base_fixture;
+      summary_.fixture_found = true;
+      first_sighting_moves_ = guard_.moves();
+    } else if (!localise()) {
+      return finish();
+    }
+    summary_.T_base_fixture = estimate_.T_base_fixture;
+    const PosePlan plan = plan_poses(model_, estimate_.T_base_fixture, guard_.current(), o_.plan);
+    summary_.plan_messages = plan.messages;
+    summary_.planned = static_cast<int>(plan.poses.size());
+    for (std::size_t i = 0; i < plan.poses.size(); ++i) {
+      PoseOutcome outcome = align(static_cast<int>(i), static_cast<int>(plan.poses.size()), plan.poses[i]);
+      report(outcome.pose_index, outcome.target, outcome.result == PoseResult::aligned ? "aligned" : "failed",
+             outcome.fine_steps, outcome.final_error_mm, outcome.message);
+      summary_.aligned += outcome.result == PoseResult::aligned;
+      summary_.poses.push_back(std::move(outcome));
+    }
+    d_.laser.set_on(false);
+    return finish();
+  }
+
+ private:
+  SessionSummary finish() {
+    summary_.T_base_fixture = estimate_.T_base_fixture;
+    summary_.moves = guard_.moves();
+    summary_.moves_after_first_sighting = first_sighting_moves_ ? guard_.moves() - *first_sighting_moves_ : 0;
+    summary_.seconds = guard_.seconds();
+    summary_.guard_refusals = guard_.refused();
+    summary_.largest_servo_step_rad = guard_.largest_servo_step();
+    return summary_;
+  }
+
+  void report(int index, const std::string& target, const std::string& stage, int iterations, double residual,
+              const std::string& message = {}) {
+    if (!progress_) return;
+    progress_(PoseProgress{index, summary_.planned, target, stage, iterations, residual, message});
+  }
+
+  cv::Mat grab(bool laser_on) {
+    if (d_.laser.is_on() != laser_on) d_.laser.set_on(laser_on);
+    cv::Mat image = d_.camera.grab();
+    if (sink_.wants_images()) sink_.append_frame(image, CameraFrame{"", guard_.current(), laser_on});
+    return image;
+  }
+
+  // Tries one view; on success adds it to the fused estimate.
+  bool try_view(const Eigen::VectorXd& q, std::string& why) {
+    if (!guard_.move(q, MoveKind::transfer)) {
+      why = "view refused: " + guard_.last_refusal();
+      return false;
+    }
+    ++summary_.views_tried;
+    const cv::Mat image = grab(false);
+    auto view = fixture_view_from_image(model_, detector_, image, guard_.current(), o_.fusion, &why);
+    if (!view) return false;
+    if (!first_sighting_moves_) first_sighting_moves_ = guard_.moves();
+    views_.push_back(std::move(*view));
+    return true;
+  }
+
+  bool localise() {
+    std::vector<std::string> failures;
+    for (const auto& q_view : o_.view_joints) {
+      std::string why;
+      if (try_view(q_view, why)) continue;
+      failures.push_back(why);
+      // A small search around the view that saw nothing.
+      bool found = false;
+      int tried = 0;
+      for (Eigen::Index j = 0; j < q_view.size() && !found && tried < o_.max_search_views; ++j)
+        for (double sign : {1.0, -1.0}) {
+          if (found || tried >= o_.max_search_views) break;
+          Eigen::VectorXd q = q_view;
+          q[j] += sign * o_.search_step_rad;
+          const auto& lim = guard_.limits()[static_cast<std::size_t>(j)];
+          if (q[j] < lim.first || q[j] > lim.second) continue;
+          ++tried;
+          found = try_view(q, why);
+        }
+    }
+    summary_.views_used = static_cast<int>(views_.size());
+    if (views_.empty()) {
+      summary_.fixture_found = false;
+      summary_.fixture_message = "tags not found: no fixture tag seen from " + std::to_string(summary_.views_tried) +
+                                 " views" + (failures.empty() ? "" : " (" + failures.front() + ")");
+      return false;
+    }
+    estimate_ = fuse_fixture_views(views_);
+    summary_.fixture_found = true;
+    return true;
+  }
+
+  std::vector<std::optional<Eigen::Vector2d>> chain_readings(const kinematics::Target& target,
+                                                             std::map<std::string, PsdReading>* lit = nullptr) {
+    const auto all = d_.psds.read();
+    std::vector<std::optional<Eigen::Vector2d>> r;
+    for (const auto& id : target.chain) {
+      const auto it = all.find(id);
+      if (it == all.end() || !it->second) {
+        r.emplace_back();
+        continue;
+      }
+      r.emplace_back(Eigen::Vector2d(it->second->x_mm, it->second->y_mm));
+      if (lit) (*lit)[id] = *it->second;
+    }
+    return r;
+  }
+
+  PoseOutcome fail(PoseOutcome outcome, PoseResult result, std::string message, int moves0, double seconds0) {
+    outcome.result = result;
+    outcome.message = std::string(to_string(result)) + ": " + message;
+    outcome.moves = guard_.moves() - moves0;
+    outcome.seconds = guard_.seconds() - seconds0;
+    return outcome;
+  }
+
+  PoseOutcome align(int index, int count, const PlannedPose& planned) {
+    (void)count;
+    const auto& target = model_.fixture.targets[static_cast<std::size_t>(planned.target_index)];
+    PoseOutcome outcome;
+    outcome.pose_index = index;
+    outcome.target = target.id;
+    const int moves0 = guard_.moves();
+    const double seconds0 = guard_.seconds();
+    std::ostringstream where;
+    where << "target " << target.id << " at " << fmt(planned.distance_mm) << " mm, roll " << fmt(planned.roll_rad)
+          << " rad";
+
+    // Re-plan under the current estimate, seeded by the planned joints.
+    const auto pose = plan_single_pose(model_, estimate_.T_base_fixture, planned, planned.joints, o_.plan);
+    if (!pose)
+      return fail(outcome, PoseResult::ik_failure,
+                  "no IK solution inside the joint limits and clear of the fixture for " + where.str(), moves0, seconds0);
+    report(index, target.id, "transfer", 0, 0.0);
+    if (!guard_.move(pose->joints, MoveKind::transfer))
+      return fail(outcome, PoseResult::guard_refused, guard_.last_refusal(), moves0, seconds0);
+    d_.laser.set_on(true);
+
+    // Coarse: the camera steers the spot onto the first PSD.
+    const kinematics::Target first{target.id, {target.chain.front()}};
+    const auto& psd0 = model_.fixture.psds[static_cast<std::size_t>(model_.fixture.psd_index(target.chain.front()))];
+    if (!chain_readings(first)[0]) {
+      auto coarse_model = std::make_shared<ChainModel>(model_, first, estimate_.T_base_fixture, guard_.current());
+      FineAlignmentOptions co = o_.fine;
+      co.adaptive = false;
+      co.gain = o_.coarse.gain;
+      co.max_joint_step_rad = std::min(o_.coarse.max_joint_step_rad, o_.guard.max_servo_step_rad);
+      co.max_iterations = o_.coarse.max_iterations;
+      co.tolerance_mm = 1e-9;  // coarse stops on light, not on the camera's estimate
+      co.divergence_ratio = 1e9;
+      FineAlignment coarse(coarse_model, guard_.limits(), co);
+      bool lit = false;
+      for (int k = 0; k <= o_.coarse.max_iterations && !lit; ++k) {
+        const cv::Mat on = grab(true);
+        const cv::Mat off = grab(false);
+        d_.laser.set_on(true);
+        const auto spot = vision::find_laser_spot(on, off, o_.spot);
+        if (!spot) return fail(outcome, PoseResult::spot_not_found, "no laser spot in the image for " + where.str(), moves0, seconds0);
+        std::string why;
+        Eigen::Isometry3d T_camera_fixture =
+            camera_pose_base(model_, guard_.current()).inverse() * estimate_.T_base_fixture;
+        if (auto view = fixture_view_from_image(model_, detector_, off, guard_.current(), o_.fusion, &why)) {
+          T_camera_fixture = view->T_camera_fixture;
+          if (o_.relocalise_each_pose) relocalised_ = std::move(view);
+        }
+        const Eigen::Vector3d u_fixture =
+            estimate_.T_base_fixture.linear().transpose() * laser_ray_base(model_, guard_.current()).direction;
+        const auto reading = spot_reading_on_psd(model_.camera, T_camera_fixture, psd0, spot->pixel_px, u_fixture,
+                                                 o_.coarse.housing_margin_mm);
+        if (!reading)
+          return fail(outcome, PoseResult::spot_not_found, "the spot's ray misses the fixture for " + where.str(), moves0, seconds0);
+        if (k == o_.coarse.max_iterations) break;
+        const auto status = coarse.update(guard_.current(), {*reading});
+        report(index, target.id, "coarse", coarse.iterations(), reading->norm());
+        if (status != FineStatus::stepping)
+          return fail(outcome, PoseResult::psd_not_lit,
+                      std::string("coarse alignment stopped (") + to_string(status) + ") with the spot " +
+                          fmt(reading->norm()) + " mm from " + psd0.id + " for " + where.str(),
+                      moves0, seconds0);
+        if (!guard_.move(coarse.next_joints(), MoveKind::servo))
+          return fail(outcome, PoseResult::guard_refused, guard_.last_refusal(), moves0, seconds0);
+        ++outcome.coarse_steps;
+        lit = chain_readings(first)[0].has_value();
+      }
+      if (!lit)
+        return fail(outcome, PoseResult::psd_not_lit,
+                    psd0.id + " still dark after " + std::to_string(outcome.coarse_steps) + " coarse steps for " + where.str(),
+                    moves0, seconds0);
+    }
+    if (relocalised_) {
+      views_.push_back(std::move(*relocalised_));
+      relocalised_.reset();
+      estimate_ = fuse_fixture_views(views_);
+    }
+
+    // Fine: PSD feedback to the tolerance.
+    auto chain_model = std::make_shared<ChainModel>(model_, target, estimate_.T_base_fixture, guard_.current());
+    FineAlignmentOptions fo = o_.fine;
+    fo.max_joint_step_rad = std::min(fo.max_joint_step_rad, o_.guard.max_servo_step_rad);
+    FineAlignment fine(chain_model, guard_.limits(), fo);
+    std::map<std::string, PsdReading> lit;
+    for (;;) {
+      lit.clear();
+      const auto readings = chain_readings(target, &lit);
+      const FineStatus status = fine.update(guard_.current(), readings);
+      report(index, target.id, "fine", fine.iterations(), fine.error_norm());
+      if (status == FineStatus::converged) break;
+      if (status == FineStatus::settling) continue;
+      if (status == FineStatus::stepping) {
+        if (!guard_.move(fine.next_joints(), MoveKind::servo))
+          return fail(outcome, PoseResult::guard_refused, guard_.last_refusal(), moves0, seconds0);
+        continue;
+      }
+      outcome.fine_steps = fine.iterations();
+      outcome.error_mm = fine.error_history();
+      outcome.final_error_mm = fine.error().size() ? fine.error().cwiseAbs().maxCoeff() : 0.0;
+      if (status == FineStatus::lost) {
+        if (outcome.reacquisitions < o_.max_reacquisitions && fine.last_good_joints() &&
+            guard_.move(*fine.last_good_joints(), MoveKind::servo)) {
+          ++outcome.reacquisitions;
+          fine.restart(0.5);
+          continue;
+        }
+        return fail(outcome, PoseResult::psd_lost,
+                    fine.message() + " after " + std::to_string(outcome.reacquisitions) + " re-acquisitions for " + where.str(),
+                    moves0, seconds0);
+      }
+      const PoseResult result = status == FineStatus::diverged          ? PoseResult::diverged
+                                : status == FineStatus::iteration_limit ? PoseResult::not_converged
+                                : status == FineStatus::joint_limit     ? PoseResult::joint_limit
+                                                                        : PoseResult::model_failed;
+      return fail(outcome, result, fine.message() + " for " + where.str(), moves0, seconds0);
+    }
+    outcome.fine_steps = fine.iterations();
+    outcome.error_mm = fine.error_history();
+    outcome.final_error_mm = fine.error().cwiseAbs().maxCoeff();
+
+    Record record;
+    record.id = next_record_id_++;
+    record.target = target.id;
+    record.joints = guard_.read_joints();
+    record.psd = lit;
+    AlignmentLog log;
+    log.moves = guard_.moves() - moves0;
+    log.seconds = guard_.seconds() - seconds0;
+    log.error_mm = fine.error_history();
+    record.alignment = log;
+    if (sink_.wants_images()) record.images.push_back(sink_.save_record_image(grab(true), record.id));
+    d_.laser.set_on(true);
+    sink_.append(record);
+    outcome.record_id = record.id;
+    outcome.moves = log.moves;
+    outcome.seconds = log.seconds;
+    return outcome;
+  }
+
+  const CellModel& model_;
+  const SessionOptions& o_;
+  Devices d_;
+  ArmGuard guard_;
+  RecordSink& sink_;
+  const ProgressCallback& progress_;
+  vision::TagDetector detector_;
+  std::vector<FixtureView> views_;
+  std::optional<FixtureView> relocalised_;
+  FusedFixture estimate_;
+  SessionSummary summary_;
+  std::optional<int> first_sighting_moves_;
+  int next_record_id_ = 0;
+};
+
+}  // namespace
+
+Session::Session(CellModel model, SessionOptions options) : model_(std::move(model)), options_(std::move(options)) {
+  model_.validate();
+  if (options_.view_joints.empty() && !options_.initial_T_base_fixture)
+    throw std::invalid_argument("session: no view_joints and no initial fixture estimate");
+  for (std::size_t i = 0; i < options_.view_joints.size(); ++i)
+    if (options_.view_joints[i].size() != model_.robot.joint_count() || !options_.view_joints[i].allFinite())
+      throw std::invalid_argument("session: view_joints[" + std::to_string(i) + "] must have " +
+                                  std::to_string(model_.robot.joint_count()) + " finite values");
+  if (options_.max_reacquisitions < 0) throw std::invalid_argument("session: max_reacquisitions must not be negative");
+}
+
+SessionSummary Session::run(Devices devices, RecordSink& sink, const ProgressCallback& progress) {
+  Run run(model_, options_, devices, sink, progress);
+  return run.run();
+}
+
+}  // namespace pointcal::servo
