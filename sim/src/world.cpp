@@ -109,7 +109,8 @@ std::map<std::string, std::optional<servo::PsdReading>> World::ideal_psd_reading
   for (const BeamHit& h : trace()) {
     if (h.surface != BeamHit::Surface::psd_active) continue;
     const double w = h.power * h.cos_incidence;
-    sums[h.psd_index] += Eigen::Vector3d(w * h.x_mm, w * h.y_mm, w);
+    auto [it, fresh] = sums.try_emplace(h.psd_index, Eigen::Vector3d::Zero());
+    it->second += Eigen::Vector3d(w * h.x_mm, w * h.y_mm, w);
   }
   for (const auto& [index, s] : sums) {
     if (!(s.z() > 0)) continue;
