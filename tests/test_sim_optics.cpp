@@ -45,8 +45,9 @@ TEST(SimOptics, TargetAAt45DegreesReflectsAlongXOntoPsd2) {
   EXPECT_NEAR((hits[1].point_fixture_mm - Eigen::Vector3d(40, 0, 20)).norm(), 0, 1e-9);
   EXPECT_NEAR(hits[1].power, 0.3, 1e-12);
   // PSD2 bounces it back up (+z), toward nothing: the trace ends there.
-  // A beam 1 mm further along +x crosses PSD1 where its x axis (cos 45° in the
-X
+  // A beam 1 mm further along +x meets PSD1's plane (x + 40) + (z - 20) = 0 at
+  // (-39, 0, 19): x = sqrt(2) along PSD1's x axis (cos45, 0, -sin45); it then runs
+  // along +x at z = 19 to PSD2's plane -(x - 40) + (z - 20) = 0, at (39, 0, 19).
   const auto shifted = sim::trace_beam(ray({-39, 0, 200}, {0, 0, -1}), f, kPlate);
   ASSERT_GE(shifted.size(), 2u);
   EXPECT_NEAR(shifted[0].x_mm, std::sqrt(2.0), 1e-9);
