@@ -8,6 +8,13 @@ set(command_sources ${app_sources})
 list(FILTER command_sources INCLUDE REGEX ".*/(command_[^/]*|main)\\.cpp$")
 list(FILTER app_sources EXCLUDE REGEX ".*/(command_[^/]*|main)\\.cpp$")
 
+# The default scenario, compiled in (reconfigures when the file changes).
+set(default_scenario ${PROJECT_SOURCE_DIR}/data/scenarios/irb120-dual-psd.yaml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${default_scenario})
+file(READ ${default_scenario} POINTCAL_DEFAULT_SCENARIO)
+configure_file(cmake/embedded_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_scenario.cpp @ONLY)
+list(APPEND app_sources ${CMAKE_CURRENT_BINARY_DIR}/embedded_scenario.cpp)
+
 add_library(pointcal_app STATIC ${app_sources})
 target_include_directories(pointcal_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pointcal_app PUBLIC ${libraries} CLI11::CLI11)

@@ -148,6 +148,7 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
   CalibrationJob job;
   job.dataset = datasets::read_dataset(dataset_dir);
   job.problem = problem_from_dataset(job.dataset, options);
+  job.problem.T_base_fixture_guess = options.T_base_fixture_guess;
 
   if (options.vision && job.dataset.camera && !job.dataset.frames.empty()) {
     std::optional<Eigen::Isometry3d> hand_eye;

@@ -24,6 +24,9 @@ struct CalibrationJobOptions {
   bool tool_accuracy = true;               ///< the workspace accuracy section
   bool vision = true;                      ///< re-run vision on the dataset's frames (offline)
   bool hand_eye = false;                   ///< estimate T_flange_camera from the frames first
+  /// A fixture pose estimate to start from when the frames give none (the
+  /// online session's own vision estimate); absent: the solver's closed form.
+  std::optional<Eigen::Isometry3d> T_base_fixture_guess;
 };
 
 struct CalibrationJob {

@@ -1,0 +1,38 @@
+#pragma once
+/// The simulated session shared by `pointcal simulate` and `pointcal demo`:
+/// a scenario in, a contract dataset out (with the simulator's ground truth),
+/// recorded pose by pose as the session aligns.
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+
+#include "pointcal/servo/session.hpp"
+#include "pointcal/sim/scenario.hpp"
+
+namespace pointcal::app {
+
+struct SimulationJobOptions {
+  bool save_images = false;              ///< keep the frames (contract `frames:`) and record images
+  bool overwrite = false;                ///< replace an existing dataset.yaml in the output directory
+  servo::ProgressCallback progress;      ///< one call per pose stage
+};
+
+struct SimulationJob {
+  servo::SessionSummary summary;
+  std::filesystem::path dataset_dir;
+  int records = 0;
+};
+
+/// The session's options from a scenario: its view joints, poses per target,
+/// distance and roll ranges, on top of servo's defaults.
+servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenario);
+
+/// Runs the closed-loop session of `scenario` against its simulated world
+/// and records out_dir/dataset.yaml (ground truth included). Throws when the
+/// output cannot be written or the fixture is never found; poses that fail
+/// are in the summary and the dataset keeps every pose that aligned.
+SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::filesystem::path& out_dir,
+                                 const SimulationJobOptions& options);
+
+}  // namespace pointcal::app

@@ -1,0 +1,57 @@
+// `pointcal simulate --scenario FILE --out DIR [--seed N] [--save-images]`:
+// the closed-loop session against the simulator, recorded as a dataset.
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "pointcal/app/command_registry.hpp"
+#include "pointcal/app/progress_printer.hpp"
+#include "pointcal/app/simulation_job.hpp"
+
+namespace pointcal::app {
+namespace {
+
+struct SimulateArgs {
+  std::string scenario;
+  std::string out;
+  std::optional<std::uint64_t> seed;
+  bool save_images = false;
+  bool overwrite = false;
+};
+
+int run_simulate(const SimulateArgs& args) {
+  sim::Scenario scenario = sim::load_scenario(args.scenario);
+  if (args.seed) scenario.seed = *args.seed;
+  SimulationJobOptions options;
+  options.save_images = args.save_images;
+  options.overwrite = args.overwrite;
+  auto printer = std::make_shared<ProgressPrinter>(stderr);
+  options.progress = [printer](const servo::PoseProgress& p) { (*printer)(p); };
+  const SimulationJob job = run_simulation_job(scenario, args.out, options);
+  printer->finish_line();
+  const auto& s = job.summary;
+  std::fprintf(stderr, "simulate: %d of %d poses aligned, %d records in %s; %d moves after first sighting, %.1f s of robot time\n",
+               s.aligned, s.planned, job.records, (job.dataset_dir / "dataset.yaml").string().c_str(),
+               s.moves_after_first_sighting, s.seconds);
+  for (const auto& pose : s.poses) {
+    if (pose.result != servo::PoseResult::aligned)
+      std::fprintf(stderr, "simulate: pose %d (target %s): %s: %s\n", pose.pose_index + 1, pose.target.c_str(),
+                   servo::to_string(pose.result), pose.message.c_str());
+  }
+  return job.records > 0 ? 0 : 1;
+}
+
+const RegisterCommand registration{"simulate", 10, [](CLI::App& app) {
+  auto* cmd = app.add_subcommand("simulate",
+                                 "Run the closed-loop alignment session against the simulator and record a dataset");
+  auto args = std::make_shared<SimulateArgs>();
+  cmd->add_option("--scenario", args->scenario, "Scenario file (CONTRACT.md §8)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", args->out, "Output dataset directory")->required();
+  cmd->add_option("--seed", args->seed, "Seed (overrides the scenario's)");
+  cmd->add_flag("--save-images", args->save_images, "Keep the camera frames in the dataset (contract frames:)");
+  cmd->add_flag("--overwrite", args->overwrite, "Replace an existing dataset in --out");
+  return std::function<int()>([args]() { return run_simulate(*args); });
+}};
+
+}  // namespace
+}  // namespace pointcal::app

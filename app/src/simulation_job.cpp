@@ -1,0 +1,93 @@
+#include "pointcal/app/simulation_job.hpp"
+
+#include <cstdio>
+#include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "pointcal/datasets/dataset.hpp"
+#include "pointcal/sim/world.hpp"
+
+namespace pointcal::app {
+namespace {
+
+// The servo's record sink on a durable dataset: images go to images/ before
+// the record or frame that names them (DatasetWriter requires that order).
+class DatasetSink : public servo::RecordSink {
+ public:
+  DatasetSink(datasets::DatasetWriter writer, bool save_images)
+      : writer_(std::move(writer)), save_images_(save_images) {}
+
+  void append(const servo::Record& record) override { writer_.append(record); }
+
+  void append_frame(const cv::Mat& image, servo::CameraFrame frame) override {
+    if (!save_images_) return;
+    char name[32];
+    std::snprintf(name, sizeof name, "images/f%04d.png", frame_count_++);
+    write_image(image, name);
+    frame.image = name;
+    writer_.append_frame(frame);
+  }
+
+  std::string save_record_image(const cv::Mat& image, int record_id) override {
+    char name[48];
+    std::snprintf(name, sizeof name, "images/r%04d_%d.png", record_id, record_image_count_++);
+    write_image(image, name);
+    return name;
+  }
+
+  bool wants_images() const override { return save_images_; }
+  const datasets::DatasetWriter& writer() const { return writer_; }
+
+ private:
+  void write_image(const cv::Mat& image, const std::string& relative) {
+    const auto path = writer_.directory() / relative;
+    std::filesystem::create_directories(path.parent_path());
+    if (!cv::imwrite(path.string(), image)) throw std::runtime_error(path.string() + ": could not write the image");
+  }
+
+  datasets::DatasetWriter writer_;
+  bool save_images_;
+  int frame_count_ = 0;
+  int record_image_count_ = 0;
+};
+
+}  // namespace
+
+servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenario) {
+  servo::SessionOptions options;
+  options.view_joints = scenario.session.view_joints;
+  for (const auto& [target, count] : scenario.session.poses_per_target) options.plan.poses_per_target[target] = count;
+  options.plan.distance_min_mm = scenario.session.distance_range_mm.x();
+  options.plan.distance_max_mm = scenario.session.distance_range_mm.y();
+  options.plan.roll_min_rad = scenario.session.roll_range_rad.x();
+  options.plan.roll_max_rad = scenario.session.roll_range_rad.y();
+  return options;
+}
+
+SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::filesystem::path& out_dir,
+                                 const SimulationJobOptions& options) {
+  datasets::Dataset header;
+  header.robot = scenario.robot;
+  header.laser = scenario.laser;
+  header.camera = scenario.camera;
+  header.fixture = scenario.fixture;
+  header.noise = scenario.noise;
+  const std::unique_ptr<sim::World> world = sim::make_world(scenario);
+  header.ground_truth = datasets::GroundTruth{world->truth().joint_offsets_rad, world->truth().T_base_fixture};
+  DatasetSink sink(datasets::DatasetWriter::create(out_dir, header, options.overwrite), options.save_images);
+
+  servo::CellModel model{scenario.robot, scenario.laser, scenario.camera, scenario.fixture};
+  servo::Session session(model, session_options_from_scenario(scenario));
+  SimulationJob job;
+  job.dataset_dir = out_dir;
+  job.summary = session.run(servo::Devices{world->arm(), world->psds(), world->camera(), world->laser()}, sink,
+                            options.progress);
+  job.records = static_cast<int>(sink.writer().dataset().records.size());
+  if (!job.summary.fixture_found) {
+    throw std::runtime_error(scenario.file + ": the camera never found the fixture: " + job.summary.fixture_message);
+  }
+  return job;
+}
+
+}  // namespace pointcal::app
