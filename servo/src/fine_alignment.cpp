@@ -187,6 +187,30 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
       e.segment<2>(row) = predicted->segment<2>(row);
     }
   }
+  // Dark PSDs: once the model puts the light where the search point is and
+  // the PSD is still dark, move on to the next point of the spiral.
+  if (!all_lit) {
+    if (search_points_.empty()) {
+      search_points_.push_back(Eigen::Vector2d::Zero());
+      for (int ring = 1; ring <= options_.search_rings; ++ring)
+        for (int k = 0; k < 6 * ring; ++k) {
+          const double a = 2 * 3.141592653589793 * k / (6 * ring);
+          search_points_.push_back(ring * options_.search_ring_mm * Eigen::Vector2d(std::cos(a), std::sin(a)));
+        }
+    }
+    bool reached = true;
+    for (std::size_t k = 0; k < chain; ++k) {
+      if (readings[k]) continue;
+      const Eigen::Index row = 2 * static_cast<Eigen::Index>(k);
+      reached = reached && (e.segment<2>(row) - search_points_[search_index_]).norm() <= options_.search_reached_mm;
+    }
+    for (std::size_t k = 0; k < chain && reached; ++k)
+      if (readings[k]) reached = e.segment<2>(2 * static_cast<Eigen::Index>(k)).norm() <= options_.search_reached_mm;
+    if (reached && ++search_index_ >= search_points_.size())
+      return stop(FineStatus::lost, "the search did not light every PSD of the chain");
+    for (std::size_t k = 0; k < chain; ++k)
+      if (!readings[k]) e.segment<2>(2 * static_cast<Eigen::Index>(k)) -= search_points_[search_index_];
+  }
   // A PSD lighting up swaps predicted rows for measured ones: the jump is
   // the model's error, not motion, so it neither updates J nor counts as divergence.
   const bool lit_set_changed = all_lit != all_lit_before_;
@@ -216,7 +240,8 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
   within_count_ = 0;
   const double norm = e.norm();
   if (best_norm_ == 0.0 || norm < best_norm_) best_norm_ = norm;
-  if (iterations_ >= 2 && norm > options_.divergence_ratio * best_norm_ && norm > options_.divergence_floor_mm)
+  // While searching for a dark PSD the error is relative to a moving point: no divergence test.
+  if (all_lit && iterations_ >= 2 && norm > options_.divergence_ratio * best_norm_ && norm > options_.divergence_floor_mm)
     return stop(FineStatus::diverged, "error grew from " + std::to_string(best_norm_) + " to " + std::to_string(norm) + " mm");
   if (iterations_ >= options_.max_iterations)
     return stop(FineStatus::iteration_limit, std::to_string(iterations_) + " steps, error " + std::to_string(norm) + " mm");

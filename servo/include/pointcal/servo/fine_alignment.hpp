@@ -92,10 +92,16 @@ struct FineAlignmentOptions {
   /// No update unless the model predicts the observed move to change the
   /// readings by at least this (mm): smaller moves are lost in the landing
   /// scatter of the arm's repeatability and PSD noise, and would corrupt J.
-  double broyden_min_motion_mm = 0.05;
+  double broyden_min_motion_mm = 0.5;
   NullSpaceTask null_space = NullSpaceTask::minimum_motion;
   double secondary_gain = 0.5;
-  int max_iterations = 25;       ///< steps before giving up
+  /// A chain PSD still dark when the model says the light is on its centre
+  /// is searched for: its predicted crossing is steered over a spiral of
+  /// rings `search_ring_mm` apart (6 more points per ring) until it lights.
+  double search_ring_mm = 3.5;
+  int search_rings = 3;
+  double search_reached_mm = 0.5;  ///< a search point counts as visited within this
+  int max_iterations = 40;       ///< steps before giving up
   double divergence_ratio = 4.0; ///< error norm above this times its best so far ...
   double divergence_floor_mm = 0.05;  ///< ... and above this: diverged (below, it is noise)
 };
@@ -167,6 +173,8 @@ class FineAlignment {
   double gain_ = 0.0, gain_scale_ = 1.0, best_norm_ = 0.0;
   int rank_ = 0, iterations_ = 0, within_count_ = 0;
   std::vector<double> history_;
+  std::vector<Eigen::Vector2d> search_points_;
+  std::size_t search_index_ = 0;
   std::string message_;
 };
 
