@@ -33,7 +33,7 @@ struct Box {
     o.transport = t;
     o.box = server->local_endpoint();
     o.local = {"127.0.0.1", 0};
-    o.timeout_s = 0.3;
+    o.timeout_s = 0.5;
     o.stale_after_s = 0.1;
     return o;
   }

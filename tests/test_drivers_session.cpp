@@ -16,6 +16,8 @@
 #include "pointcal/drivers/peers/egm_controller_peer.hpp"
 #include "pointcal/drivers/peers/psd_box_server.hpp"
 #include "pointcal/drivers/psd_box.hpp"
+#include "pointcal/datasets/dataset.hpp"
+#include "pointcal/drivers/driver_error.hpp"
 #include "pointcal/servo/session.hpp"
 
 namespace pointcal::drivers {
@@ -136,6 +138,75 @@ TEST(DriversSession, LoopbackSessionGivesTheInProcessDatasetWithinNoise) {
   EXPECT_NEAR(controller.arm_moves(), b.moves, 2);
   std::printf("in process: %d/%d aligned, %d moves; loopback: %d/%d aligned, %d moves, %d arm moves\n", a.aligned,
               a.planned, a.moves, b.aligned, b.planned, b.moves, controller.arm_moves());
+}
+
+// A durable sink that cuts the robot's link once the first record is on disk.
+struct CuttingSink final : servo::RecordSink {
+  datasets::DatasetWriter writer;
+  peers::EgmControllerPeer* controller = nullptr;
+  explicit CuttingSink(datasets::DatasetWriter w) : writer(std::move(w)) {}
+  void append(const servo::Record& r) override {
+    writer.append(r);
+    controller->set_silent(true);
+  }
+  void append_frame(const cv::Mat&, servo::CameraFrame) override {}
+  std::string save_record_image(const cv::Mat&, int) override { return ""; }
+};
+
+TEST(DriversSession, LostLinkStopsTheSessionAndKeepsWhatWasRecorded) {
+  const sim::Scenario scenario = test::default_scenario();
+  const servo::CellModel model{scenario.robot, scenario.laser, scenario.camera, scenario.fixture};
+  servo::SessionOptions options = small_session(scenario);
+  options.plan.poses_per_target = {{"P", 3}};
+  auto world = sim::make_world(scenario);
+  std::mutex mutex;
+  EgmRobotOptions ro;
+  ro.local = {"127.0.0.1", 0};
+  ro.max_speed_rad_s = 4.0;
+  ro.settle_s = 0.02;
+  ro.receive_timeout_s = 0.3;
+  EgmRobot robot(world->arm().joint_limits(), ro);
+  peers::EgmControllerPeerOptions po;
+  po.sensor = robot.local_endpoint();
+  po.cycle_s = 0.002;
+  po.speed_rad_s = 8.0;
+  po.arm_mutex = &mutex;
+  peers::EgmControllerPeer controller(world->arm(), po);
+  peers::PsdBoxServerOptions bo;
+  bo.rate_hz = 500;
+  bo.device_mutex = &mutex;
+  peers::PsdBoxServer box(world->psds(), &world->laser(), bo);
+  PsdBoxOptions co;
+  co.box = box.local_endpoint();
+  co.local = {"127.0.0.1", 0};
+  PsdBox psds({"PSD1", "PSD2"}, co);
+  PsdBoxLaser laser(psds);
+  LockedCamera camera(world->camera(), mutex);
+
+  const auto dir = std::filesystem::temp_directory_path() / "pointcal_test_drivers_session_cut";
+  std::filesystem::remove_all(dir);
+  datasets::Dataset header;
+  header.robot = scenario.robot;
+  header.laser = scenario.laser;
+  header.camera = scenario.camera;
+  header.fixture = scenario.fixture;
+  CuttingSink sink(datasets::DatasetWriter::create(dir, header));
+  sink.controller = &controller;
+  try {
+    servo::Session(model, options).run(servo::Devices{robot, psds, camera, laser}, sink);
+    FAIL() << "the session went on without the robot";
+  } catch (const DriverError& e) {
+    EXPECT_EQ(e.kind(), DriverErrorKind::timeout) << e.what();
+    EXPECT_NE(std::string(e.what()).find("EGM robot"), std::string::npos) << e.what();
+  }
+  // The record made before the cut is on disk and reads back.
+  const datasets::Dataset kept = datasets::read_dataset(dir);
+  ASSERT_EQ(kept.records.size(), 1u);
+  EXPECT_EQ(kept.records[0].target, "P");
+  // And the arm was not moved after the link went quiet.
+  const int moves_at_cut = controller.arm_moves();
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_EQ(controller.arm_moves(), moves_at_cut);
 }
 
 }  // namespace
