@@ -90,6 +90,13 @@ datasets::ResultFile result_file_of(const solver::CalibrationResult& r, const st
 
 }  // namespace
 
+solver::SolverOptions default_job_solver_options() {
+  solver::SolverOptions options;
+  options.free_psd_geometry = true;
+  options.free_laser_mount = true;
+  return options;
+}
+
 solver::CalibrationProblem problem_from_dataset(const datasets::Dataset& dataset, const CalibrationJobOptions& options) {
   solver::CalibrationProblem p;
   p.robot = dataset.robot;
@@ -148,7 +155,10 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
   CalibrationJob job;
   job.dataset = datasets::read_dataset(dataset_dir);
   job.problem = problem_from_dataset(job.dataset, options);
-  job.problem.T_base_fixture_guess = options.T_base_fixture_guess;
+  // Where to start: the caller's estimate, else the session's recorded one;
+  // a fixture pose from the frames (below) replaces both.
+  job.problem.T_base_fixture_guess = options.T_base_fixture_guess ? options.T_base_fixture_guess
+                                                                  : job.dataset.T_base_fixture_estimate;
 
   if (options.vision && job.dataset.camera && !job.dataset.frames.empty()) {
     std::optional<Eigen::Isometry3d> hand_eye;

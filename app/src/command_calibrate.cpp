@@ -29,6 +29,7 @@ struct CalibrateArgs {
   int folds = 5;
   bool no_vision = false;
   bool hand_eye = false;
+  bool trust_drawing = false;
 };
 
 int run(const CalibrateArgs& args) {
@@ -41,6 +42,10 @@ int run(const CalibrateArgs& args) {
   options.hand_eye = args.hand_eye;
   if (args.method == "paper" && (!args.free.empty() || args.robust))
     throw std::invalid_argument("--free and --robust apply to --method full only");
+  if (args.trust_drawing) {  // to measure what trusting the drawings costs
+    options.solver.free_psd_geometry = false;
+    options.solver.free_laser_mount = false;
+  }
   for (const std::string& what : args.free) {
     if (what == "psd") options.solver.free_psd_geometry = true;
     else if (what == "laser") options.solver.free_laser_mount = true;
@@ -74,9 +79,11 @@ const RegisterCommand registration{"calibrate", 30, [](CLI::App& app) {
   cmd->add_option("--out", args->out_dir, "Output directory (default: DATASET_DIR)");
   cmd->add_option("--method", args->method, "full (the whole model) or paper (the seed system's baseline)")
       ->capture_default_str();
-  cmd->add_option("--free", args->free, "Also estimate: psd (PSD centres and tilts), laser (mount), with their "
-                                        "tolerances as priors")
+  cmd->add_option("--free", args->free, "Estimate psd (PSD centres and tilts) and/or laser (mount) with their "
+                                        "tolerances as priors (the default for both wherever a tolerance is given)")
       ->delimiter(',');
+  cmd->add_flag("--trust-drawing", args->trust_drawing,
+                "Take the laser mount and PSD drawings as exact (biased when they are not; for comparison)");
   cmd->add_flag("--robust", args->robust, "Cauchy loss (3 sigma); down-weighted records are listed");
   cmd->add_option("--joint-noise", args->joint_noise_rad, "Joint reading 1-sigma in rad (overrides the dataset's noise)");
   cmd->add_option("--psd-noise", args->psd_noise_mm, "PSD reading 1-sigma in mm (overrides the dataset's noise)");

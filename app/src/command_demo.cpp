@@ -44,7 +44,6 @@ int run_demo(const std::filesystem::path& out) {
 
   std::printf("[2/3] calibration: Ceres, whitened by PSD and joint noise, identifiability and covariance\n");
   CalibrationJobOptions options;
-  options.T_base_fixture_guess = s.T_base_fixture;  // the session's vision estimate, as online
   const CalibrationJob job = run_calibration_job(out / "dataset", out, options);
   std::printf("%s", job.summary.c_str());
 

@@ -4,9 +4,15 @@
 #include <iostream>
 #include <map>
 
+#include <glog/logging.h>
+
 #include "pointcal/app/command_registry.hpp"
 
 int main(int argc, char** argv) {
+  // Ceres logs through glog; pointcal reports numerical outcomes itself (a
+  // rank-deficient covariance is a result, not an error to print and carry on).
+  google::InitGoogleLogging(argv[0]);
+  FLAGS_minloglevel = google::GLOG_FATAL;
   CLI::App app{
       "pointcal: recalibrates the joint zero offsets of a serial robot from a wrist laser and camera\n"
       "and a fixture with two PSDs and AprilTags. Units: mm and rad. See CONTRACT.md for the files."};

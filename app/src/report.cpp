@@ -371,9 +371,10 @@ std::string terminal_summary(const ReportInputs& in) {
   for (const auto& row : rows) {
     char line[256];
     if (row.identifiable) {
-      std::snprintf(line, sizeof line, "%5d  %+14.4f  %14.4f  %+13.5f  %14.5f", row.joint, row.offset_rad * kMrad,
-                    row.sigma_rad ? *row.sigma_rad * kMrad : NAN, row.offset_rad * kDeg,
-                    row.sigma_rad ? *row.sigma_rad * kDeg : NAN);
+      const std::string sigma_mrad = row.sigma_rad ? fmt("%.4f", *row.sigma_rad * kMrad) : "n/a";
+      const std::string sigma_deg = row.sigma_rad ? fmt("%.5f", *row.sigma_rad * kDeg) : "n/a";
+      std::snprintf(line, sizeof line, "%5d  %+14.4f  %14s  %+13.5f  %14s", row.joint, row.offset_rad * kMrad,
+                    sigma_mrad.c_str(), row.offset_rad * kDeg, sigma_deg.c_str());
     } else {
       std::snprintf(line, sizeof line, "%5d  %14s  %14s  %13s  %14s", row.joint, "not identifiable", "", "", "");
     }
@@ -385,7 +386,7 @@ std::string terminal_summary(const ReportInputs& in) {
     if (!row.identifiable) s << "  (" << row.why << ")";
     s << "\n";
   }
-  for (const auto& c : r.strong_correlations) s << "correlated: " << c.first << " ~ " << c.second << " rho " << fmt("%+.3f", c.rho) << "\n";
+  // Strong correlations are among the solver's warnings already.
   for (const auto& w : r.warnings) s << "warning: " << w << "\n";
   if (in.validation)
     s << in.validation->folds << "-fold held-out RMS " << (in.validation->held_out_rms_mm ? fmt("%.3f", *in.validation->held_out_rms_mm * kUm) : "n/a") << " um\n";

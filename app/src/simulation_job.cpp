@@ -19,6 +19,7 @@ class DatasetSink : public servo::RecordSink {
       : writer_(std::move(writer)), save_images_(save_images) {}
 
   void append(const servo::Record& record) override { writer_.append(record); }
+  void set_fixture_estimate(const Eigen::Isometry3d& T_base_fixture) { writer_.set_fixture_estimate(T_base_fixture); }
 
   void append_frame(const cv::Mat& image, servo::CameraFrame frame) override {
     if (!save_images_) return;
@@ -83,6 +84,7 @@ SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::files
   job.dataset_dir = out_dir;
   job.summary = session.run(servo::Devices{world->arm(), world->psds(), world->camera(), world->laser()}, sink,
                             options.progress);
+  if (job.summary.fixture_found) sink.set_fixture_estimate(job.summary.T_base_fixture);
   job.records = static_cast<int>(sink.writer().dataset().records.size());
   if (!job.summary.fixture_found) {
     throw std::runtime_error(scenario.file + ": the camera never found the fixture: " + job.summary.fixture_message);

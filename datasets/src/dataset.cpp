@@ -247,6 +247,9 @@ void validate_dataset(const Dataset& dataset, const std::filesystem::path& file_
     seen_ids.emplace(dataset.records[i].id, i);
   }
   for (std::size_t i = 0; i < dataset.frames.size(); ++i) check_frame(dataset, dataset.frames[i], i, file);
+  if (dataset.T_base_fixture_estimate && !dataset.T_base_fixture_estimate->matrix().allFinite()) {
+    throw FileError(file, "T_base_fixture_estimate", "expected a finite transform");
+  }
   if (dataset.ground_truth) {
     check_joints(dataset.ground_truth->joint_offsets_rad, dataset.robot.joint_count(), file,
                  "ground_truth.joint_offsets");
@@ -285,6 +288,7 @@ Dataset read_dataset(const std::filesystem::path& dir) {
     ground_truth.T_base_fixture = read_transform((*truth)["T_base_fixture"]);
     dataset.ground_truth = ground_truth;
   }
+  if (auto estimate = root.optional("T_base_fixture_estimate")) dataset.T_base_fixture_estimate = read_transform(*estimate);
 
   validate_dataset(dataset, file);
   for (std::size_t i = 0; i < dataset.records.size(); ++i) {
@@ -339,6 +343,10 @@ std::string dataset_to_yaml(const Dataset& dataset) {
     out << YAML::Key << "T_base_fixture" << YAML::Value;
     emit(out, dataset.ground_truth->T_base_fixture);
     out << YAML::EndMap;
+  }
+  if (dataset.T_base_fixture_estimate) {
+    out << YAML::Key << "T_base_fixture_estimate" << YAML::Value;
+    emit(out, *dataset.T_base_fixture_estimate);
   }
   out << YAML::EndMap;
   if (!out.good()) throw std::logic_error("dataset emitter: " + out.GetLastError());
@@ -413,6 +421,18 @@ void DatasetWriter::set_ground_truth(const GroundTruth& truth) {
     write_or_throw();
   } catch (...) {
     dataset_.ground_truth = previous;
+    throw;
+  }
+}
+
+void DatasetWriter::set_fixture_estimate(const Eigen::Isometry3d& T_base_fixture) {
+  const std::optional<Eigen::Isometry3d> previous = dataset_.T_base_fixture_estimate;
+  dataset_.T_base_fixture_estimate = T_base_fixture;
+  try {
+    validate_dataset(dataset_, dataset_file(dir_));
+    write_or_throw();
+  } catch (...) {
+    dataset_.T_base_fixture_estimate = previous;
     throw;
   }
 }

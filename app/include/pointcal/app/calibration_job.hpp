@@ -14,9 +14,15 @@
 
 namespace pointcal::app {
 
+/// The full model's options for a job: every deviation that a file gives a
+/// tolerance for (laser mount, PSD centres and normals) is estimated with
+/// that tolerance as its prior (DESIGN.md §2.5); a tolerance taken as exact
+/// biases the offsets by tens of sigma.
+solver::SolverOptions default_job_solver_options();
+
 struct CalibrationJobOptions {
   std::string method = "full";             ///< "full" or "paper"
-  solver::SolverOptions solver;            ///< the full model's options
+  solver::SolverOptions solver = default_job_solver_options();  ///< the full model's options
   solver::PaperOptions paper;              ///< the baseline's options
   std::optional<double> joint_noise_rad;   ///< overrides the dataset's noise block
   std::optional<double> psd_noise_mm;      ///< overrides the dataset's noise block

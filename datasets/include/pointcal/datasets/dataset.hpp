@@ -32,6 +32,10 @@ struct Dataset {
   std::vector<servo::Record> records;
   std::vector<servo::CameraFrame> frames;
   std::optional<GroundTruth> ground_truth;
+  /// Optional key `T_base_fixture_estimate` (an extension of CONTRACT.md §5):
+  /// the session's own vision estimate of the fixture pose, so that an
+  /// offline calibration starts where the online one did. Never the truth.
+  std::optional<Eigen::Isometry3d> T_base_fixture_estimate;
 };
 
 /// Reads and validates dir/dataset.yaml: format pointcal-dataset, version 1;
@@ -71,6 +75,8 @@ class DatasetWriter {
   void append_frame(const servo::CameraFrame& frame);
   /// Sets the ground truth (simulator only) and writes.
   void set_ground_truth(const GroundTruth& truth);
+  /// Records the session's vision estimate of T_base_fixture (durable on return).
+  void set_fixture_estimate(const Eigen::Isometry3d& T_base_fixture);
 
   const Dataset& dataset() const { return dataset_; }
   const std::filesystem::path& directory() const { return dir_; }
