@@ -16,11 +16,15 @@
 
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/datasets/file_error.hpp"
+#include "datasets_test_support.hpp"
 
 using namespace pointcal;
 using datasets::Dataset;
 using datasets::FileError;
 namespace fs = std::filesystem;
+
+using pointcal::test::expect_file_error;
+using pointcal::test::same_bits;
 
 namespace {
 
@@ -49,25 +53,7 @@ std::string read_text(const fs::path& path) {
   return s.str();
 }
 
-void expect_file_error(const std::function<void()>& f, const std::string& file, const std::string& key_path,
-                       const std::string& message_part) {
-  try {
-    f();
-    ADD_FAILURE() << "no FileError thrown";
-  } catch (const FileError& e) {
-    EXPECT_EQ(e.file(), file) << e.what();
-    EXPECT_EQ(e.key_path(), key_path) << e.what();
-    EXPECT_NE(std::string(e.what()).find(message_part), std::string::npos) << e.what();
-  }
-}
 
-bool same_bits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
-bool same_bits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  if (a.rows() != b.rows() || a.cols() != b.cols()) return false;
-  for (Eigen::Index i = 0; i < a.size(); ++i)
-    if (!same_bits(a.data()[i], b.data()[i])) return false;
-  return true;
-}
 
 // A three-joint arm (nothing may assume six), written by hand from CONTRACT.md §5.
 const std::string kDataset = R"(format: pointcal-dataset

@@ -14,10 +14,14 @@
 
 #include "pointcal/datasets/file_error.hpp"
 #include "pointcal/datasets/result_file.hpp"
+#include "datasets_test_support.hpp"
 
 namespace fs = std::filesystem;
 using pointcal::datasets::FileError;
 using pointcal::datasets::ResultFile;
+
+using pointcal::test::expect_file_error;
+using pointcal::test::same_bits;
 
 namespace {
 
@@ -32,19 +36,7 @@ struct TempDir {
   ~TempDir() { fs::remove_all(path); }
 };
 
-void expect_file_error(const std::function<void()>& f, const std::string& file, const std::string& key_path,
-                       const std::string& message_part) {
-  try {
-    f();
-    ADD_FAILURE() << "no FileError thrown";
-  } catch (const FileError& e) {
-    EXPECT_EQ(e.file(), file) << e.what();
-    EXPECT_EQ(e.key_path(), key_path) << e.what();
-    EXPECT_NE(std::string(e.what()).find(message_part), std::string::npos) << e.what();
-  }
-}
 
-bool same_bits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
 
 const std::string kResult = R"(format: pointcal-result
 version: 1

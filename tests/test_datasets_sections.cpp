@@ -19,38 +19,21 @@
 #include "pointcal/datasets/section_files.hpp"
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "test_robots.hpp"
+#include "datasets_test_support.hpp"
 
 using namespace pointcal;
 using datasets::FileError;
 using datasets::YamlNode;
 
+using pointcal::test::expect_file_error;
+using pointcal::test::same_bits;
+
 namespace {
 
 const std::filesystem::path kData = std::filesystem::path(POINTCAL_SOURCE_DIR) / "data";
 
-void expect_file_error(const std::function<void()>& f, const std::string& file, const std::string& key_path,
-                       const std::string& message_part) {
-  try {
-    f();
-    ADD_FAILURE() << "no FileError thrown";
-  } catch (const FileError& e) {
-    EXPECT_EQ(e.file(), file) << e.what();
-    EXPECT_EQ(e.key_path(), key_path) << e.what();
-    EXPECT_NE(std::string(e.what()).find(message_part), std::string::npos) << e.what();
-  }
-}
 
-bool same_bits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
 
-::testing::AssertionResult same_bits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  if (a.rows() != b.rows() || a.cols() != b.cols()) return ::testing::AssertionFailure() << "sizes differ";
-  for (Eigen::Index i = 0; i < a.size(); ++i) {
-    if (!same_bits(a.data()[i], b.data()[i])) {
-      return ::testing::AssertionFailure() << "element " << i << ": " << a.data()[i] << " vs " << b.data()[i];
-    }
-  }
-  return ::testing::AssertionSuccess();
-}
 
 // Emits `value` under `key` and reads it back through `read`.
 template <typename T, typename Read> T round_trip(const char* key, const T& value, Read read) {

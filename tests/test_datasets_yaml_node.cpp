@@ -10,26 +10,16 @@
 
 #include "pointcal/datasets/file_error.hpp"
 #include "pointcal/datasets/yaml_node.hpp"
+#include "datasets_test_support.hpp"
 
 using pointcal::datasets::FileError;
 using pointcal::datasets::YamlNode;
 
+using pointcal::test::expect_file_error;
+using pointcal::test::same_bits;
+
 namespace {
 
-// Runs `f`, which must throw FileError with this file and key path and a
-// message containing `message_part`.
-void expect_file_error(const std::function<void()>& f, const std::string& file, const std::string& key_path,
-                       const std::string& message_part) {
-  try {
-    f();
-    ADD_FAILURE() << "no FileError thrown";
-  } catch (const FileError& e) {
-    EXPECT_EQ(e.file(), file) << e.what();
-    EXPECT_EQ(e.key_path(), key_path) << e.what();
-    EXPECT_NE(std::string(e.what()).find(message_part), std::string::npos) << e.what();
-    if (!file.empty()) EXPECT_EQ(std::string(e.what()).rfind(file + ": ", 0), 0u) << e.what();
-  }
-}
 
 const char* kDoc = R"(
 robot:
