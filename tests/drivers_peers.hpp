@@ -2,11 +2,15 @@
 // Shared pieces of the drivers' loopback tests: two simulated cells from the
 // same scenario and seed (one driven in process, one through the network
 // peers), and a small PSD array with known readings.
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
 
+#include <gtest/gtest.h>
+
+#include "pointcal/drivers/driver_error.hpp"
 #include "pointcal/servo/devices.hpp"
 #include "pointcal/sim/scenario.hpp"
 #include "pointcal/sim/world.hpp"
@@ -35,5 +39,19 @@ struct CountingPsds final : servo::PsdArray {
     return out;
   }
 };
+
+/// Runs `f`, which must throw a DriverError of `kind` naming `device` and
+/// containing `fragment` (one clear error naming what and where).
+inline void expect_driver_error(const std::function<void()>& f, drivers::DriverErrorKind kind,
+                                const std::string& device, const std::string& fragment) {
+  try {
+    f();
+    ADD_FAILURE() << "no error (expected " << drivers::to_string(kind) << ")";
+  } catch (const drivers::DriverError& e) {
+    EXPECT_EQ(e.kind(), kind) << e.what();
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(device), std::string::npos) << e.what();
+  }
+}
 
 }  // namespace pointcal::test

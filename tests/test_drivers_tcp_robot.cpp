@@ -33,14 +33,7 @@ struct Cell {
 };
 
 void expect_error(const std::function<void()>& f, DriverErrorKind kind, const std::string& fragment) {
-  try {
-    f();
-    ADD_FAILURE() << "no error (expected " << to_string(kind) << ")";
-  } catch (const DriverError& e) {
-    EXPECT_EQ(e.kind(), kind) << e.what();
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("TCP robot"), std::string::npos) << e.what();
-  }
+  test::expect_driver_error(f, kind, "TCP robot", fragment);
 }
 
 TEST(TcpRobot, HelloLimitsAndJointsComeFromTheArmBehindTheServer) {
