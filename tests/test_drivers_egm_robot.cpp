@@ -129,7 +129,10 @@ TEST(EgmRobot, ControllerNotInEgmModeIsAWrongModeError) {
 }
 
 TEST(EgmRobot, LeavingEgmDuringAMoveStopsIt) {
-  Cell cell;
+  // The controller follows at 1 rad/s, so the 0.45 rad move lasts about half a
+  // second: the mode change 40 ms in lands mid-move even on a loaded machine
+  // (at 4 rad/s the arm could finish and count a move before the flip).
+  Cell cell(fast_options(), 1.0);
   const Eigen::VectorXd q = cell.robot->read_joints();
   auto move = std::async(std::launch::async, [&] { return cell.robot->move_to(offset_target(q, 0.3)); });
   std::this_thread::sleep_for(std::chrono::milliseconds(40));
