@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "pointcal/drivers/driver_error.hpp"
+#include "joint_target.hpp"
 #include "pointcal/drivers/line_protocol.hpp"
 
 namespace pointcal::drivers {
@@ -114,19 +115,7 @@ TcpRobotState TcpRobot::state() {
 }
 
 Eigen::VectorXd TcpRobot::move_to(const Eigen::VectorXd& q_target) {
-  if (q_target.size() != joint_count()) {
-    throw std::invalid_argument(name_ + ": move_to: expected " + std::to_string(joint_count()) + " joints, got " +
-                                std::to_string(q_target.size()));
-  }
-  for (int i = 0; i < joint_count(); ++i) {
-    const double q = q_target[i];
-    if (!std::isfinite(q)) throw std::invalid_argument(name_ + ": move_to: joint " + std::to_string(i + 1) + " is not finite");
-    if (q < limits_[i].first || q > limits_[i].second) {
-      throw std::invalid_argument(name_ + ": move_to: joint " + std::to_string(i + 1) + " target " + line::format(q) +
-                                  " rad is outside its limits [" + line::format(limits_[i].first) + ", " +
-                                  line::format(limits_[i].second) + "]");
-    }
-  }
+  detail::check_joint_target(name_, q_target, limits_);
   const TcpRobotState s = state();
   if (!s.ready) {
     throw DriverError(DriverErrorKind::wrong_mode, name_, "the controller is not ready for motion: " + s.word +
