@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "pointcal/drivers/driver_error.hpp"
+#include "joint_target.hpp"
 
 namespace pointcal::drivers {
 namespace {
@@ -105,7 +106,9 @@ void EgmRobot::run() {
 void EgmRobot::handle(const egm::RobotMessage& message, const Endpoint& from) {
   std::unique_lock lock(mutex_);
   const auto now = Clock::now();
-  const double dt = last_ ? std::clamp(Seconds(now - last_time_).count(), 0.0, 0.05) : 0.0;
+  // The ramp advances by the time since the last cycle, but never by time
+  // that passed before the move began.
+  const double dt = last_ ? std::clamp(Seconds(now - std::max(last_time_, ramp_from_)).count(), 0.0, 0.05) : 0.0;
   EgmControllerState s;
   s.feedback_rad = to_rad(message.feedback_joints_deg);
   s.planned_rad = to_rad(message.planned_joints_deg);
@@ -134,7 +137,10 @@ void EgmRobot::handle(const egm::RobotMessage& message, const Endpoint& from) {
     // Scale the whole step so that every joint arrives together (straight line in joint space).
     reference_rad_ = far <= max_step ? target_rad_ : Eigen::VectorXd(reference_rad_ + remaining * (max_step / far));
     const bool at_target = reference_rad_ == target_rad_;
-    const bool inside = (s.feedback_rad - target_rad_).cwiseAbs().maxCoeff() <= options_.position_tolerance_rad;
+    // Settled: the reference is at the target, the feedback within tolerance
+    // of it and the controller itself reports convergence (mciConvergenceMet).
+    const bool inside = s.convergence_met &&
+                        (s.feedback_rad - target_rad_).cwiseAbs().maxCoeff() <= options_.position_tolerance_rad;
     if (at_target && inside) {
       if (!inside_since_) inside_since_ = now;
       if (Seconds(now - *inside_since_).count() >= options_.settle_s) settled_ = true;
@@ -221,19 +227,7 @@ void EgmRobot::check_mode_locked(const char* when) const {
 }
 
 Eigen::VectorXd EgmRobot::move_to(const Eigen::VectorXd& q_target) {
-  if (q_target.size() != joint_count()) {
-    throw std::invalid_argument(name_ + ": move_to: expected " + std::to_string(joint_count()) + " joints, got " +
-                                std::to_string(q_target.size()));
-  }
-  for (int i = 0; i < joint_count(); ++i) {
-    const double q = q_target[i];
-    if (!std::isfinite(q)) throw std::invalid_argument(name_ + ": move_to: joint " + std::to_string(i + 1) + " is not finite");
-    if (q < limits_[i].first || q > limits_[i].second) {
-      throw std::invalid_argument(name_ + ": move_to: joint " + std::to_string(i + 1) + " target " + fmt(q) +
-                                  " rad is outside its limits [" + fmt(limits_[i].first) + ", " +
-                                  fmt(limits_[i].second) + "]");
-    }
-  }
+  detail::check_joint_target(name_, q_target, limits_);
   wait_connected();
   const auto t0 = Clock::now();
   std::unique_lock lock(mutex_);
@@ -252,6 +246,7 @@ Eigen::VectorXd EgmRobot::move_to(const Eigen::VectorXd& q_target) {
   }
   // Start the ramp from where the arm is, not from an older reference.
   reference_rad_ = last_->feedback_rad;
+  ramp_from_ = Clock::now();
   target_rad_ = q_target;
   settled_ = false;
   inside_since_.reset();

@@ -61,6 +61,7 @@ void EgmControllerPeer::run() {
     next += cycle;
     // Take every reference that arrives during this cycle; the last one wins.
     Eigen::VectorXd latest = reference;
+    bool received = false;
     while (true) {
       const Seconds left = next - Clock::now();
       std::optional<std::string> datagram;
@@ -75,6 +76,7 @@ void EgmControllerPeer::run() {
         if (static_cast<Eigen::Index>(m.planned_joints_deg.size()) == reference.size()) {
           for (Eigen::Index i = 0; i < latest.size(); ++i) latest[i] = m.planned_joints_deg[static_cast<std::size_t>(i)] * kRadPerDeg;
           ++references_;
+          received = true;
         }
       } catch (const DriverError&) {
         // A real controller ignores a bad datagram too.
@@ -95,7 +97,15 @@ void EgmControllerPeer::run() {
     const bool guided = motors == egm::MotorState::on && mci == egm::MciState::running &&
                         rapid == egm::RapidState::running;
     if (guided) {
-      steady_cycles = (latest == reference) ? steady_cycles + 1 : 0;
+      // Steady means the sensor keeps sending the same reference: a cycle in
+      // which nothing arrived (the sensor's thread delayed on a loaded
+      // machine) neither counts nor resets, or the arm would settle at a
+      // point part-way along the ramp.
+      if (latest != reference) {
+        steady_cycles = 0;
+      } else if (received) {
+        ++steady_cycles;
+      }
       reference = latest;
       const Eigen::VectorXd remaining = reference - commanded;
       const double far = remaining.cwiseAbs().maxCoeff();
@@ -129,7 +139,11 @@ void EgmControllerPeer::run() {
     out.motors = motors;
     out.mci = mci;
     out.rapid = rapid;
-    out.convergence_met = (feedback - reference).cwiseAbs().maxCoeff() <= options_.convergence_rad;
+    // Converged once the arm has made its move to this reference (not merely
+    // when the ramp has caught up): the sensor settles on this flag, so it
+    // never returns before the arm's one move.
+    out.convergence_met = (feedback - reference).cwiseAbs().maxCoeff() <= options_.convergence_rad &&
+                          (reference - settled_at).cwiseAbs().maxCoeff() <= 1e-9;
     try {
       socket_.send_to(egm::encode(out), options_.sensor);
     } catch (const DriverError&) {

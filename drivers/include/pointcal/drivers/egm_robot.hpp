@@ -8,7 +8,8 @@
 /// the current joint reference. A move is a stream of references ramping
 /// from the current feedback to the target at no more than `max_speed_rad_s`
 /// per joint, then held until the feedback stays within
-/// `position_tolerance_rad` of the target for `settle_s`.
+/// `position_tolerance_rad` of the target, with the controller reporting
+/// mciConvergenceMet, for `settle_s`.
 ///
 /// Joints in rad on this side, degrees on the wire. Joint limits come from
 /// the robot model (EGM does not report them). Device failures throw
@@ -109,6 +110,7 @@ class EgmRobot final : public servo::RobotArm, public servo::MotionCounter {
   bool stop_ = false;
   std::optional<EgmControllerState> last_;  // age_s unused here; see last_time_
   std::chrono::steady_clock::time_point last_time_{};
+  std::chrono::steady_clock::time_point ramp_from_{};  // when the current move's ramp began
   std::optional<Endpoint> controller_;
   std::exception_ptr bad_message_;  // a protocol problem found by the I/O thread
   Eigen::VectorXd reference_rad_;  // empty until the first message

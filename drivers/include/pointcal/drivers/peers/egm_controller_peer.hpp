@@ -7,7 +7,7 @@
 /// EGM and RAPID states) to the sensor and applies the latest EgmSensor
 /// reference. Its motion model: a commanded position follows the reference
 /// at `speed_rad_s` (reported as feedback while moving); once the reference
-/// has stayed put for `hold_cycles` cycles and the commanded position has
+/// has arrived unchanged in `hold_cycles` cycles and the commanded position has
 /// reached it, the arm behind it makes ONE move_to there and its settled
 /// reading becomes the feedback. So one sensor-side move is one arm move
 /// (the simulator's noise draws are those of an in-process session).
