@@ -118,13 +118,23 @@ TEST(ServoSession, SpotNotFoundIsReportedPerPoseAndTheSessionContinues) {
   MemorySink sink;
   DeadLaser laser;
   servo::Session session(cell_of(scenario), options_of(scenario, {{"A", 1}, {"B", 1}, {"P", 0}}));
-  const auto summary = session.run({world->arm(), world->psds(), world->camera(), laser}, sink);
+  std::vector<servo::PoseProgress> progress;
+  const auto summary = session.run({world->arm(), world->psds(), world->camera(), laser}, sink,
+                                   [&](const servo::PoseProgress& p) { progress.push_back(p); });
   ASSERT_TRUE(summary.fixture_found);
   ASSERT_EQ(summary.poses.size(), 2u);
   for (const auto& p : summary.poses) {
     EXPECT_EQ(p.result, servo::PoseResult::spot_not_found);
     EXPECT_NE(p.message.find("no laser spot"), std::string::npos) << p.message;
+    EXPECT_FALSE(p.final_error_mm.has_value()) << "no reading was ever taken";
   }
+  // Without a reading there is no residual to report, at any stage.
+  int failed = 0;
+  for (const auto& p : progress) {
+    EXPECT_FALSE(p.residual_mm.has_value()) << p.stage << " " << *p.residual_mm;
+    failed += p.stage == "failed";
+  }
+  EXPECT_EQ(failed, 2);
 }
 
 /// PSDs that drop out and jump at random; an arm that records every command.

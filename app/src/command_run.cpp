@@ -112,7 +112,8 @@ int full_run(const drivers::CellConfig& cell, const std::filesystem::path& out_d
     const servo::SessionSummary summary = session.run(
         servo::Devices{*d.arm, *d.psds, *d.camera, *d.laser}, sink, [](const servo::PoseProgress& p) {
           std::cerr << "pose " << p.pose_index + 1 << "/" << p.pose_count << " " << p.target << " " << p.stage
-                    << " it " << p.iterations << " residual " << p.residual_mm << " mm"
+                    << " it " << p.iterations << " residual "
+                    << (p.residual_mm ? std::to_string(*p.residual_mm) + " mm" : std::string("n/a"))
                     << (p.message.empty() ? "" : " (" + p.message + ")") << "\n";
         });
     std::cout << "aligned " << summary.aligned << " of " << summary.planned << " poses, " << summary.moves

@@ -19,10 +19,9 @@ void ProgressPrinter::finish_line() {
 void ProgressPrinter::operator()(const servo::PoseProgress& p) {
   const bool final_stage = p.stage == "aligned" || p.stage == "failed";
   if (!tty_ && !final_stage) return;  // a log gets one line per pose, with its outcome
-  // A pose that failed before any reading has no residual worth a number.
+  // A pose that failed before any reading has no residual.
   char residual[40] = "residual       n/a";
-  if (std::isfinite(p.residual_mm) && p.residual_mm >= 0.0 && p.residual_mm < 1e6)
-    std::snprintf(residual, sizeof residual, "residual %9.2f um", p.residual_mm * 1e3);
+  if (p.residual_mm) std::snprintf(residual, sizeof residual, "residual %9.2f um", *p.residual_mm * 1e3);
   char line[320];
   std::snprintf(line, sizeof line, "pose %3d/%-3d target %-4s %-8s iterations %3d  %s%s%s", p.pose_index + 1,
                 p.pose_count, p.target.c_str(), p.stage.c_str(), p.iterations, residual,

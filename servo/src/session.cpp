@@ -77,8 +77,8 @@ class Run {
     return summary_;
   }
 
-  void report(int index, const std::string& target, const std::string& stage, int iterations, double residual,
-              const std::string& message = {}) {
+  void report(int index, const std::string& target, const std::string& stage, int iterations,
+              std::optional<double> residual, const std::string& message = {}) {
     if (!progress_) return;
     progress_(PoseProgress{index, summary_.planned, target, stage, iterations, residual, message});
   }
@@ -155,6 +155,7 @@ class Run {
 
   PoseOutcome fail(PoseOutcome outcome, PoseResult result, std::string message, int moves0, double seconds0) {
     outcome.result = result;
+    if (!outcome.final_error_mm) outcome.final_error_mm = last_residual_mm_;
     outcome.message = std::string(to_string(result)) + ": " + message;
     outcome.moves = guard_.moves() - moves0;
     outcome.seconds = guard_.seconds() - seconds0;
@@ -167,6 +168,7 @@ class Run {
     PoseOutcome outcome;
     outcome.pose_index = index;
     outcome.target = target.id;
+    last_residual_mm_.reset();
     const int moves0 = guard_.moves();
     const double seconds0 = guard_.seconds();
     std::ostringstream where;
@@ -178,7 +180,7 @@ class Run {
     if (!pose)
       return fail(outcome, PoseResult::ik_failure,
                   "no IK solution inside the joint limits and clear of the fixture for " + where.str(), moves0, seconds0);
-    report(index, target.id, "transfer", 0, 0.0);
+    report(index, target.id, "transfer", 0, std::nullopt);
     if (!guard_.move(pose->joints, MoveKind::transfer))
       return fail(outcome, PoseResult::guard_refused, guard_.last_refusal(), moves0, seconds0);
     d_.laser.set_on(true);
@@ -217,6 +219,7 @@ class Run {
         if (!reading)
           return fail(outcome, PoseResult::spot_not_found, "the spot's ray misses the fixture for " + where.str(), moves0, seconds0);
         if (k == o_.coarse.max_iterations) break;
+        last_residual_mm_ = reading->cwiseAbs().maxCoeff();
         const auto status = coarse.update(guard_.current(), {*reading});
         report(index, target.id, "coarse", coarse.iterations(), reading->norm());
         if (status != FineStatus::stepping)
@@ -250,7 +253,8 @@ class Run {
       lit.clear();
       const auto readings = chain_readings(target, &lit);
       const FineStatus status = fine.update(guard_.current(), readings);
-      report(index, target.id, "fine", fine.iterations(), fine.error_norm());
+      if (fine.error().size()) last_residual_mm_ = fine.error().cwiseAbs().maxCoeff();
+      report(index, target.id, "fine", fine.iterations(), fine.error().size() ? std::optional(fine.error_norm()) : std::nullopt);
       if (status == FineStatus::converged) break;
       if (status == FineStatus::settling) continue;
       if (status == FineStatus::stepping) {
@@ -260,7 +264,7 @@ class Run {
       }
       outcome.fine_steps = fine.iterations();
       outcome.error_mm = fine.error_history();
-      outcome.final_error_mm = fine.error().size() ? fine.error().cwiseAbs().maxCoeff() : 0.0;
+      outcome.final_error_mm = last_residual_mm_;
       if (status == FineStatus::lost) {
         if (outcome.reacquisitions < o_.max_reacquisitions && fine.last_good_joints() &&
             guard_.move(*fine.last_good_joints(), MoveKind::servo)) {
@@ -313,6 +317,7 @@ class Run {
   FusedFixture estimate_;
   SessionSummary summary_;
   std::optional<int> first_sighting_moves_;
+  std::optional<double> last_residual_mm_;  // of the pose in progress
   int next_record_id_ = 0;
 };
 

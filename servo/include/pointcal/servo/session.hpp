@@ -93,7 +93,10 @@ struct PoseOutcome {
   int moves = 0;
   double seconds = 0.0;
   int coarse_steps = 0, fine_steps = 0, reacquisitions = 0;
-  double final_error_mm = 0.0;  ///< largest reading coordinate at the end
+  /// Largest coordinate of the last reading (mm): the PSD readings once
+  /// fine alignment has one, before that the camera's estimate of the spot
+  /// on the first PSD; nullopt when the pose failed before any reading.
+  std::optional<double> final_error_mm;
   std::vector<double> error_mm; ///< chain error norm at each fine observation
   std::optional<int> record_id;
 };
@@ -119,7 +122,9 @@ struct PoseProgress {
   std::string target;
   std::string stage;      ///< "transfer", "coarse", "fine", "aligned", "failed"
   int iterations = 0;
-  double residual_mm = 0.0;
+  /// The stage's last residual (mm): the error norm of the readings, the
+  /// camera's spot-to-PSD distance in "coarse"; nullopt when there is no reading yet.
+  std::optional<double> residual_mm;
   std::string message;
 };
 using ProgressCallback = std::function<void(const PoseProgress&)>;
