@@ -8,13 +8,13 @@
 #include <stdexcept>
 #include <string>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "pointcal/app/command_registry.hpp"
 #include "pointcal/datasets/contract_sections.hpp"
 #include "pointcal/datasets/section_files.hpp"
 #include "pointcal/vision/fixture_pose.hpp"
+#include "pointcal/vision/image_file.hpp"
 #include "pointcal/vision/laser_spot.hpp"
 #include "pointcal/vision/tag_detector.hpp"
 
@@ -23,10 +23,9 @@ namespace {
 
 /// Reads an image as 8-bit grey; a missing or non-image file is an error naming it.
 cv::Mat read_grey_image(const std::string& path, const std::string& what) {
-  if (!std::filesystem::is_regular_file(path)) throw std::invalid_argument(what + " '" + path + "': no such file");
-  cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (image.empty()) throw std::invalid_argument(what + " '" + path + "': not a readable image (PNG, PGM, JPEG, ...)");
-  return image;
+  vision::ImageFile file = vision::read_image_file(path);
+  if (!file.problem.empty()) throw std::invalid_argument(what + " '" + path + "': " + file.problem);
+  return file.image;
 }
 
 // libapriltag's corners are single precision: 1e-4 px keeps every digit that means something.

@@ -8,6 +8,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "pointcal/drivers/driver_error.hpp"
+#include "pointcal/vision/image_file.hpp"
 
 namespace pointcal::drivers {
 namespace {
@@ -107,9 +108,10 @@ cv::Mat FolderCamera::grab() {
     next_ = 0;
   }
   const auto& file = files_[next_++];
-  const cv::Mat image = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
-  if (image.empty()) throw DriverError(DriverErrorKind::protocol, name, file.filename().string() + " cannot be read");
-  return to_model_grey(image, model_, name, file.filename().string());
+  const vision::ImageFile read = vision::read_image_file(file, cv::IMREAD_UNCHANGED);
+  if (!read.problem.empty())
+    throw DriverError(DriverErrorKind::protocol, name, file.filename().string() + " cannot be read: " + read.problem);
+  return to_model_grey(read.image, model_, name, file.filename().string());
 }
 
 }  // namespace pointcal::drivers
