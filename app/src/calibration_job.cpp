@@ -1,20 +1,22 @@
 #include "pointcal/app/calibration_job.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ctime>
 #include <stdexcept>
 
-#include <opencv2/imgcodecs.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include "pointcal/datasets/atomic_file.hpp"
+#include "pointcal/datasets/file_error.hpp"
 #include "pointcal/datasets/result_file.hpp"
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/solver/cross_validation.hpp"
 #include "pointcal/solver/tool_accuracy.hpp"
 #include "pointcal/vision/fixture_pose.hpp"
 #include "pointcal/vision/hand_eye.hpp"
+#include "pointcal/vision/image_file.hpp"
 #include "pointcal/vision/tag_detector.hpp"
 
 namespace pointcal::app {
@@ -88,6 +90,24 @@ datasets::ResultFile result_file_of(const solver::CalibrationResult& r, const st
   return f;
 }
 
+// Frame i's image, decoded and of the camera's size; anything else is an
+// error naming the dataset file and the frame (CONTRACT.md §7).
+cv::Mat read_frame_image(const datasets::Dataset& dataset, const std::filesystem::path& dataset_dir, std::size_t i) {
+  const servo::CameraFrame& frame = dataset.frames[i];
+  const std::string file = (dataset_dir / "dataset.yaml").string();
+  const std::string where = "frames[" + std::to_string(i) + "].image";
+  vision::ImageFile read = vision::read_image_file(dataset_dir / frame.image);
+  if (!read.problem.empty()) throw datasets::FileError(file, where, "'" + frame.image + "': " + read.problem);
+  const vision::CameraModel& camera = *dataset.camera;
+  if (read.image.cols != camera.width_px || read.image.rows != camera.height_px) {
+    throw datasets::FileError(file, where,
+                              "'" + frame.image + "' is " + std::to_string(read.image.cols) + " x " +
+                                  std::to_string(read.image.rows) + " px but the dataset's camera is " +
+                                  std::to_string(camera.width_px) + " x " + std::to_string(camera.height_px) + " px");
+  }
+  return read.image;
+}
+
 }  // namespace
 
 solver::SolverOptions default_job_solver_options() {
@@ -121,19 +141,10 @@ VisionSummary fixture_from_frames(const datasets::Dataset& dataset, const std::f
   const Eigen::Isometry3d hand_eye = T_flange_camera.value_or(camera.T_flange_camera);
   vision::TagDetector detector(dataset.fixture);
   std::vector<Eigen::Isometry3d> poses;
-  for (const auto& frame : dataset.frames) {
+  for (std::size_t i = 0; i < dataset.frames.size(); ++i) {
+    const servo::CameraFrame& frame = dataset.frames[i];
     if (frame.laser_on) continue;  // laser-on frames carry the spot; the pose comes from the dark ones
-    const cv::Mat image = cv::imread((dataset_dir / frame.image).string(), cv::IMREAD_GRAYSCALE);
-    if (image.empty()) {
-      summary.rejected.push_back(frame.image + ": unreadable or not an image");
-      continue;
-    }
-    if (image.cols != camera.width_px || image.rows != camera.height_px) {
-      summary.rejected.push_back(frame.image + ": " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
-                                 " px, the camera is " + std::to_string(camera.width_px) + "x" +
-                                 std::to_string(camera.height_px));
-      continue;
-    }
+    const cv::Mat image = read_frame_image(dataset, dataset_dir, i);
     const auto detections = detector.detect(image);
     const vision::FixturePose pose = vision::estimate_fixture_pose(camera, dataset.fixture, detections);
     if (pose.status != vision::PoseStatus::ok) {
@@ -152,8 +163,18 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
                                    const CalibrationJobOptions& options) {
   if (options.method != "full" && options.method != "paper")
     throw std::invalid_argument("--method: expected full or paper, got '" + options.method + "'");
+  // Refuse an unusable --out now, not after the solve.
+  datasets::check_output_directory(out_dir);
   CalibrationJob job;
   job.dataset = datasets::read_dataset(dataset_dir);
+  const std::string dataset_file = (dataset_dir / "dataset.yaml").string();
+  if (job.dataset.records.empty())
+    throw datasets::FileError(dataset_file, "records", "no records: nothing to calibrate from (no aligned pose recorded)");
+  // A zero PSD noise cannot weight the readings; in the file, that is the file's fault.
+  if (job.dataset.noise && !options.psd_noise_mm && !(job.dataset.noise->psd_mm > 0.0)) {
+    throw datasets::FileError(dataset_file, "noise.psd_mm",
+                              "expected a PSD noise > 0 mm to weight the readings (or give --psd-noise)");
+  }
   job.problem = problem_from_dataset(job.dataset, options);
   // Where to start: the caller's estimate, else the session's recorded one;
   // a fixture pose from the frames (below) replaces both.
@@ -165,10 +186,10 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
     if (options.hand_eye) {
       std::vector<vision::HandEyeView> views;
       vision::TagDetector detector(job.dataset.fixture);
-      for (const auto& frame : job.dataset.frames) {
+      for (std::size_t i = 0; i < job.dataset.frames.size(); ++i) {
+        const servo::CameraFrame& frame = job.dataset.frames[i];
         if (frame.laser_on) continue;
-        const cv::Mat image = cv::imread((dataset_dir / frame.image).string(), cv::IMREAD_GRAYSCALE);
-        if (image.empty()) continue;  // reported by fixture_from_frames below
+        const cv::Mat image = read_frame_image(job.dataset, dataset_dir, i);
         views.push_back({kinematics::flange_pose(job.dataset.robot, frame.joints), detector.detect(image)});
       }
       const auto he = vision::calibrate_hand_eye(*job.dataset.camera, job.dataset.fixture, views);
@@ -188,6 +209,15 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
   if (!job.result.converged) {
     throw std::runtime_error(dataset_dir.string() + ": the " + options.method + " calibration did not converge: " +
                              job.result.status);
+  }
+
+  // DESIGN.md §1: never report a number the data cannot determine; a
+  // result that determines no offset at all is a dataset too small to use.
+  if (std::none_of(job.result.identifiable.begin(), job.result.identifiable.end(), [](bool b) { return b; })) {
+    throw datasets::FileError(dataset_file, "records",
+                              std::to_string(job.dataset.records.size()) + " records identify none of the " +
+                                  std::to_string(job.dataset.robot.joint_count()) +
+                                  " joint offsets (too few poses, or poses that do not excite them)");
   }
 
   std::optional<Eigen::VectorXd> truth;
@@ -211,14 +241,30 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
   inputs.vision = job.vision;
   inputs.generated_at = utc_now();
 
-  std::filesystem::create_directories(out_dir);
   job.result_path = out_dir / "result.yaml";
   job.report_html_path = out_dir / "report.html";
   job.report_markdown_path = out_dir / "report.md";
-  datasets::write_result_file(job.result_path, result_file_of(job.result, job.vision));
-  datasets::write_file_atomically(job.report_html_path, report_html(inputs));
-  datasets::write_file_atomically(job.report_markdown_path, report_markdown(inputs));
+  // Everything is composed before anything is written; then each file is
+  // written atomically, result.yaml last, and a failure part way removes
+  // what this run wrote, so a failed run leaves no partial set behind.
+  const std::vector<std::pair<std::filesystem::path, std::string>> outputs = {
+      {job.report_html_path, report_html(inputs)},
+      {job.report_markdown_path, report_markdown(inputs)},
+      {job.result_path, datasets::result_to_yaml(result_file_of(job.result, job.vision))}};
   job.summary = terminal_summary(inputs);
+  std::error_code error;
+  const bool out_dir_existed = std::filesystem::exists(out_dir, error);
+  std::filesystem::create_directories(out_dir, error);
+  if (error) throw datasets::FileError(out_dir.string(), "", "cannot create the output directory: " + error.message());
+  std::size_t written = 0;
+  try {
+    for (; written < outputs.size(); ++written)
+      datasets::write_file_atomically(outputs[written].first, outputs[written].second);
+  } catch (...) {
+    for (std::size_t k = 0; k < written; ++k) std::filesystem::remove(outputs[k].first, error);
+    if (!out_dir_existed) std::filesystem::remove(out_dir, error);  // only if empty
+    throw;
+  }
   return job;
 }
 

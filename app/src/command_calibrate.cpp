@@ -3,6 +3,8 @@
 // the calibration job (the same one `demo` runs): result.yaml (§6),
 // report.html and report.md, and the terminal summary. A problem that does
 // not converge is an error, and then nothing is written.
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -32,7 +34,24 @@ struct CalibrateArgs {
   bool trust_drawing = false;
 };
 
+// A numeric option that must be finite and above (or at) a bound; NaN and
+// inf parse as doubles and would otherwise reach the solver.
+void check_option(const std::optional<double>& value, const char* name, double bound, bool inclusive,
+                  const char* unit) {
+  if (!value) return;
+  if (std::isfinite(*value) && (inclusive ? *value >= bound : *value > bound)) return;
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", *value);
+  throw std::invalid_argument(std::string(name) + ": expected a finite number " + (inclusive ? ">= " : "> ") +
+                              std::to_string(static_cast<int>(bound)) + " " + unit + ", got " + text);
+}
+
 int run(const CalibrateArgs& args) {
+  check_option(args.joint_noise_rad, "--joint-noise", 0.0, true, "rad");
+  check_option(args.psd_noise_mm, "--psd-noise", 0.0, false, "mm");
+  check_option(args.bound_rad, "--bound", 0.0, false, "rad");
+  if (args.folds < 0 || args.folds == 1)
+    throw std::invalid_argument("--folds: expected 0 (none) or a count >= 2, got " + std::to_string(args.folds));
   CalibrationJobOptions options;
   options.method = args.method;
   options.joint_noise_rad = args.joint_noise_rad;
@@ -53,7 +72,6 @@ int run(const CalibrateArgs& args) {
   }
   if (args.robust) options.solver.loss = solver::RobustLoss::cauchy;
   if (args.bound_rad) {
-    if (!(*args.bound_rad > 0)) throw std::invalid_argument("--bound must be > 0 rad");
     options.solver.offset_bound_rad = *args.bound_rad;
     options.paper.bound_rad = *args.bound_rad;
   }

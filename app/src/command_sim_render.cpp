@@ -45,6 +45,10 @@ const pointcal::app::RegisterCommand register_sim_render(
       return [=]() {
         const auto s = pointcal::sim::load_scenario(*scenario);
         const Eigen::VectorXd q = parse_joints(*joints);
+        if (q.size() != s.robot.joint_count())
+          throw std::invalid_argument("--joints: the robot of " + *scenario + " has " +
+                                      std::to_string(s.robot.joint_count()) + " joints, got " +
+                                      std::to_string(q.size()) + " values");
         auto world = pointcal::sim::make_world(s);
         world->arm().move_to(q);  // refuses a wrong count or a reading outside the limits
         world->laser().set_on(*laser == "on");

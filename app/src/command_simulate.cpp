@@ -2,7 +2,10 @@
 // the closed-loop session against the simulator, recorded as a dataset.
 #include <cstdio>
 #include <filesystem>
+#include <cstdint>
 #include <memory>
+#include <stdexcept>
+#include <string>
 
 #include "pointcal/app/command_registry.hpp"
 #include "pointcal/app/progress_printer.hpp"
@@ -14,14 +17,17 @@ namespace {
 struct SimulateArgs {
   std::string scenario;
   std::string out;
-  std::optional<std::uint64_t> seed;
+  std::optional<std::int64_t> seed;  // signed: CLI11 would wrap -3 into a huge unsigned
   bool save_images = false;
   bool overwrite = false;
 };
 
 int run_simulate(const SimulateArgs& args) {
   sim::Scenario scenario = sim::load_scenario(args.scenario);
-  if (args.seed) scenario.seed = *args.seed;
+  if (args.seed) {
+    if (*args.seed < 0) throw std::invalid_argument("--seed: expected an integer >= 0, got " + std::to_string(*args.seed));
+    scenario.seed = static_cast<std::uint64_t>(*args.seed);
+  }
   SimulationJobOptions options;
   options.save_images = args.save_images;
   options.overwrite = args.overwrite;

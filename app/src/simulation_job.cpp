@@ -5,6 +5,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "pointcal/datasets/atomic_file.hpp"
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/sim/world.hpp"
 
@@ -68,6 +69,7 @@ servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenari
 
 SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::filesystem::path& out_dir,
                                  const SimulationJobOptions& options) {
+  datasets::check_output_directory(out_dir);  // before the world is built
   datasets::Dataset header;
   header.robot = scenario.robot;
   header.laser = scenario.laser;

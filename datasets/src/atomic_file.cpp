@@ -80,4 +80,21 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view c
   if (rc != 0) throw FileError(name, "", "cannot fsync its folder: " + errno_text(err));
 }
 
+void check_output_directory(const std::filesystem::path& dir) {
+  const std::string name = dir.string();
+  if (dir.empty()) throw FileError(name, "", "no output directory given");
+  std::filesystem::path existing = std::filesystem::absolute(dir).lexically_normal();
+  std::error_code error;
+  while (!std::filesystem::exists(std::filesystem::symlink_status(existing, error))) {
+    if (!existing.has_relative_path()) break;  // reached the root
+    existing = existing.parent_path();
+  }
+  if (!std::filesystem::is_directory(existing, error)) {
+    throw FileError(name, "", "cannot create the output directory: " + existing.string() + " is not a directory");
+  }
+  if (::access(existing.c_str(), W_OK | X_OK) != 0) {
+    throw FileError(name, "", "cannot write the output directory (in " + existing.string() + "): " + errno_text(errno));
+  }
+}
+
 }  // namespace pointcal::datasets

@@ -30,6 +30,9 @@ std::string type_name(const YAML::Node& node) {
 
 YamlNode YamlNode::load_file(const std::filesystem::path& path) {
   const std::string file = path.string();
+  std::error_code error;
+  // An ifstream opens a directory and then reads nothing: say what it is.
+  if (std::filesystem::is_directory(path, error)) throw FileError(file, "", "cannot read: is a directory, not a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     const int err = errno;

@@ -56,13 +56,17 @@ solver::CalibrationProblem problem_from_dataset(const datasets::Dataset& dataset
 /// Offline vision on the dataset's laser-off frames: T_base_fixture from
 /// each frame's tags (nominal kinematics and hand-eye), combined over the
 /// frames; what was used and what was rejected and why. With
-/// `T_flange_camera` given it replaces the dataset's hand-eye.
+/// `T_flange_camera` given it replaces the dataset's hand-eye. A frame whose
+/// image cannot be decoded or differs in size from the dataset's camera is
+/// bad input, not a rejection: FileError naming dataset.yaml and the frame.
 VisionSummary fixture_from_frames(const datasets::Dataset& dataset, const std::filesystem::path& dataset_dir,
                                   const std::optional<Eigen::Isometry3d>& T_flange_camera = std::nullopt);
 
 /// Reads `dataset_dir`, solves, and writes out_dir/result.yaml, report.html
 /// and report.md (atomically). Throws with one clear message when the
-/// dataset is bad or the solve does not converge (nothing is written then).
+/// dataset is bad (no records, or records that identify no offset at all),
+/// `out_dir` cannot be written, or the solve does not converge; nothing is
+/// written then.
 CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, const std::filesystem::path& out_dir,
                                    const CalibrationJobOptions& options);
 

@@ -17,4 +17,11 @@ namespace pointcal::datasets {
 void write_file_atomically(const std::filesystem::path& path, std::string_view content,
                            const std::function<void()>& before_rename = {});
 
+/// Checks, without creating anything, that the directory `dir` exists and
+/// is writable or could be created: its nearest existing ancestor is a
+/// writable directory. Lets a command refuse an unusable --out before it
+/// works for minutes (and leaves nothing behind when it refuses).
+/// Throws FileError naming `dir`.
+void check_output_directory(const std::filesystem::path& dir);
+
 }  // namespace pointcal::datasets
