@@ -1,6 +1,7 @@
 #include "pointcal/drivers/cell_file.hpp"
 
 #include "pointcal/datasets/contract_sections.hpp"
+#include "pointcal/datasets/file_error.hpp"
 #include "pointcal/datasets/section_files.hpp"
 #include "pointcal/datasets/yaml_node.hpp"
 #include "pointcal/drivers/driver_error.hpp"
@@ -20,7 +21,13 @@ template <typename T, typename Read, typename Load>
 T section(const YamlNode& root, const std::string& key, const std::filesystem::path& file, Read read, Load load) {
   const YamlNode node = root[key];
   if (node.is_map()) return read(node);
-  return load(relative_to(file, node.as_string()));
+  const std::string name = node.as_string();
+  try {
+    return load(relative_to(file, name));
+  } catch (const datasets::FileError& e) {
+    // Name the cell file and key too: the section file alone does not say who asked for it.
+    throw datasets::FileError(node.file(), node.path(), e.what());
+  }
 }
 
 Endpoint endpoint(const YamlNode& node) {
@@ -63,9 +70,15 @@ CellConfig load_cell_file(const std::filesystem::path& path) {
   const int joints = cell.model.robot.joint_count();
 
   const YamlNode session = root["session"];
-  for (const auto& v : session["view_joints"].elements()) cell.view_joints.push_back(v.as_doubles(joints));
+  for (const auto& v : session["view_joints"].elements()) {
+    const Eigen::VectorXd q = v.as_doubles(static_cast<std::size_t>(joints));
+    if (!cell.model.robot.within_limits(q)) v.fail("expected joint readings within the robot's limits");
+    cell.view_joints.push_back(q);
+  }
+  if (cell.view_joints.empty()) session["view_joints"].fail("expected at least one joint reading");
   if (auto per = session.optional("poses_per_target")) {
     for (const auto& [id, n] : per->entries()) {
+      if (cell.model.fixture.target_index(id) < 0) n.fail("expected a target id of the fixture, got '" + id + "'");
       const int count = n.as_int();
       if (count < 0) n.fail("expected a count >= 0");
       cell.poses_per_target.emplace_back(id, count);

@@ -81,7 +81,7 @@ Scenario read_scenario(const datasets::YamlNode& root) {
     for (const auto& p : psds->elements()) {
       PsdTruth t;
       t.id = p["id"].as_string();
-      if (s.fixture.psd_index(t.id) < 0) p["id"].fail("the id of a PSD on the fixture drawing");
+      if (s.fixture.psd_index(t.id) < 0) p["id"].fail("expected the id of a PSD on the fixture drawing, got '" + t.id + "'");
       t.T_fixture_psd = datasets::read_transform(p["T_fixture_psd"]);
       s.truth.psds.push_back(t);
     }
