@@ -3,18 +3,18 @@
 // one-line error on bad input.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
+#include <vector>
 
 #include <yaml-cpp/yaml.h>
 
+#include "command_runner.hpp"
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "test_robots.hpp"
 
@@ -22,38 +22,17 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kBinary = std::string(POINTCAL_BINARY_DIR) + "/app/pointcal";
 const std::string kIrb120 = std::string(POINTCAL_SOURCE_DIR) + "/data/robots/irb120.yaml";
 
-struct Outcome {
-  int status = -1;
-  std::string out, err;
-};
+using pointcal::test::CommandOutcome;
 
-Outcome run(const std::string& args) {
-  const fs::path err_file = fs::temp_directory_path() / ("pointcal-fk-stderr-" + std::to_string(::getpid()));
-  const std::string command = "'" + kBinary + "' " + args + " 2>'" + err_file.string() + "'";
-  Outcome result;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) return result;
-  char buffer[4096];
-  std::size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.out.append(buffer, n);
-  const int status = ::pclose(pipe);
-  result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err_file);
-  std::stringstream s;
-  s << in.rdbuf();
-  result.err = s.str();
-  fs::remove(err_file);
-  return result;
-}
+CommandOutcome run(const std::vector<std::string>& args) { return pointcal::test::run_pointcal(args); }
 
 class FkCommand : public ::testing::Test {
  protected:
   void SetUp() override {
     // Built with the rest of the project; a missing binary is a build problem, not a pass.
-    ASSERT_TRUE(fs::exists(kBinary)) << kBinary << " not built (cmake --build <dir> --target pointcal)";
+    ASSERT_TRUE(fs::exists(pointcal::test::pointcal_binary())) << pointcal::test::pointcal_binary() << " not built (cmake --build <dir> --target pointcal)";
   }
 };
 
@@ -69,7 +48,7 @@ TEST_F(FkCommand, PrintsTheFlangePoseOfTheInCodeTable) {
       std::snprintf(text, sizeof text, "%.17g", q[i]);
       joints += (i ? "," : "") + std::string(text);
     }
-    const Outcome r = run("fk --robot '" + kIrb120 + "' --joints " + joints);
+    const CommandOutcome r = run({"fk", "--robot", kIrb120, "--joints", joints});
     ASSERT_EQ(r.status, 0) << r.err;
     const YAML::Node out = YAML::Load(r.out)["T_base_flange"];
     const Eigen::Vector3d t(out["translation"][0].as<double>(), out["translation"][1].as<double>(),
@@ -83,14 +62,14 @@ TEST_F(FkCommand, PrintsTheFlangePoseOfTheInCodeTable) {
     EXPECT_GE(quat.w(), 0.0);
   }
   // q = 0 is ABB's tool0 at (374, 0, 630) mm.
-  const Outcome zero = run("fk --robot '" + kIrb120 + "' --joints 0,0,0,0,0,0");
+  const CommandOutcome zero = run({"fk", "--robot", kIrb120, "--joints", "0,0,0,0,0,0"});
   const YAML::Node t = YAML::Load(zero.out)["T_base_flange"]["translation"];
   EXPECT_NEAR(t[0].as<double>(), 374, 1e-9);
   EXPECT_NEAR(t[2].as<double>(), 630, 1e-9);
 }
 
 TEST_F(FkCommand, WrongJointCountIsOneErrorLine) {
-  const Outcome r = run("fk --robot '" + kIrb120 + "' --joints 0,0,0,0,0");
+  const CommandOutcome r = run({"fk", "--robot", kIrb120, "--joints", "0,0,0,0,0"});
   EXPECT_NE(r.status, 0);
   EXPECT_TRUE(r.out.empty()) << r.out;
   EXPECT_NE(r.err.find("has 6 joints, got 5 values"), std::string::npos) << r.err;
@@ -99,7 +78,7 @@ TEST_F(FkCommand, WrongJointCountIsOneErrorLine) {
 
 TEST_F(FkCommand, NonNumberJointIsOneErrorLine) {
   for (const char* joints : {"0,0,abc,0,0,0", "0,0,nan,0,0,0", "0,0,,0,0,0", "0,0,1.5x,0,0,0"}) {
-    const Outcome r = run("fk --robot '" + kIrb120 + "' --joints " + joints);
+    const CommandOutcome r = run({"fk", "--robot", kIrb120, "--joints", joints});
     EXPECT_NE(r.status, 0) << joints;
     EXPECT_NE(r.err.find("--joints: value 3"), std::string::npos) << joints << ": " << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
@@ -109,7 +88,7 @@ TEST_F(FkCommand, NonNumberJointIsOneErrorLine) {
 TEST_F(FkCommand, BadRobotFileNamesFileAndKey) {
   const fs::path file = fs::temp_directory_path() / ("pointcal-fk-robot-" + std::to_string(::getpid()) + ".yaml");
   std::ofstream(file) << "robot: {convention: dh, joints: [{d: 1, a: 0, alpha: 0, min: -1, max: 1}]}\n";
-  const Outcome r = run("fk --robot '" + file.string() + "' --joints 0");
+  const CommandOutcome r = run({"fk", "--robot", file.string(), "--joints", "0"});
   fs::remove(file);
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.err.find(file.string() + ": robot.joints[0].theta_offset: missing required key"), std::string::npos) << r.err;
