@@ -540,6 +540,13 @@ const std::vector<BadInputCase>& cases() {
        }},
       {"SimulateUnknownTagFamily",
        [](const fs::path& d) { return simulate_edited(d, "fixture.tags[0].family", "tag25h9", {"fixture.tags[0].family"}); }},
+      {"SimulateFixtureWithoutTags",
+       [](const fs::path& d) { return simulate_edited(d, "fixture.tags", "<remove>", {"fixture.tags", "at least one tag"}); }},
+      {"SimulateNoPoses",
+       [](const fs::path& d) {
+         return simulate_edited(d, "session.poses_per_target", "{A: 0, B: 0, P: 0}",
+                                {"session.poses_per_target", "at least one pose"});
+       }},
       {"SimulateOutputNotWritable",
        [](const fs::path& d) {
          const fs::path out = blocked_dir(d);

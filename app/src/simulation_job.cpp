@@ -7,6 +7,7 @@
 
 #include "pointcal/datasets/atomic_file.hpp"
 #include "pointcal/datasets/dataset.hpp"
+#include "pointcal/datasets/file_error.hpp"
 #include "pointcal/sim/world.hpp"
 
 namespace pointcal::app {
@@ -69,6 +70,23 @@ servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenari
 
 SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::filesystem::path& out_dir,
                                  const SimulationJobOptions& options) {
+  // What the session cannot run without is the scenario's fault: say so
+  // before anything is written (it would record an empty dataset, then fail).
+  if (scenario.fixture.tags.empty()) {
+    throw datasets::FileError(scenario.file, "fixture.tags",
+                              "expected at least one tag: the simulated session finds the fixture by its tags");
+  }
+  const servo::SessionOptions session_options = session_options_from_scenario(scenario);
+  int planned = 0;  // as the planner counts: a target not listed gets the default
+  for (const auto& target : scenario.fixture.targets) {
+    const auto& listed = session_options.plan.poses_per_target;
+    const auto found = listed.find(target.id);
+    planned += found != listed.end() ? found->second : session_options.plan.default_poses_per_target;
+  }
+  if (planned == 0) {
+    throw datasets::FileError(scenario.file, "session.poses_per_target",
+                              "expected at least one pose to align (every count is 0)");
+  }
   datasets::check_output_directory(out_dir);  // before the world is built
   datasets::Dataset header;
   header.robot = scenario.robot;
@@ -81,7 +99,7 @@ SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::files
   DatasetSink sink(datasets::DatasetWriter::create(out_dir, header, options.overwrite), options.save_images);
 
   servo::CellModel model{scenario.robot, scenario.laser, scenario.camera, scenario.fixture};
-  servo::Session session(model, session_options_from_scenario(scenario));
+  servo::Session session(model, session_options);
   SimulationJob job;
   job.dataset_dir = out_dir;
   job.summary = session.run(servo::Devices{world->arm(), world->psds(), world->camera(), world->laser()}, sink,
