@@ -12,6 +12,9 @@ packages=(
   visp-images-data    # real AprilTag photograph with reference corners (tests)
   protobuf-compiler libprotobuf-dev   # drivers: ABB EGM messages (egm.proto)
   chromium            # headless screenshot of the HTML report (tests)
+  # Optional for the build, used by bench/peers (the peer comparison and its
+  # ctest, which skips without them): Octave's lsqnonlin and scipy.
+  octave octave-optim python3-scipy
 )
 
 missing=()
