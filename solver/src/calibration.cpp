@@ -232,7 +232,10 @@ class FullModel {
     ceres::Solver::Options o;
     o.linear_solver_type = ceres::DENSE_QR;  // every parameter is global: a small dense problem
     o.max_num_iterations = options_.max_iterations;
-    o.function_tolerance = 1e-12;
+    // Not the cost's relative change: along the flat delta_6 / laser-mount
+    // direction (sigma ~25 mrad) it stops 3e-8 rad short; the gradient and
+    // step tolerances end the solve instead (bench/peers: agreement to 1e-8).
+    o.function_tolerance = 1e-16;
     o.gradient_tolerance = 1e-14;
     o.parameter_tolerance = 1e-12;
     o.num_threads = 1;
@@ -474,48 +477,66 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   }
   state.set_T_base_fixture(best);
 
-  // Stage 2: everything, whitening recomputed at the estimate between passes;
-  // after each solve the SVD may reveal gauges, which are fixed and re-solved.
+  // Stage 2: everything, whitening recomputed at the estimate between passes.
+  // Gauges (null directions of the whitened Jacobian, each held fixed at the
+  // offset most aligned with it) are looked for before the first solve, where
+  // the structural ones (delta_1 against the fixture pose) already show, so
+  // they cost no extra solve; and again after each solve, for those only the
+  // solution reveals (then fixed and re-solved).
   Freedom freedom = all;
   ceres::Solver::Summary summary;
   Built built;
+  // Fixes the free offset most aligned with the null direction of `b`, if
+  // the Jacobian has one; false when it has none (or, with a warning when
+  // `warn`, when the null direction is not an offset's).
+  auto fix_gauge = [&](Built& b, bool warn) {
+    const Svd svd = analyse(whitened_jacobian(b));
+    const double smax = svd.singular_values.size() ? svd.singular_values[0] : 0.0;
+    const Eigen::Index last = svd.singular_values.size() - 1;
+    if (last < 0 || svd.singular_values[last] > options.null_tolerance * smax) return false;
+    const Eigen::VectorXd v = svd.V.col(last);
+    int chosen = -1;
+    double best_component = 0.0;
+    for (Eigen::Index k = 0; k < v.size(); ++k) {
+      const std::string& label = b.labels[static_cast<std::size_t>(k)];
+      if (label.rfind("delta_", 0) == 0 && std::abs(v[k]) > best_component) {
+        best_component = std::abs(v[k]);
+        chosen = std::stoi(label.substr(6)) - 1;
+      }
+    }
+    const auto components = components_of(v, b.labels);
+    if (chosen < 0 || best_component < 0.05) {
+      if (warn) result.warnings.push_back("rank deficient in parameters other than the offsets: " + describe(components));
+      return false;
+    }
+    std::string partners;
+    for (const auto& [name, value] : components)
+      if (name != "delta_" + std::to_string(chosen + 1)) partners += (partners.empty() ? "" : ", ") + name;
+    freedom.offset[chosen] = false;
+    state.offsets[chosen] = 0.0;
+    result.gauges.push_back("delta_" + std::to_string(chosen + 1));
+    result.identifiability[chosen] = "gauge: the data cannot tell it from " +
+                                     (partners.empty() ? std::string("nothing else (no record depends on it)") : partners) +
+                                     " (null direction " + describe(components) + "); held at 0";
+    return true;
+  };
   for (int pass = 0; pass < options.weight_updates; ++pass) {
     model.update_weights(state);
+    // Not with offset bounds: Ceres' bounded steps are path dependent, and
+    // from this start they can stall on a bound at a higher cost.
+    if (pass == 0 && options.analyse && !options.offset_bound_rad) {
+      for (int round = 0; round < n; ++round) {
+        Built start = model.build(state, freedom, true);
+        if (!fix_gauge(start, false)) break;
+      }
+    }
     for (int gauge_round = 0; gauge_round <= n; ++gauge_round) {
       built = model.build(state, freedom, true);
       summary = model.solve(built);
       result.iterations += static_cast<int>(summary.iterations.size());
       if (!summary.IsSolutionUsable()) break;
       if (!options.analyse) break;
-      const Svd svd = analyse(whitened_jacobian(built));
-      const double smax = svd.singular_values.size() ? svd.singular_values[0] : 0.0;
-      const Eigen::Index last = svd.singular_values.size() - 1;
-      if (last < 0 || svd.singular_values[last] > options.null_tolerance * smax) break;
-      // The null direction: fix the free offset most aligned with it.
-      const Eigen::VectorXd v = svd.V.col(last);
-      int chosen = -1;
-      double best_component = 0.0;
-      for (Eigen::Index k = 0; k < v.size(); ++k) {
-        const std::string& label = built.labels[static_cast<std::size_t>(k)];
-        if (label.rfind("delta_", 0) == 0 && std::abs(v[k]) > best_component) {
-          best_component = std::abs(v[k]);
-          chosen = std::stoi(label.substr(6)) - 1;
-        }
-      }
-      const auto components = components_of(v, built.labels);
-      if (chosen < 0 || best_component < 0.05) {
-        result.warnings.push_back("rank deficient in parameters other than the offsets: " + describe(components));
-        break;
-      }
-      std::string partners;
-      for (const auto& [name, value] : components)
-        if (name != "delta_" + std::to_string(chosen + 1)) partners += (partners.empty() ? "" : ", ") + name;
-      freedom.offset[chosen] = false;
-      state.offsets[chosen] = 0.0;
-      result.gauges.push_back("delta_" + std::to_string(chosen + 1));
-      result.identifiability[chosen] = "gauge: the data cannot tell it from " +
-                                       (partners.empty() ? std::string("nothing else (no record depends on it)") : partners) +
-                                       " (null direction " + describe(components) + "); held at 0";
+      if (!fix_gauge(built, true)) break;
     }
     if (!summary.IsSolutionUsable()) break;
   }
