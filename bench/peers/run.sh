@@ -52,9 +52,9 @@ if [ "$quick" = 0 ]; then
   # One session with enough aligned poses for 128 records, then even subsets.
   session="$out/sim-seed7"
   if [ ! -f "$session/dataset.yaml" ]; then
-    sed 's/^  poses_per_target: .*/  poses_per_target: {A: 60, B: 60, P: 40}/' \
-      "$root/data/scenarios/irb120-dual-psd.yaml" > "$out/scenario-160.yaml"
-    "$pointcal" simulate --scenario "$out/scenario-160.yaml" --out "$session" --seed 7 --overwrite 2>"$out/simulate.log"
+    sed 's/^  poses_per_target: .*/  poses_per_target: {A: 80, B: 80, P: 60}/' \
+      "$root/data/scenarios/irb120-dual-psd.yaml" > "$out/scenario-220.yaml"
+    "$pointcal" simulate --scenario "$out/scenario-220.yaml" --out "$session" --seed 7 --overwrite 2>"$out/simulate.log"
   fi
   for n in 8 32 128; do
     rm -rf "$out/sim-$n"
