@@ -14,6 +14,14 @@ option(POINTCAL_BUILD_BENCH "Build the benchmarks in bench/" ON)
 if(POINTCAL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Eigen trusts glibc's malloc to be 16-byte aligned except under ASan,
+  # where it switches to its own offset-storing allocator. libceres (from
+  # Debian, not instrumented) keeps the plain one, and the dynamic linker
+  # merges both sides' Eigen template instances, so a block allocated by one
+  # scheme was freed by the other (ASan: bad-free in BDCSVD under
+  # ceres::Covariance). Keep the uninstrumented choice; with assertions on,
+  # Eigen checks that every malloc result is aligned.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 # Every dependency comes from Debian's packages (scripts/install-deps.sh).

@@ -4,8 +4,20 @@ BUILD ?= build
 SAN_BUILD ?= build-asan
 JOBS ?= 2
 CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=RelWithDebInfo
+# A second test pass (make sanitize): the unit tests under AddressSanitizer (with
+# LeakSanitizer) and UndefinedBehaviorSanitizer, in their own build
+# directory. Debug keeps assertions (Eigen's bounds checks among them); -O1
+# without -g roughly halves the compile time of RelWithDebInfo, and the
+# reports still name the functions. No benchmarks.
+SAN_FLAGS ?= -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG=-O1 -DCMAKE_C_FLAGS_DEBUG=-O1 \
+             -DPOINTCAL_SANITIZE=ON -DPOINTCAL_BUILD_BENCH=OFF
+# Any report fails the test that triggered it (UBSan halts, ASan and LSan
+# exit non-zero). Tests labelled no_sanitizer are skipped (tests/CMakeLists.txt says why).
+SAN_ENV = ASAN_OPTIONS=detect_leaks=1:check_initialization_order=1:strict_string_checks=1 \
+          UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+          LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizers/lsan.supp
 
-.PHONY: all deps configure build demo test bench clean
+.PHONY: all deps configure build demo test sanitize bench clean
 
 all: build
 
@@ -22,6 +34,14 @@ build: configure
 
 demo: build
 	$(BUILD)/app/pointcal demo --out $(BUILD)/demo
+
+$(SAN_BUILD)/CMakeCache.txt: | deps
+	cmake -S . -B $(SAN_BUILD) $(SAN_FLAGS)
+
+# The unit tests once, built and run with the sanitizers.
+sanitize: deps $(SAN_BUILD)/CMakeCache.txt
+	cmake --build $(SAN_BUILD) -j$(JOBS)
+	cd $(SAN_BUILD) && $(SAN_ENV) ctest --output-on-failure -j$(JOBS) -LE no_sanitizer
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
