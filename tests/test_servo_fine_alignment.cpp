@@ -7,6 +7,7 @@
 #include <ceres/jet.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "pointcal/kinematics/beam_optics.hpp"
@@ -53,6 +54,8 @@ servo::FineAlignmentOptions exact_options() {
   o.gain = 1.0;
   o.damping = 0.0;
   o.max_joint_step_rad = 10.0;
+  o.max_reading_step_mm = std::numeric_limits<double>::infinity();
+  o.stable_readings = 2;
   return o;
 }
 
@@ -73,6 +76,88 @@ TEST(ServoFineAlignment, LinearPlantConvergesInOneStepWithUnitGain) {
     // Two readings within tolerance: settled, then converged; no more steps.
     EXPECT_EQ(fine.update(fine.next_joints(), as_readings(e1)), servo::FineStatus::settling);
     EXPECT_EQ(fine.update(fine.next_joints(), as_readings(e1)), servo::FineStatus::converged);
+  }
+}
+
+// With a noise model, two observations of one commanded point (the step
+// between them predicted exactly: a linear plant, no model error) weigh
+// equally: the aim is the mean of the prediction and the new reading, and
+// its covariance half the observation's, R = sigma_q^2 J J^T + sigma_r^2 I.
+TEST(ServoFineAlignment, LandingFilterAveragesObservationsInClosedForm) {
+  auto plant = linear_model(4, 11, 0.0);
+  auto options = exact_options();
+  options.stable_readings = 1;
+  options.joint_noise_rad = 1e-5;
+  options.reading_noise_mm = 0.001;
+  options.motion_model_error = 0.0;
+  options.broyden = false;
+  servo::FineAlignment fine(plant, wide_limits(), options);
+  const Eigen::VectorXd q0 = plant->q_star + Eigen::VectorXd::Constant(6, 1e-4);
+  const Eigen::VectorXd scatter0 = (Eigen::VectorXd(4) << 0.012, -0.008, 0.02, 0.011).finished();
+  const Eigen::VectorXd e0 = *plant->predict(q0) + scatter0;
+  ASSERT_EQ(fine.update(q0, as_readings(e0)), servo::FineStatus::stepping);
+  const Eigen::MatrixXd R = 1e-10 * plant->J * plant->J.transpose() + 1e-6 * Eigen::MatrixXd::Identity(4, 4);
+  EXPECT_LT((fine.aim_error() - e0).norm(), 1e-15);
+  EXPECT_LT((fine.aim_covariance() - R).norm(), 1e-15);
+  const Eigen::VectorXd q1 = fine.next_joints();
+  const Eigen::VectorXd scatter1 = (Eigen::VectorXd(4) << -0.009, 0.015, 0.013, -0.007).finished();
+  const Eigen::VectorXd e1 = *plant->predict(q1) + scatter1;
+  ASSERT_EQ(fine.update(q1, as_readings(e1)), servo::FineStatus::stepping);
+  const Eigen::VectorXd predicted = e0 + plant->J * (q1 - q0);
+  EXPECT_LT((fine.aim_error() - 0.5 * (predicted + e1)).norm(), 1e-12);
+  EXPECT_LT((fine.aim_covariance() - 0.5 * R).norm(), 1e-12);
+  // The plant's true error at q1 is zero (the first step took out e0, scatter
+  // included, exactly): the aim is the mean of the two scatters ...
+  EXPECT_LT((fine.aim_error() - 0.5 * (scatter1 - scatter0)).norm(), 1e-12);
+  // ... and the step corrects the aim, not the last reading.
+  const Eigen::VectorXd expected = -plant->J.transpose() * (plant->J * plant->J.transpose()).ldlt().solve(fine.aim_error());
+  EXPECT_LT((fine.last_step() - expected).norm(), 1e-9 * (1 + expected.norm()));
+}
+
+// On a noisy linear plant the filtered steps land closer to the goal than
+// steps on the raw readings: the RMS of the true error at the commanded
+// joints over many landings, same draws.
+TEST(ServoFineAlignment, LandingFilterBeatsRawStepsUnderScatter) {
+  auto plant = linear_model(4, 12, 0.02);
+  double rms[2] = {0, 0};
+  for (int filtered = 0; filtered < 2; ++filtered) {
+    auto options = exact_options();
+    options.tolerance_mm = 1e-9;  // never converges: measure the landings
+    options.max_iterations = 400;
+    options.broyden = false;
+    if (filtered) options.joint_noise_rad = 1e-5, options.reading_noise_mm = 0.001;
+    servo::FineAlignment fine(plant, wide_limits(), options);
+    std::mt19937 rng(5);
+    std::normal_distribution<double> n(0, 1);
+    Eigen::VectorXd q = plant->q_star;
+    double sum = 0;
+    int count = 0;
+    for (int k = 0; k < 300; ++k) {
+      const Eigen::VectorXd scatter = plant->A * Eigen::VectorXd::NullaryExpr(6, [&] { return 1e-5 * n(rng); });
+      const Eigen::VectorXd noise = Eigen::VectorXd::NullaryExpr(4, [&] { return 0.001 * n(rng); });
+      ASSERT_EQ(fine.update(q, as_readings(*plant->predict(q) + scatter + noise)), servo::FineStatus::stepping);
+      q = fine.next_joints();
+      if (k >= 20) sum += plant->predict(q)->squaredNorm(), ++count;
+    }
+    rms[filtered] = std::sqrt(sum / count);
+  }
+  // Raw steps put the last scatter back in (about its RMS); filtered ones average it away.
+  EXPECT_LT(rms[1], 0.4 * rms[0]) << "raw " << rms[0] << " mm, filtered " << rms[1] << " mm";
+}
+
+// No step moves a lit PSD's reading by more than max_reading_step_mm (as the Jacobian predicts).
+TEST(ServoFineAlignment, ReadingStepLimitHolds) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int trial = 0; trial < 50; ++trial) {
+    auto plant = linear_model(4, 100 + trial, 0.0);
+    auto options = exact_options();
+    options.max_reading_step_mm = 0.5 + 2 * (u(rng) + 1);
+    servo::FineAlignment fine(plant, wide_limits(), options);
+    const Eigen::VectorXd q = plant->q_star + Eigen::VectorXd::NullaryExpr(6, [&] { return 0.02 * u(rng); });
+    ASSERT_EQ(fine.update(q, as_readings(*plant->predict(q))), servo::FineStatus::stepping);
+    const Eigen::VectorXd motion = plant->A * fine.last_step();
+    for (int k = 0; k < 2; ++k) EXPECT_LE(motion.segment<2>(2 * k).norm(), options.max_reading_step_mm * (1 + 1e-9));
   }
 }
 

@@ -139,6 +139,12 @@ FineAlignment::FineAlignment(std::shared_ptr<const ReadingModel> model,
   require(options_.damping >= 0 && options_.rank_tolerance >= 0, "damping and rank_tolerance must not be negative");
   require(options_.max_iterations >= 1, "max_iterations must be at least 1");
   require(options_.divergence_ratio > 1, "divergence_ratio must exceed 1");
+  require(options_.joint_noise_rad >= 0 && std::isfinite(options_.joint_noise_rad) && options_.reading_noise_mm >= 0 &&
+              std::isfinite(options_.reading_noise_mm),
+          "joint_noise_rad and reading_noise_mm must be finite and not negative");
+  require(options_.motion_model_error >= 0 && std::isfinite(options_.motion_model_error),
+          "motion_model_error must be finite and not negative");
+  require(options_.max_reading_step_mm > 0, "max_reading_step_mm must be positive");
   for (const auto& [lo, hi] : limits_) require(lo <= hi && std::isfinite(lo) && std::isfinite(hi), "bad joint limits");
   ever_lit_.assign(static_cast<std::size_t>(model_->rows() / 2), false);
 }
@@ -150,8 +156,15 @@ FineStatus FineAlignment::stop(FineStatus status, std::string message) {
   return status_;
 }
 
+Eigen::MatrixXd FineAlignment::observation_covariance(const Eigen::MatrixXd& J) const {
+  const double sq = options_.joint_noise_rad * options_.joint_noise_rad;
+  const double sr = options_.reading_noise_mm * options_.reading_noise_mm;
+  return sq * J * J.transpose() + sr * Eigen::MatrixXd::Identity(J.rows(), J.rows());
+}
+
 void FineAlignment::restart(double gain_scale) {
   gain_scale_ *= gain_scale;
+  aim_q_.reset();
   status_ = FineStatus::stepping;
   within_count_ = 0;
   best_norm_ = 0.0;
@@ -221,7 +234,9 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
   history_.push_back(e.norm());
 
   // Broyden: make the Jacobian reproduce the observed motion.
-  if (options_.broyden && previous_q_ && jacobian_.size() && !lit_set_changed) {
+  // Predicted rows carry no news about the plant (and a search point that
+  // moved would look like motion): only fully measured pairs update J.
+  if (options_.broyden && previous_q_ && jacobian_.size() && !lit_set_changed && all_lit) {
     const Eigen::VectorXd dq = q - *previous_q_;
     if ((jacobian_ * dq).norm() >= options_.broyden_min_motion_mm) {
       const Eigen::VectorXd mismatch = (e - *previous_error_) - jacobian_ * dq;
@@ -232,6 +247,40 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
   previous_q_ = q;
   previous_error_ = e;
 
+  const auto J_model = model_->jacobian(q);
+  Eigen::MatrixXd J_here;
+  if (J_model) {
+    if (correction_.size() == 0) correction_ = Eigen::MatrixXd::Zero(J_model->rows(), J_model->cols());
+    J_here = *J_model + correction_;
+  }
+  // The error at the commanded joints: each landing scatters about it, so
+  // near the goal the landings are averaged (the motion between them
+  // predicted by the Jacobian of the step, with its relative error).
+  const bool noise_model = options_.joint_noise_rad > 0 || options_.reading_noise_mm > 0;
+  double noise_norm_mm = 0.0;
+  if (all_lit && J_here.size() && noise_model) {
+    const Eigen::MatrixXd R = observation_covariance(J_here);
+    noise_norm_mm = std::sqrt(R.trace());
+    if (!aim_q_ || lit_set_changed || aim_covariance_.rows() != R.rows() || jacobian_.size() == 0) {
+      aim_ = e;
+      aim_covariance_ = R;
+    } else {
+      const Eigen::VectorXd motion = jacobian_ * (q - *aim_q_);
+      const Eigen::VectorXd predicted_aim = aim_ + motion;
+      const double model_sigma = options_.motion_model_error * motion.norm();
+      const Eigen::MatrixXd P =
+          aim_covariance_ + model_sigma * model_sigma * Eigen::MatrixXd::Identity(R.rows(), R.rows());
+      const Eigen::MatrixXd K = (P + R).ldlt().solve(P.transpose()).transpose();  // P (P + R)^-1, P and R symmetric
+      aim_ = predicted_aim + K * (e - predicted_aim);
+      aim_covariance_ = (Eigen::MatrixXd::Identity(R.rows(), R.rows()) - K) * P;
+    }
+    aim_q_ = q;
+  } else {
+    aim_ = e;
+    aim_covariance_.resize(0, 0);
+    aim_q_.reset();
+  }
+
   if (all_lit && e.cwiseAbs().maxCoeff() <= options_.tolerance_mm) {
     if (++within_count_ >= options_.stable_readings) return stop(FineStatus::converged, "");
     step_ = Eigen::VectorXd::Zero(q.size());
@@ -240,20 +289,20 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
   within_count_ = 0;
   const double norm = e.norm();
   if (best_norm_ == 0.0 || norm < best_norm_) best_norm_ = norm;
-  // While searching for a dark PSD the error is relative to a moving point: no divergence test.
-  if (all_lit && iterations_ >= 2 && norm > options_.divergence_ratio * best_norm_ && norm > options_.divergence_floor_mm)
+  // While searching for a dark PSD the error is relative to a moving point:
+  // no divergence test; near the goal the noise alone moves the error by a few sigma.
+  const double floor_mm = std::max(options_.divergence_floor_mm, 8.0 * noise_norm_mm);
+  if (all_lit && iterations_ >= 2 && norm > options_.divergence_ratio * best_norm_ && norm > floor_mm)
     return stop(FineStatus::diverged, "error grew from " + std::to_string(best_norm_) + " to " + std::to_string(norm) + " mm");
   if (iterations_ >= options_.max_iterations)
     return stop(FineStatus::iteration_limit, std::to_string(iterations_) + " steps, error " + std::to_string(norm) + " mm");
 
-  const auto J_model = model_->jacobian(q);
   if (!J_model) return stop(FineStatus::model_failed, "the model cannot trace the chain at these joints");
-  if (correction_.size() == 0) correction_ = Eigen::MatrixXd::Zero(J_model->rows(), J_model->cols());
-  jacobian_ = *J_model + correction_;
+  jacobian_ = J_here;
 
   gain_ = gain_scale_ * (options_.adaptive ? options_.adaptive_gain(norm) : options_.gain);
   Eigen::VectorXd step =
-      damped_step(jacobian_, e, gain_, options_.damping, options_.rank_tolerance, &rank_, &singular_values_);
+      damped_step(jacobian_, aim_, gain_, options_.damping, options_.rank_tolerance, &rank_, &singular_values_);
 
   if (options_.null_space == NullSpaceTask::hold_line) {
     const Eigen::VectorXd s = model_->secondary(q);
@@ -275,8 +324,30 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
     }
   }
 
+  // A lit PSD's light moves at most max_reading_step_mm (predicted) per step.
+  if (std::isfinite(options_.max_reading_step_mm)) {
+    const Eigen::VectorXd motion = jacobian_ * step;
+    double largest = 0.0;
+    for (std::size_t k = 0; k < chain; ++k)
+      if (readings[k]) largest = std::max(largest, motion.segment<2>(2 * static_cast<Eigen::Index>(k)).norm());
+    if (largest > options_.max_reading_step_mm) step *= options_.max_reading_step_mm / largest;
+  }
+  // Blocked: a limit cuts the step to a hundredth of what the step limit allows
+  // (an arm a quantum inside its limit would otherwise creep on forever).
+  const double largest = step.cwiseAbs().maxCoeff();
+  const double step_scale = largest > options_.max_joint_step_rad ? options_.max_joint_step_rad / largest : 1.0;
   const double scale = saturate_step(q, step, options_.max_joint_step_rad, limits_, options_.joint_limit_margin_rad);
-  if (scale <= 1e-6) return stop(FineStatus::joint_limit, "the step is blocked by a joint limit");
+  if (scale < 0.01 * step_scale) {
+    int joint = 0;
+    for (std::size_t i = 0; i < limits_.size(); ++i)
+      if (q[static_cast<Eigen::Index>(i)] <= limits_[i].first + options_.joint_limit_margin_rad + 1e-9 ||
+          q[static_cast<Eigen::Index>(i)] >= limits_[i].second - options_.joint_limit_margin_rad - 1e-9) {
+        joint = static_cast<int>(i) + 1;
+        break;
+      }
+    return stop(FineStatus::joint_limit, "the step is blocked by a joint limit" +
+                                             (joint ? " (joint " + std::to_string(joint) + ")" : std::string()));
+  }
   step_ = step;
   next_q_ = q + step;
   ++iterations_;

@@ -80,7 +80,28 @@ enum class NullSpaceTask {
 
 struct FineAlignmentOptions {
   double tolerance_mm = 0.005;   ///< every reading coordinate within this of the centre
-  int stable_readings = 2;       ///< consecutive readings within tolerance to stop
+  /// Consecutive observations within tolerance to stop. An observation is
+  /// expected to be an average of several reads (the session's), so one
+  /// within tolerance is a reading within tolerance as measured.
+  int stable_readings = 1;
+  /// The known noise (0: none modelled). The arm lands with its true joints
+  /// scattered by `joint_noise_rad` (1-sigma per joint, drawn afresh per
+  /// move, invisible in the readings) and an observation carries
+  /// `reading_noise_mm` (1-sigma per coordinate). Near the goal the error
+  /// at the commanded joints is then estimated by a Kalman filter over the
+  /// landings (the motion between them predicted by the Jacobian), and the
+  /// step corrects that estimate instead of one landing's scatter, which
+  /// the next move redraws: correcting it would double its variance.
+  double joint_noise_rad = 0.0;
+  double reading_noise_mm = 0.0;
+  /// 1-sigma relative error of the predicted motion J dq between two
+  /// observations (the Jacobian's error); it decides how much a far move
+  /// forgets of the earlier landings.
+  double motion_model_error = 0.1;
+  /// Largest predicted change of a lit PSD's reading in one step (mm), so a
+  /// step taken on a poor Jacobian cannot carry the light off the active
+  /// area; infinity: no limit.
+  double max_reading_step_mm = 2.5;
   double max_joint_step_rad = 0.02;  ///< largest change of any joint in one step
   double joint_limit_margin_rad = 0.0;  ///< steps stay this far inside the limits
   bool adaptive = true;          ///< adaptive gain; false: `gain`
@@ -103,7 +124,7 @@ struct FineAlignmentOptions {
   double search_reached_mm = 0.5;  ///< a search point counts as visited within this
   int max_iterations = 40;       ///< steps before giving up
   double divergence_ratio = 4.0; ///< error norm above this times its best so far ...
-  double divergence_floor_mm = 0.05;  ///< ... and above this: diverged (below, it is noise)
+  double divergence_floor_mm = 0.05;  ///< ... and above this (and 8 sigma of the known noise): diverged
 };
 
 enum class FineStatus {
@@ -140,6 +161,14 @@ class FineAlignment {
   const Eigen::VectorXd& next_joints() const { return next_q_; }
   const Eigen::VectorXd& error() const { return error_; }       ///< last stacked readings, mm
   double error_norm() const { return error_.size() ? error_.norm() : 0.0; }
+  /// The filtered error at the commanded joints (what the step corrects), mm;
+  /// equal to error() without a noise model or away from the goal.
+  const Eigen::VectorXd& aim_error() const { return aim_; }
+  /// Its covariance (mm^2); empty before the first fully lit observation.
+  const Eigen::MatrixXd& aim_covariance() const { return aim_covariance_; }
+  /// Covariance of one observation about the error at the commanded joints:
+  /// landing scatter J (sigma_q^2 I) J^T plus reading noise (mm^2).
+  Eigen::MatrixXd observation_covariance(const Eigen::MatrixXd& J) const;
   bool error_measured() const { return measured_; }             ///< false: some rows were predicted
   double gain() const { return gain_; }                          ///< gain of the last step
   const Eigen::VectorXd& last_step() const { return step_; }     ///< rad
@@ -164,8 +193,9 @@ class FineAlignment {
   FineAlignmentOptions options_;
 
   FineStatus status_ = FineStatus::stepping;
-  Eigen::VectorXd next_q_, error_, step_, singular_values_, secondary_target_;
-  Eigen::MatrixXd jacobian_, correction_;
+  Eigen::VectorXd next_q_, error_, step_, singular_values_, secondary_target_, aim_;
+  Eigen::MatrixXd jacobian_, correction_, aim_covariance_;
+  std::optional<Eigen::VectorXd> aim_q_;  // joints of the last fully lit observation
   std::optional<Eigen::VectorXd> previous_q_, previous_error_;
   std::vector<bool> ever_lit_;
   bool all_lit_before_ = false;
