@@ -1,0 +1,59 @@
+#pragma once
+/// The cell model refined from the beams already aligned in a session, so
+/// later poses start closer. An aligned beam says: at these joint readings
+/// the beam crosses the chain's PSDs at these readings (about zero). Under
+/// the nominal model those crossings are off by the fixture estimate's error
+/// (millimetres: the camera's hand-eye error), the laser mount's, the PSDs'
+/// and the joint offsets'. A small maximum a posteriori fit of those
+/// quantities (Gauss-Newton, each with a prior: the tolerances of the model
+/// files where given, else held exact; options for the fixture pose and
+/// the offsets) predicts the next pose's readings to a fraction of a
+/// millimetre instead of several.
+///
+/// This is a servo aid, not the calibration: it is not whitened by the full
+/// noise model and it reports no uncertainty; the offset of joint 1 is held
+/// at zero (the fixture pose absorbs it).
+///
+/// Frames and units as CONTRACT.md §1: mm, rad, T_a_b maps b to a.
+
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "pointcal/servo/cell_model.hpp"
+
+namespace pointcal::servo {
+
+/// One aligned pose: the target, the joint readings and the chain's readings (chain order, mm).
+struct AlignedBeam {
+  int target_index = 0;
+  Eigen::VectorXd joints;
+  std::vector<Eigen::Vector2d> readings_mm;
+};
+
+struct CellRefinementOptions {
+  double reading_sigma_mm = 0.01;      ///< 1-sigma of an aligned reading about the model (landing scatter, noise)
+  double fixture_sigma_mm = 20.0;      ///< prior 1-sigma of the fixture estimate's translation ...
+  double fixture_sigma_rad = 0.05;     ///< ... and rotation
+  double joint_offset_sigma_rad = 0.01;  ///< prior 1-sigma of the zero offsets of joints 2..N
+  int max_iterations = 8;
+};
+
+struct RefinedCell {
+  CellModel model;                     ///< the nominal model with the fitted laser, PSDs and joint offsets
+  Eigen::Isometry3d T_base_fixture = Eigen::Isometry3d::Identity();
+  Eigen::VectorXd joint_offsets_rad;   ///< added to the model's theta_offset (joint 1: 0)
+  double rms_mm = 0.0;                 ///< of the beams' residuals at the end
+  int iterations = 0;
+  int beams = 0;
+};
+
+/// Refines `nominal` and the fixture estimate `T_base_fixture` (the prior's
+/// mean) from `beams`. No beams: the inputs unchanged. Throws
+/// std::invalid_argument for a beam of a wrong target index, joint count or
+/// reading count, or non-finite values.
+RefinedCell refine_cell(const CellModel& nominal, const Eigen::Isometry3d& T_base_fixture,
+                        const std::vector<AlignedBeam>& beams, const CellRefinementOptions& options = {});
+
+}  // namespace pointcal::servo
