@@ -62,8 +62,9 @@ TEST(EndToEnd, DemoCalibratesTheEmbeddedScenarioWithinItsSigma) {
   ASSERT_EQ(status, 0) << text_of(out.string() + ".log");
   const auto dataset = datasets::read_dataset(out / "dataset");
   ASSERT_TRUE(dataset.ground_truth.has_value());
-  // The servo aligns 23 of the 32 planned poses at its 5 um tolerance today (servo issue).
-  EXPECT_GE(dataset.records.size(), 20u) << "most planned poses align";
+  // Every planned pose of the embedded scenario (12 A + 12 B + 8 P) aligns at the 5 um tolerance.
+  EXPECT_EQ(dataset.records.size(), 32u);
+  EXPECT_NE(text_of(out.string() + ".log").find("32 of 32 poses aligned"), std::string::npos);
   const auto result = datasets::read_result_file(out / "result.yaml");
   expect_offsets_match_truth(result, *dataset.ground_truth);
   EXPECT_TRUE(fs::exists(out / "report.html"));

@@ -103,6 +103,7 @@ int full_run(const drivers::CellConfig& cell, const std::filesystem::path& out_d
   header.noise = cell.noise;
   servo::SessionOptions options;
   options.view_joints = cell.view_joints;
+  options.noise = cell.noise;
   for (const auto& [target, count] : cell.poses_per_target) options.plan.poses_per_target[target] = count;
   servo::Session session(cell.model, options);
 

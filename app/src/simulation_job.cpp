@@ -65,6 +65,7 @@ servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenari
   options.plan.distance_max_mm = scenario.session.distance_range_mm.y();
   options.plan.roll_min_rad = scenario.session.roll_range_rad.x();
   options.plan.roll_max_rad = scenario.session.roll_range_rad.y();
+  options.noise = scenario.noise;
   return options;
 }
 

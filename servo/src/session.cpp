@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
+#include "pointcal/servo/cell_refinement.hpp"
 #include "pointcal/vision/tag_detector.hpp"
 
 namespace pointcal::servo {
@@ -68,7 +70,7 @@ class Run {
 
  private:
   SessionSummary finish() {
-    summary_.T_base_fixture = estimate_.T_base_fixture;
+    summary_.T_base_fixture = servo_T_base_fixture();
     summary_.moves = guard_.moves();
     summary_.moves_after_first_sighting = first_sighting_moves_ ? guard_.moves() - *first_sighting_moves_ : 0;
     summary_.seconds = guard_.seconds();
@@ -81,6 +83,12 @@ class Run {
               std::optional<double> residual, const std::string& message = {}) {
     if (!progress_) return;
     progress_(PoseProgress{index, summary_.planned, target, stage, iterations, residual, message});
+  }
+
+  // What the servo steers by: the model refined from the aligned beams once there are any.
+  const CellModel& servo_model() const { return refined_ ? refined_->model : model_; }
+  Eigen::Isometry3d servo_T_base_fixture() const {
+    return refined_ ? refined_->T_base_fixture : estimate_.T_base_fixture;
   }
 
   cv::Mat grab(bool laser_on) {
@@ -153,6 +161,71 @@ class Run {
     return r;
   }
 
+  // One fine observation: the chain's PSDs read several times. A PSD dark in
+  // most reads is dark; otherwise the mean of the reads near the median
+  // (a spike is not averaged in). While the largest coordinate is within two
+  // sigma of the mean of the tolerance, or while most reads of a PSD do not
+  // agree (spikes), more reads decide.
+  std::vector<std::optional<Eigen::Vector2d>> observe(const kinematics::Target& target, double tolerance_mm,
+                                                      std::map<std::string, PsdReading>& lit) {
+    const std::size_t chain = target.chain.size();
+    std::vector<std::vector<PsdReading>> reads(chain);
+    const double sigma = o_.noise ? o_.noise->psd_mm : 0.002;
+    const double gate = std::max(6.0 * sigma, 0.02);
+    int taken = 0;
+    std::vector<std::optional<Eigen::Vector2d>> out(chain);
+    for (;;) {
+      for (int n = 0; n < o_.reads_per_observation; ++n, ++taken) {
+        const auto all = d_.psds.read();
+        for (std::size_t k = 0; k < chain; ++k) {
+          const auto it = all.find(target.chain[k]);
+          if (it != all.end() && it->second) reads[k].push_back(*it->second);
+        }
+      }
+      lit.clear();
+      double largest = 0.0, noise_of_mean = 0.0;
+      bool all_lit = true, consistent = true;
+      for (std::size_t k = 0; k < chain; ++k) {
+        out[k].reset();
+        const auto& r = reads[k];
+        if (2 * static_cast<int>(r.size()) < taken) {
+          all_lit = false;
+          continue;
+        }
+        auto median = [&](double PsdReading::*field) {
+          std::vector<double> v;
+          for (const auto& x : r) v.push_back(x.*field);
+          std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+          return v[v.size() / 2];
+        };
+        const double mx = median(&PsdReading::x_mm), my = median(&PsdReading::y_mm);
+        PsdReading mean{0.0, 0.0, 0.0};
+        int kept = 0;
+        for (const auto& x : r)
+          if (std::abs(x.x_mm - mx) <= gate && std::abs(x.y_mm - my) <= gate) {
+            mean.x_mm += x.x_mm, mean.y_mm += x.y_mm, mean.intensity += x.intensity;
+            ++kept;
+          }
+        consistent = consistent && 2 * kept > static_cast<int>(r.size());  // most reads agree
+        if (kept == 0) {  // the coordinate-wise median is no read's: take the read nearest it
+          double nearest = std::numeric_limits<double>::infinity();
+          for (const auto& x : r) {
+            const double d = std::max(std::abs(x.x_mm - mx), std::abs(x.y_mm - my));
+            if (d < nearest) nearest = d, mean = x;
+          }
+          kept = 1;
+        }
+        mean.x_mm /= kept, mean.y_mm /= kept, mean.intensity /= kept;
+        out[k] = Eigen::Vector2d(mean.x_mm, mean.y_mm);
+        lit[target.chain[k]] = mean;
+        largest = std::max({largest, std::abs(mean.x_mm), std::abs(mean.y_mm)});
+        noise_of_mean = std::max(noise_of_mean, sigma / std::sqrt(static_cast<double>(kept)));
+      }
+      const bool undecided = !consistent || (all_lit && std::abs(largest - tolerance_mm) < 2.0 * noise_of_mean);
+      if (!undecided || taken + o_.reads_per_observation > o_.max_reads_per_observation) return out;
+    }
+  }
+
   PoseOutcome fail(PoseOutcome outcome, PoseResult result, std::string message, int moves0, double seconds0) {
     outcome.result = result;
     if (!outcome.final_error_mm) outcome.final_error_mm = last_residual_mm_;
@@ -176,7 +249,7 @@ class Run {
           << " rad";
 
     // Re-plan under the current estimate, seeded by the planned joints.
-    const auto pose = plan_single_pose(model_, estimate_.T_base_fixture, planned, planned.joints, o_.plan);
+    const auto pose = plan_single_pose(servo_model(), servo_T_base_fixture(), planned, planned.joints, o_.plan);
     if (!pose)
       return fail(outcome, PoseResult::ik_failure,
                   "no IK solution inside the joint limits and clear of the fixture for " + where.str(), moves0, seconds0);
@@ -189,14 +262,15 @@ class Run {
     const kinematics::Target first{target.id, {target.chain.front()}};
     const auto& psd0 = model_.fixture.psds[static_cast<std::size_t>(model_.fixture.psd_index(target.chain.front()))];
     if (!chain_readings(first)[0]) {
-      auto coarse_model = std::make_shared<ChainModel>(model_, first, estimate_.T_base_fixture, guard_.current());
+      auto coarse_model = std::make_shared<ChainModel>(servo_model(), first, servo_T_base_fixture(), guard_.current());
       FineAlignmentOptions co = o_.fine;
       co.adaptive = false;
       co.gain = o_.coarse.gain;
-      co.max_joint_step_rad = std::min(o_.coarse.max_joint_step_rad, o_.guard.max_servo_step_rad);
+      co.max_joint_step_rad = std::min(o_.coarse.max_joint_step_rad, o_.guard.max_servo_step_rad * (1 - 1e-9));
       co.max_iterations = o_.coarse.max_iterations;
       co.tolerance_mm = 1e-9;  // coarse stops on light, not on the camera's estimate
       co.divergence_ratio = 1e9;
+      co.max_reading_step_mm = std::numeric_limits<double>::infinity();  // a camera estimate; the light is not on a PSD yet
       FineAlignment coarse(coarse_model, guard_.limits(), co);
       bool lit = false;
       for (int k = 0; k <= o_.coarse.max_iterations && !lit; ++k) {
@@ -223,7 +297,7 @@ class Run {
         const auto status = coarse.update(guard_.current(), {*reading});
         report(index, target.id, "coarse", coarse.iterations(), reading->norm());
         if (status != FineStatus::stepping)
-          return fail(outcome, PoseResult::psd_not_lit,
+          return fail(outcome, status == FineStatus::joint_limit ? PoseResult::joint_limit : PoseResult::psd_not_lit,
                       std::string("coarse alignment stopped (") + to_string(status) + ") with the spot " +
                           fmt(reading->norm()) + " mm from " + psd0.id + " for " + where.str(),
                       moves0, seconds0);
@@ -244,14 +318,18 @@ class Run {
     }
 
     // Fine: PSD feedback to the tolerance.
-    auto chain_model = std::make_shared<ChainModel>(model_, target, estimate_.T_base_fixture, guard_.current());
+    auto chain_model = std::make_shared<ChainModel>(servo_model(), target, servo_T_base_fixture(), guard_.current());
     FineAlignmentOptions fo = o_.fine;
-    fo.max_joint_step_rad = std::min(fo.max_joint_step_rad, o_.guard.max_servo_step_rad);
+    // Strictly inside the guard's limit: q + step - q may round above the step.
+    fo.max_joint_step_rad = std::min(fo.max_joint_step_rad, o_.guard.max_servo_step_rad * (1 - 1e-9));
+    if (o_.noise) {
+      fo.joint_noise_rad = o_.noise->joint_rad;
+      fo.reading_noise_mm = o_.noise->psd_mm / std::sqrt(static_cast<double>(o_.reads_per_observation));
+    }
     FineAlignment fine(chain_model, guard_.limits(), fo);
     std::map<std::string, PsdReading> lit;
     for (;;) {
-      lit.clear();
-      const auto readings = chain_readings(target, &lit);
+      const auto readings = observe(target, fo.tolerance_mm, lit);
       const FineStatus status = fine.update(guard_.current(), readings);
       if (fine.error().size()) last_residual_mm_ = fine.error().cwiseAbs().maxCoeff();
       report(index, target.id, "fine", fine.iterations(), fine.error().size() ? std::optional(fine.error_norm()) : std::nullopt);
@@ -300,6 +378,12 @@ class Run {
     d_.laser.set_on(true);
     sink_.append(record);
     outcome.record_id = record.id;
+    if (o_.refine_from_aligned) {
+      AlignedBeam beam{planned.target_index, record.joints, {}};
+      for (const auto& id : target.chain) beam.readings_mm.emplace_back(lit.at(id).x_mm, lit.at(id).y_mm);
+      beams_.push_back(std::move(beam));
+      refined_ = refine_cell(model_, estimate_.T_base_fixture, beams_, o_.refinement);
+    }
     outcome.moves = log.moves;
     outcome.seconds = log.seconds;
     return outcome;
@@ -318,6 +402,8 @@ class Run {
   SessionSummary summary_;
   std::optional<int> first_sighting_moves_;
   std::optional<double> last_residual_mm_;  // of the pose in progress
+  std::vector<AlignedBeam> beams_;
+  std::optional<RefinedCell> refined_;
   int next_record_id_ = 0;
 };
 
@@ -332,6 +418,11 @@ Session::Session(CellModel model, SessionOptions options) : model_(std::move(mod
       throw std::invalid_argument("session: view_joints[" + std::to_string(i) + "] must have " +
                                   std::to_string(model_.robot.joint_count()) + " finite values");
   if (options_.max_reacquisitions < 0) throw std::invalid_argument("session: max_reacquisitions must not be negative");
+  if (options_.reads_per_observation < 1 || options_.max_reads_per_observation < options_.reads_per_observation)
+    throw std::invalid_argument("session: need 1 <= reads_per_observation <= max_reads_per_observation");
+  if (options_.noise && !(options_.noise->joint_rad >= 0 && options_.noise->psd_mm >= 0 &&
+                          std::isfinite(options_.noise->joint_rad) && std::isfinite(options_.noise->psd_mm)))
+    throw std::invalid_argument("session: noise.joint_rad and noise.psd_mm must be finite and not negative");
 }
 
 SessionSummary Session::run(Devices devices, RecordSink& sink, const ProgressCallback& progress) {

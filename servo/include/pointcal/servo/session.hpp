@@ -19,6 +19,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include "pointcal/servo/arm_guard.hpp"
+#include "pointcal/servo/cell_refinement.hpp"
 #include "pointcal/servo/cell_model.hpp"
 #include "pointcal/servo/coarse_alignment.hpp"
 #include "pointcal/servo/devices.hpp"
@@ -68,7 +69,23 @@ struct SessionOptions {
   CoarseOptions coarse;
   FineAlignmentOptions fine;
   vision::LaserSpotOptions spot;
+  /// After each aligned pose, refine the model (fixture pose, laser mount,
+  /// PSDs, joint offsets, with priors) from the aligned beams and steer the
+  /// later poses by it (see cell_refinement.hpp); the summary's fixture
+  /// estimate is then the refined one.
+  bool refine_from_aligned = true;
+  CellRefinementOptions refinement;
   int max_reacquisitions = 3;  ///< back-offs after a PSD is lost before the pose is given up
+  /// The hardware's noise (the dataset's `noise:`): with it the fine stage
+  /// filters the landing scatter (FineAlignmentOptions::joint_noise_rad) and
+  /// gates PSD reads by their noise. Absent: no noise model.
+  std::optional<HardwareNoise> noise;
+  /// Fine observations average this many PSD reads (robust: the median's
+  /// neighbourhood, a PSD dark in most reads is dark) ...
+  int reads_per_observation = 4;
+  /// ... and read again, up to this many, while the verdict "within
+  /// tolerance" is closer to the tolerance than twice the mean's noise.
+  int max_reads_per_observation = 16;
 };
 
 enum class PoseResult {
