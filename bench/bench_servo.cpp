@@ -1,14 +1,23 @@
-// The session on the default scenario, measured (not timed tests):
-//   BM_DefaultSession: all poses of the scenario (32); counters: aligned,
-//     planned, median and max moves per aligned pose, robot seconds.
-//   BM_Sweep*: convergence rate (aligned / planned, 6 poses) against the error
-//     of the initial fixture estimate (translation mm, rotation deg about z,
-//     with and without per-pose re-localisation), the laser-mount and
-//     hand-eye errors of the truth, and PSD noise.
+// The session on the simulator, measured (not timed tests):
+//   BM_DefaultSession/<tolerance um>/<noise model>: all 32 poses of the
+//     default scenario; counters: aligned, planned, median and max moves per
+//     aligned pose (transfer included), robot seconds. Noise model 0 is the
+//     baseline of the same run: no known noise (no landing filter, no
+//     read gating) and no refinement from aligned beams.
+//   BM_Sweep*: convergence rate (aligned / planned) over `kTrials` worlds
+//     (seeds 1..kTrials: manufacturing errors, scatter and noise draws), 3
+//     poses each (one per target, the first of each target: the ones that
+//     cannot lean on earlier beams), against the error of the initial
+//     fixture estimate (translation along a per-trial random direction;
+//     rotation about fixture x, y or z, sign alternating per trial), the
+//     laser-mount and hand-eye errors of the truth, and the PSD noise.
+// Reproduce: build/bench/bench_servo (the table in docs/PERFORMANCE.md);
+// one filter: --benchmark_filter=DefaultSession.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "pointcal/servo/session.hpp"
 #include "pointcal/sim/scenario.hpp"
@@ -17,6 +26,8 @@
 namespace {
 
 using namespace pointcal;
+
+constexpr int kTrials = 8;
 
 struct NullSink final : servo::RecordSink {
   void append(const servo::Record&) override {}
@@ -37,6 +48,7 @@ servo::SessionOptions options_of(const sim::Scenario& s) {
   o.plan.distance_max_mm = s.session.distance_range_mm[1];
   o.plan.roll_min_rad = s.session.roll_range_rad[0];
   o.plan.roll_max_rad = s.session.roll_range_rad[1];
+  o.noise = s.noise;
   return o;
 }
 
@@ -54,69 +66,106 @@ void count(benchmark::State& state, const servo::SessionSummary& summary) {
   std::sort(moves.begin(), moves.end());
   state.counters["planned"] = summary.planned;
   state.counters["aligned"] = summary.aligned;
-  state.counters["rate"] = summary.planned ? double(summary.aligned) / summary.planned : 0.0;
   state.counters["moves_median"] = moves.empty() ? 0 : moves[moves.size() / 2];
   state.counters["moves_max"] = moves.empty() ? 0 : moves.back();
   state.counters["robot_s"] = summary.seconds;
   state.counters["moves_after_sighting"] = summary.moves_after_first_sighting;
 }
 
+// Arg 0: tolerance (um); 1: 1 = the session as shipped, 0 = baseline (no noise model, no refinement).
 void BM_DefaultSession(benchmark::State& state) {
   auto o = options_of(scenario());
   o.fine.tolerance_mm = state.range(0) * 1e-3;
+  if (state.range(1) == 0) {
+    o.noise.reset();
+    o.refine_from_aligned = false;
+  }
   for (auto _ : state) count(state, run(scenario(), o));
 }
-BENCHMARK(BM_DefaultSession)->Arg(5)->Arg(10)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_DefaultSession)->ArgsProduct({{5, 10}, {1, 0}})->Iterations(1)->Unit(benchmark::kSecond);
 
-servo::SessionOptions small(const sim::Scenario& s) {
-  auto o = options_of(s);
-  o.plan.poses_per_target = {{"A", 2}, {"B", 2}, {"P", 2}};
-  return o;
+// Runs kTrials worlds (seed 1..kTrials) with `setup(trial, scenario, options)`; rate = aligned / planned.
+template <class Setup>
+void sweep(benchmark::State& state, Setup setup) {
+  for (auto _ : state) {
+    int planned = 0, aligned = 0, fixture_lost = 0;
+    std::vector<int> moves;
+    for (int trial = 1; trial <= kTrials; ++trial) {
+      auto s = scenario();
+      s.seed = static_cast<std::uint64_t>(trial);
+      auto o = options_of(s);
+      o.plan.poses_per_target = {{"A", 1}, {"B", 1}, {"P", 1}};
+      setup(trial, s, o);
+      const auto summary = run(s, o);
+      fixture_lost += !summary.fixture_found;
+      planned += summary.planned;
+      aligned += summary.aligned;
+      for (const auto& p : summary.poses)
+        if (p.result == servo::PoseResult::aligned) moves.push_back(p.moves);
+    }
+    std::sort(moves.begin(), moves.end());
+    state.counters["trials"] = kTrials;
+    state.counters["planned"] = planned;
+    state.counters["rate"] = planned ? double(aligned) / planned : 0.0;
+    state.counters["moves_median"] = moves.empty() ? 0 : moves[moves.size() / 2];
+    state.counters["no_fixture"] = fixture_lost;
+  }
 }
 
-// Arg 0: translation error (mm, along (1,1,1)/sqrt3); 1: rotation error (deg about fixture z);
-// 2: 1 = re-localise at each pose.
+// Arg 0: translation error (mm); 1: rotation error (deg); 2: rotation axis (0 x, 1 y, 2 z of the fixture).
 void BM_SweepFixtureEstimate(benchmark::State& state) {
-  const auto& s = scenario();
-  auto o = small(s);
-  Eigen::Isometry3d T = s.truth.T_base_fixture;
-  T.translation() += state.range(0) * Eigen::Vector3d(1, 1, 1).normalized();
-  T.linear() = T.linear() * Eigen::AngleAxisd(state.range(1) * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  o.initial_T_base_fixture = T;
-  o.relocalise_each_pose = state.range(2) != 0;
-  for (auto _ : state) count(state, run(s, o));
+  sweep(state, [&](int trial, sim::Scenario& s, servo::SessionOptions& o) {
+    std::mt19937 rng(static_cast<unsigned>(trial));
+    std::normal_distribution<double> n01;
+    const Eigen::Vector3d direction = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
+    const double sign = trial % 2 ? 1.0 : -1.0;
+    Eigen::Isometry3d T = s.truth.T_base_fixture;
+    T.translation() += static_cast<double>(state.range(0)) * direction;
+    T.linear() = T.linear() * Eigen::AngleAxisd(sign * static_cast<double>(state.range(1)) * M_PI / 180,
+                                                Eigen::Vector3d::Unit(static_cast<int>(state.range(2))))
+                                  .toRotationMatrix();
+    o.initial_T_base_fixture = T;
+  });
 }
 BENCHMARK(BM_SweepFixtureEstimate)
-    ->ArgsProduct({{0, 5, 20}, {0}, {1}})
-    ->ArgsProduct({{0}, {10, 45, 90}, {0, 1}})
+    ->ArgsProduct({{0, 5, 10, 20}, {0}, {2}})
+    ->ArgsProduct({{0}, {10, 30, 60, 90}, {0, 1, 2}})
     ->Iterations(1)->Unit(benchmark::kSecond);
 
-// Arg 0: laser mount error, 0.1 mm + 0.1 mrad units on top of the truth's; 1: hand-eye error, same units.
+// Arg 0: laser mount error on top of the truth's, in units of 0.5 mm + 0.5 deg
+// (random directions per trial); 1: hand-eye error, same units.
 void BM_SweepMountAndHandEye(benchmark::State& state) {
-  auto s = scenario();
-  kinematics::LaserBeam laser = s.truth.laser ? *s.truth.laser : s.laser;
-  laser.origin_flange_mm += 0.1 * state.range(0) * Eigen::Vector3d(1, -1, 0);
-  laser.direction_flange = (laser.direction_flange + 1e-4 * state.range(0) * Eigen::Vector3d(1, 1, 0)).normalized();
-  s.truth.laser = laser;
-  Eigen::Isometry3d he = s.truth.T_flange_camera ? *s.truth.T_flange_camera : s.camera.T_flange_camera;
-  he.translation() += 0.1 * state.range(1) * Eigen::Vector3d(1, 1, 0);
-  he.linear() = he.linear() * Eigen::AngleAxisd(1e-4 * state.range(1), Eigen::Vector3d::UnitX()).toRotationMatrix();
-  s.truth.T_flange_camera = he;
-  const auto o = small(s);
-  for (auto _ : state) count(state, run(s, o));
+  sweep(state, [&](int trial, sim::Scenario& s, servo::SessionOptions&) {
+    std::mt19937 rng(static_cast<unsigned>(100 + trial));
+    std::normal_distribution<double> n01;
+    auto unit = [&] { return Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized(); };
+    const double k_mount = 0.5 * static_cast<double>(state.range(0)), k_eye = 0.5 * static_cast<double>(state.range(1));
+    kinematics::LaserBeam laser = s.truth.laser ? *s.truth.laser : s.laser;
+    Eigen::Vector3d shift = unit();
+    shift -= shift.dot(laser.direction_flange.normalized()) * laser.direction_flange.normalized();
+    laser.origin_flange_mm += k_mount * shift.normalized();
+    laser.direction_flange =
+        Eigen::AngleAxisd(k_mount * M_PI / 180, unit()).toRotationMatrix() * laser.direction_flange.normalized();
+    s.truth.laser = laser;
+    Eigen::Isometry3d he = s.truth.T_flange_camera ? *s.truth.T_flange_camera : s.camera.T_flange_camera;
+    he.translation() += k_eye * unit();
+    he.linear() = he.linear() * Eigen::AngleAxisd(k_eye * M_PI / 180, unit()).toRotationMatrix();
+    s.truth.T_flange_camera = he;
+  });
 }
 BENCHMARK(BM_SweepMountAndHandEye)
-    ->Args({0, 0})->Args({20, 0})->Args({50, 0})->Args({0, 20})->Args({0, 50})
+    ->Args({0, 0})->Args({1, 0})->Args({2, 0})->Args({4, 0})->Args({0, 1})->Args({0, 2})->Args({0, 4})
     ->Iterations(1)->Unit(benchmark::kSecond);
 
-// Arg: PSD noise in um.
+// Arg: PSD noise in um (the session is told it, as the scenario's noise: block would).
 void BM_SweepPsdNoise(benchmark::State& state) {
-  auto s = scenario();
-  s.world.psd_noise_mm = state.range(0) * 1e-3;
-  const auto o = small(s);
-  for (auto _ : state) count(state, run(s, o));
+  sweep(state, [&](int, sim::Scenario& s, servo::SessionOptions& o) {
+    s.world.psd_noise_mm = static_cast<double>(state.range(0)) * 1e-3;
+    s.noise.psd_mm = s.world.psd_noise_mm;
+    o.noise = s.noise;
+  });
 }
-BENCHMARK(BM_SweepPsdNoise)->Arg(1)->Arg(2)->Arg(5)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_SweepPsdNoise)->Arg(1)->Arg(2)->Arg(5)->Arg(10)->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace
 BENCHMARK_MAIN();
