@@ -123,8 +123,10 @@ TEST(DriversSession, LoopbackSessionGivesTheInProcessDatasetWithinNoise) {
     const servo::Record& rb = record_of(sink_b, *pb.record_id);
     EXPECT_EQ(ra.target, rb.target);
     // The same planned pose, aligned: the joints differ only by where on the
-    // aligned family (slide along the beam, roll) the noise led each run.
-    EXPECT_LT((ra.joints - rb.joints).cwiseAbs().maxCoeff(), 2e-3) << "pose " << i;
+    // aligned family (slide along the beam, roll) the noise led each run;
+    // each run also re-plans its transfers by the model it refined from its
+    // own noisy beams (a few mrad apart on a one-PSD target's wider family).
+    EXPECT_LT((ra.joints - rb.joints).cwiseAbs().maxCoeff(), 6e-3) << "pose " << i;
     ASSERT_EQ(ra.psd.size(), rb.psd.size());
     for (const auto& [id, reading] : rb.psd) {
       // Both aligned: every reading within the tolerance (plus noise) of the centre.
