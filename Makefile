@@ -7,8 +7,8 @@ CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=RelWithDebInfo
 # A second test pass (make sanitize): the unit tests under AddressSanitizer (with
 # LeakSanitizer) and UndefinedBehaviorSanitizer, in their own build
 # directory. Debug keeps assertions (Eigen's bounds checks among them); -O1
-# without -g roughly halves the compile time of RelWithDebInfo, and the
-# reports still name the functions. No benchmarks.
+# without -g keeps compile time and disk down, and the reports still name
+# the functions (no line numbers). No benchmarks.
 SAN_FLAGS ?= -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG=-O1 -DCMAKE_C_FLAGS_DEBUG=-O1 \
              -DPOINTCAL_SANITIZE=ON -DPOINTCAL_BUILD_BENCH=OFF
 # Any report fails the test that triggered it (UBSan halts, ASan and LSan
