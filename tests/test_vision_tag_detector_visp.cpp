@@ -63,12 +63,21 @@ class VispPhotograph : public ::testing::Test {
   cv::Mat image;
 };
 
+// ViSP's reference corners are libapriltag's own at full resolution, so they
+// check the wrapper (ids, corner order, the 0.5 px convention) on that path:
+// quad_decimate 1 and libapriltag's corners. The default detector refines the
+// corners itself (refine_tag_corners; 0.045 px from the simulator's truth
+// where libapriltag's are 0.080 px) and differs from this reference by about
+// 0.1 px RMS; it is checked on this photograph by the poses below.
 TEST_F(VispPhotograph, FindsAllTwelveTagsWithReferenceCorners) {
   const auto reference = read_reference_corners();
   ASSERT_EQ(reference.size(), 12u);
   std::vector<int> ids;
   for (int id = 8; id <= 19; ++id) ids.push_back(id);
-  vision::TagDetector detector(ids);
+  vision::TagDetectorOptions libapriltag_corners;
+  libapriltag_corners.quad_decimate = 1.0f;
+  libapriltag_corners.refine_corners = false;
+  vision::TagDetector detector(ids, libapriltag_corners);
   const auto tags = detector.detect(image);
   ASSERT_EQ(tags.size(), 12u);
   double worst_px = 0;
@@ -79,6 +88,26 @@ TEST_F(VispPhotograph, FindsAllTwelveTagsWithReferenceCorners) {
   }
   EXPECT_LT(worst_px, 0.1);
   RecordProperty("worst_corner_error_px", std::to_string(worst_px));
+}
+
+TEST_F(VispPhotograph, DefaultDetectorFindsTheSameTwelveTags) {
+  const auto reference = read_reference_corners();
+  std::vector<int> ids;
+  for (int id = 8; id <= 19; ++id) ids.push_back(id);
+  vision::TagDetector detector(ids);
+  const auto tags = detector.detect(image);
+  ASSERT_EQ(tags.size(), 12u);
+  for (const auto& tag : tags) {
+    ASSERT_TRUE(reference.count(tag.id)) << tag.id;
+    // The same tag, the same corner order: each corner nearest its reference.
+    for (int k = 0; k < 4; ++k)
+      for (int j = 0; j < 4; ++j)
+        if (j != k) {
+          EXPECT_LT((tag.corners_px[k] - reference.at(tag.id)[k]).norm(),
+                    (tag.corners_px[k] - reference.at(tag.id)[j]).norm())
+              << tag.id;
+        }
+  }
 }
 
 TEST_F(VispPhotograph, OnlyDeclaredIdsAreReturned) {

@@ -1,11 +1,14 @@
 #include "pointcal/vision/tag_detector.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <set>
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
+
+#include "pointcal/vision/tag_corner_refinement.hpp"
 
 extern "C" {
 #include <apriltag/apriltag.h>
@@ -18,6 +21,7 @@ struct TagDetector::Impl {
   apriltag_detector_t* detector = nullptr;
   apriltag_family_t* family = nullptr;
   std::set<int> accepted_ids;
+  cv::Mat grey, smoothed;  // kept between frames: no allocation per frame
 
   ~Impl() {
     if (detector) apriltag_detector_destroy(detector);
@@ -42,6 +46,38 @@ TagDetector::TagDetector(std::vector<int> accepted_ids, TagDetectorOptions optio
 }
 
 namespace {
+
+/// One libapriltag detection, in OpenCV's pixel convention and whole-image coordinates.
+struct Found {
+  int id = 0;
+  int hamming = 0;
+  double decision_margin = 0;
+  std::array<Eigen::Vector2d, 4> corners_px;
+  Eigen::Vector2d centre_px;
+};
+
+/// Runs `detector` on `image` (a view; libapriltag only reads it) whose
+/// top-left pixel is `origin` in the whole image.
+std::vector<Found> run_detector(apriltag_detector_t* detector, const cv::Mat& image, cv::Point origin) {
+  image_u8_t view{image.cols, image.rows, static_cast<int32_t>(image.step[0]), image.data};
+  zarray_t* detections = apriltag_detector_detect(detector, &view);
+  std::vector<Found> out(static_cast<std::size_t>(zarray_size(detections)));
+  // libapriltag puts (0.5, 0.5) at the centre of the top-left pixel.
+  const Eigen::Vector2d shift(origin.x - 0.5, origin.y - 0.5);
+  for (int i = 0; i < zarray_size(detections); ++i) {
+    apriltag_detection_t* det = nullptr;
+    zarray_get(detections, i, &det);
+    Found& f = out[static_cast<std::size_t>(i)];
+    f.id = det->id;
+    f.hamming = det->hamming;
+    f.decision_margin = det->decision_margin;
+    for (int k = 0; k < 4; ++k) f.corners_px[k] = Eigen::Vector2d(det->p[k][0], det->p[k][1]) + shift;
+    f.centre_px = Eigen::Vector2d(det->c[0], det->c[1]) + shift;
+  }
+  apriltag_detections_destroy(detections);
+  return out;
+}
+
 std::vector<int> fixture_tag_ids(const kinematics::Fixture& fixture) {
   std::vector<int> ids;
   for (const auto& tag : fixture.tags) {
@@ -66,62 +102,70 @@ std::vector<TagDetection> TagDetector::detect(const cv::Mat& image, std::vector<
   if (image.depth() != CV_8U)
     throw std::invalid_argument("tag detector: image must be 8-bit, got OpenCV depth " + std::to_string(image.depth()));
   cv::Mat grey;
-  if (image.channels() == 1)
+  if (image.channels() == 1) {
     grey = image;  // any row stride: libapriltag takes it
-  else if (image.channels() == 3)
-    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  else if (image.channels() == 4)
-    cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
-  else
+  } else if (image.channels() == 3) {
+    cv::cvtColor(image, impl_->grey, cv::COLOR_BGR2GRAY);
+    grey = impl_->grey;
+  } else if (image.channels() == 4) {
+    cv::cvtColor(image, impl_->grey, cv::COLOR_BGRA2GRAY);
+    grey = impl_->grey;
+  } else {
     throw std::invalid_argument("tag detector: image must have 1, 3 or 4 channels");
+  }
+  // libapriltag's integer decimation keeps one pixel per block: low-pass first
+  // (sigma half the factor; the 3 x 3 kernel at factor 2 is OpenCV's fast path).
+  const float decimate = options_.quad_decimate;
+  cv::Mat search = grey;
+  if (options_.antialias && decimate >= 2.0f && decimate == std::floor(decimate)) {
+    const double sigma_px = 0.5 * decimate;
+    const int k = 2 * static_cast<int>(std::floor(1.5 * sigma_px)) + 1;
+    cv::GaussianBlur(grey, impl_->smoothed, cv::Size(k, k), sigma_px, sigma_px, cv::BORDER_REPLICATE);
+    search = impl_->smoothed;
+  }
 
-  // A view of the cv::Mat's pixels: libapriltag only reads them.
-  image_u8_t view{grey.cols, grey.rows, static_cast<int32_t>(grey.step[0]), grey.data};
-  zarray_t* found = apriltag_detector_detect(impl_->detector, &view);
-
-  std::vector<TagDetection> accepted;
-  std::map<int, int> count_by_id;
   auto reject = [&](int id, std::string reason) {
     if (rejected) rejected->push_back({id, std::move(reason)});
   };
+  std::vector<Found> found = run_detector(impl_->detector, search, {0, 0});
+  std::vector<TagDetection> accepted;
+  std::map<int, int> count_by_id;
   const double margin = options_.border_margin_px;
-  for (int i = 0; i < zarray_size(found); ++i) {
-    apriltag_detection_t* det = nullptr;
-    zarray_get(found, i, &det);
-    if (!impl_->accepted_ids.count(det->id)) {
-      reject(det->id, "id not on the fixture");
+  for (const auto& det : found) {
+    if (!impl_->accepted_ids.count(det.id)) {
+      reject(det.id, "id not on the fixture");
       continue;
     }
-    if (det->hamming != 0) {
-      reject(det->id, "hamming distance " + std::to_string(det->hamming));
+    if (det.hamming != 0) {
+      reject(det.id, "hamming distance " + std::to_string(det.hamming));
       continue;
     }
-    if (det->decision_margin < options_.min_decision_margin) {
-      reject(det->id, "decision margin " + std::to_string(det->decision_margin) + " below " +
-                          std::to_string(options_.min_decision_margin));
+    if (det.decision_margin < options_.min_decision_margin) {
+      reject(det.id, "decision margin " + std::to_string(det.decision_margin) + " below " +
+                         std::to_string(options_.min_decision_margin));
       continue;
     }
     TagDetection tag;
-    tag.id = det->id;
-    tag.decision_margin = det->decision_margin;
+    tag.id = det.id;
+    tag.decision_margin = det.decision_margin;
+    tag.corners_px = det.corners_px;
+    tag.centre_px = det.centre_px;
+    if (options_.refine_corners && !refine_tag_corners(grey, tag.corners_px)) {
+      reject(det.id, "its edges could not be refined on the full-resolution image");
+      continue;
+    }
     bool near_border = false;
-    for (int k = 0; k < 4; ++k) {
-      // libapriltag puts (0.5, 0.5) at the centre of the top-left pixel.
-      tag.corners_px[k] = Eigen::Vector2d(det->p[k][0] - 0.5, det->p[k][1] - 0.5);
-      const auto& c = tag.corners_px[k];
+    for (const auto& c : tag.corners_px)
       if (c.x() < margin - 0.5 || c.y() < margin - 0.5 || c.x() > grey.cols - 0.5 - margin ||
           c.y() > grey.rows - 0.5 - margin)
         near_border = true;
-    }
-    tag.centre_px = Eigen::Vector2d(det->c[0] - 0.5, det->c[1] - 0.5);
     if (near_border) {
-      reject(det->id, "touches the image border");
+      reject(det.id, "touches the image border");
       continue;
     }
     ++count_by_id[tag.id];
     accepted.push_back(tag);
   }
-  apriltag_detections_destroy(found);
 
   // The same id twice: one of them is not the fixture's tag, and we cannot tell which.
   std::vector<TagDetection> unique;

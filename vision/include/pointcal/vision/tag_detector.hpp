@@ -26,9 +26,22 @@ struct TagDetectorOptions {
   /// score 60-250, false quads rarely above 20.
   double min_decision_margin = 30.0;
   /// Quads are searched on the image decimated by this factor (speed); the
-  /// edges are then refined on the full image (refine_edges).
-  float quad_decimate = 1.0f;
-  float quad_sigma = 0.0f;          ///< Gaussian blur (px) before segmentation
+  /// edges are then refined on the full image (refine_edges). 2 keeps the
+  /// corner accuracy of 1 (bench/bench_vision.cpp) at a fraction of the cost;
+  /// 1 finds the smallest tags (a black square under about 30 px).
+  float quad_decimate = 2.0f;
+  /// An integer quad_decimate of 2 or more subsamples (libapriltag keeps one
+  /// pixel in quad_decimate^2): the image is low-passed first with a Gaussian
+  /// of sigma 0.5 * quad_decimate px (OpenCV, before libapriltag sees it), so
+  /// the sensor noise does not alias into thousands of spurious segments. The
+  /// same smoothed image is decoded and its edges refined: a symmetric kernel
+  /// moves no straight edge, and it averages the noise out of the edge fit.
+  bool antialias = true;
+  /// The corners are refined on the full-resolution image until they stop
+  /// moving (refine_tag_corners): libapriltag's refine_edges moves each edge
+  /// once from the decimated quad, so its corners depend on the decimation.
+  bool refine_corners = true;
+  float quad_sigma = 0.0f;          ///< libapriltag's own Gaussian blur (px) of the decimated image
   bool refine_edges = true;
   double decode_sharpening = 0.25;
   int nthreads = 1;                 ///< libapriltag's worker threads for one detect()
@@ -67,6 +80,8 @@ class TagDetector {
 
   /// Detects tags in an 8-bit image (1, 3 or 4 channels; colour is converted
   /// to grey). Throws std::invalid_argument for an empty or non-8-bit image.
+  /// Reuses its buffers from call to call (no allocation per frame once the
+  /// image size is stable).
   /// Sorted by id; `rejected`, when given, receives the decoded tags refused.
   std::vector<TagDetection> detect(const cv::Mat& image, std::vector<TagRejection>* rejected = nullptr);
 
