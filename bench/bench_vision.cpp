@@ -1,8 +1,12 @@
 // Vision per frame on one core: tag detection (libapriltag, nthreads = 1) +
 // fixture pose + laser spot on 1280 x 1024 frames rendered by the simulator,
-// for several quad_decimate values, and OpenCV's cv::aruco with
-// DICT_APRILTAG_36h11 on the same frames. Counters give the accuracy against
-// the renderer's ground truth (corner RMS px, pose mm / deg, spot px).
+// and OpenCV's cv::aruco with DICT_APRILTAG_36h11 on the same frames.
+// BM_DetectPoseSpot/D/M: quad_decimate D / 10; M = 1 the default detector
+// (anti-aliased decimation, corners refined on the full image), M = 0
+// libapriltag alone (no anti-aliasing, libapriltag's corners): /15/0 is the
+// configuration measured before the speed work, the baseline for the ratios.
+// Counters give the accuracy against the renderer's ground truth (corner RMS
+// px, pose mm / deg, spot px).
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -99,6 +103,7 @@ void BM_DetectPoseSpot(benchmark::State& state) {
   vision::TagDetectorOptions options;
   options.nthreads = 1;
   options.quad_decimate = static_cast<float>(state.range(0)) / 10.0f;
+  options.antialias = options.refine_corners = state.range(1) == 1;
   vision::TagDetector detector(s.fixture, options);
   Accuracy accuracy;
   std::size_t i = 0;
@@ -125,7 +130,14 @@ void BM_DetectPoseSpot(benchmark::State& state) {
   }
   accuracy.report(state);
 }
-BENCHMARK(BM_DetectPoseSpot)->Arg(10)->Arg(15)->Arg(20)->Arg(30)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DetectPoseSpot)
+    ->Args({15, 0})
+    ->Args({10, 0})
+    ->Args({20, 0})
+    ->Args({10, 1})
+    ->Args({20, 1})
+    ->Args({30, 1})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_TagsOnly(benchmark::State& state) {
   const Scene& s = scene();
@@ -135,7 +147,7 @@ void BM_TagsOnly(benchmark::State& state) {
   std::size_t i = 0;
   for (auto _ : state) benchmark::DoNotOptimize(detector.detect(s.frames[i++ % s.frames.size()].on));
 }
-BENCHMARK(BM_TagsOnly)->Arg(10)->Arg(20)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TagsOnly)->Arg(20)->Unit(benchmark::kMillisecond);
 
 void BM_PoseOnly(benchmark::State& state) {
   const Scene& s = scene();
