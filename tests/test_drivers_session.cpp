@@ -3,12 +3,17 @@
 // by its simulated peer on a world made from the default scenario, against
 // the same session run in process on a second world with the same seed.
 // The joint noise draws are identical (one arm move per session move); the
-// PSD noise differs (the box samples continuously), so the two datasets
-// agree within what that noise moves: the same plan and targets, and for
-// every pose aligned in both runs readings inside the alignment tolerance
-// and joints on the same aligned family (within 2 mrad).
+// PSD noise differs (the box samples continuously), so a pose may align in
+// one run and not the other. The two datasets agree within what the noise
+// moves: the same plan and targets; for the poses aligned in both (at least
+// half of the fewer), readings that differ by no more than two alignment
+// tolerances plus the PSD noise; and in each run every record's joints put
+// the true beam (the simulator's truth) where its PSDs read it, within the
+// joint and PSD noise.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <map>
 #include <mutex>
 
 #include "drivers_peers.hpp"
@@ -18,7 +23,10 @@
 #include "pointcal/drivers/psd_box.hpp"
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/drivers/driver_error.hpp"
+#include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/servo/session.hpp"
+#include "pointcal/sim/camera_renderer.hpp"
+#include "pointcal/sim/optics.hpp"
 
 namespace pointcal::drivers {
 namespace {
@@ -40,6 +48,48 @@ struct LockedCamera final : servo::Camera {
     return camera.grab();
   }
   const vision::CameraModel& model() const override { return camera.model(); }
+};
+
+/// Where the true beam (the simulator's robot, offsets, laser mount and
+/// fixture) crosses each PSD it lights at joint readings q, and the 1-sigma
+/// of that crossing from the joints' repeatability (finite-difference
+/// Jacobian of the crossing times the per-joint sigma).
+struct BeamFromTruth {
+  sim::WorldTruth truth;
+  Eigen::Vector4d plate;
+  double joint_sigma_rad;
+  explicit BeamFromTruth(const sim::Scenario& s)
+      : truth(sim::world_truth(s)),
+        plate(sim::plate_bounds(truth.fixture, sim::RenderOptions{})),
+        joint_sigma_rad(s.noise.joint_rad) {}
+
+  std::map<std::string, Eigen::Vector2d> hits(const Eigen::VectorXd& q) const {
+    const Eigen::Isometry3d T_fixture_flange =
+        truth.T_base_fixture.inverse() * kinematics::flange_pose(truth.robot, q, truth.joint_offsets_rad);
+    const kinematics::Ray<double> ray{T_fixture_flange * truth.laser.origin_flange_mm,
+                                      T_fixture_flange.linear() * truth.laser.direction_flange};
+    std::map<std::string, Eigen::Vector2d> out;
+    for (const auto& hit : sim::trace_beam(ray, truth.fixture, plate))
+      if (hit.surface == sim::BeamHit::Surface::psd_active)
+        out[truth.fixture.psds[static_cast<std::size_t>(hit.psd_index)].id] = Eigen::Vector2d(hit.x_mm, hit.y_mm);
+    return out;
+  }
+
+  std::map<std::string, std::pair<Eigen::Vector2d, double>> crossings(const Eigen::VectorXd& q) const {
+    const auto at_q = hits(q);
+    std::map<std::string, double> variance;
+    for (Eigen::Index j = 0; j < q.size(); ++j) {
+      const double h = 1e-6;
+      Eigen::VectorXd qh = q;
+      qh[j] += h;
+      const auto moved = hits(qh);
+      for (const auto& [id, xy] : at_q)
+        if (moved.count(id)) variance[id] += ((moved.at(id) - xy) / h * joint_sigma_rad).squaredNorm();
+    }
+    std::map<std::string, std::pair<Eigen::Vector2d, double>> out;
+    for (const auto& [id, xy] : at_q) out[id] = {xy, std::sqrt(variance[id])};
+    return out;
+  }
 };
 
 servo::SessionOptions small_session(const sim::Scenario& s) {
@@ -110,6 +160,22 @@ TEST(DriversSession, LoopbackSessionGivesTheInProcessDatasetWithinNoise) {
     throw std::logic_error("record " + std::to_string(id) + " not in the sink");
   };
   const double tolerance_mm = options.fine.tolerance_mm;
+  const double psd_sigma_mm = scenario.noise.psd_mm;
+  const BeamFromTruth truth(scenario);
+  const auto expect_beam_where_read = [&](const servo::Record& r, const char* run) {
+    const auto predicted = truth.crossings(r.joints);
+    for (const auto& [id, reading] : r.psd) {
+      ASSERT_TRUE(predicted.count(id)) << run << " record " << r.id << ": the true beam misses " << id;
+      const auto& [xy, sigma_joint_mm] = predicted.at(id);
+      // 5 sigma of both noises: the reading's, and the joint readings' moved to the PSD.
+      const double bound = 5.0 * std::hypot(psd_sigma_mm, sigma_joint_mm);
+      EXPECT_LT((xy - Eigen::Vector2d(reading.x_mm, reading.y_mm)).norm(), bound)
+          << run << " record " << r.id << " " << id << ": beam at (" << xy.transpose() << "), read ("
+          << reading.x_mm << ", " << reading.y_mm << ")";
+    }
+  };
+  for (const auto& r : sink_a.records) expect_beam_where_read(r, "in process");
+  for (const auto& r : sink_b.records) expect_beam_where_read(r, "loopback");
   int matched = 0;
   for (std::size_t i = 0; i < a.poses.size(); ++i) {
     const auto& pa = a.poses[i];
@@ -122,20 +188,23 @@ TEST(DriversSession, LoopbackSessionGivesTheInProcessDatasetWithinNoise) {
     const servo::Record& ra = record_of(sink_a, *pa.record_id);
     const servo::Record& rb = record_of(sink_b, *pb.record_id);
     EXPECT_EQ(ra.target, rb.target);
-    // The same planned pose, aligned: the joints differ only by where on the
-    // aligned family (slide along the beam, roll) the noise led each run;
-    // each run also re-plans its transfers by the model it refined from its
-    // own noisy beams (a few mrad apart on a one-PSD target's wider family).
-    EXPECT_LT((ra.joints - rb.joints).cwiseAbs().maxCoeff(), 6e-3) << "pose " << i;
-    ASSERT_EQ(ra.psd.size(), rb.psd.size());
+    ASSERT_EQ(ra.psd.size(), rb.psd.size()) << "pose " << i;
     for (const auto& [id, reading] : rb.psd) {
-      // Both aligned: every reading within the tolerance (plus noise) of the centre.
-      EXPECT_LT(std::abs(reading.x_mm), tolerance_mm + 3 * scenario.noise.psd_mm) << id;
-      EXPECT_LT(std::abs(reading.y_mm), tolerance_mm + 3 * scenario.noise.psd_mm) << id;
-      EXPECT_NEAR(reading.intensity, ra.psd.at(id).intensity, 0.05) << id;
+      ASSERT_TRUE(ra.psd.count(id)) << "pose " << i << ": " << id << " lit in one run only";
+      const servo::PsdReading& other = ra.psd.at(id);
+      // Each run stopped within the tolerance of the centre on readings with
+      // their own noise: they differ by at most two tolerances and 5 sigma of
+      // the difference of two noisy readings.
+      const double bound = 2 * tolerance_mm + 5 * std::sqrt(2.0) * psd_sigma_mm;
+      EXPECT_LT(std::abs(reading.x_mm - other.x_mm), bound) << "pose " << i << " " << id;
+      EXPECT_LT(std::abs(reading.y_mm - other.y_mm), bound) << "pose " << i << " " << id;
+      // The same beam on the same PSD at nearly the same incidence.
+      EXPECT_NEAR(reading.intensity, other.intensity, 0.05) << "pose " << i << " " << id;
     }
   }
-  EXPECT_GE(matched, std::max(2, a.aligned / 2));
+  // Enough overlap to mean something: at least 2 poses, and half of the run
+  // that aligned fewer.
+  EXPECT_GE(matched, std::max(2, std::min(a.aligned, b.aligned) / 2));
   // One arm move per session move, give or take a final no-op hold.
   EXPECT_NEAR(controller.arm_moves(), b.moves, 2);
   std::printf("in process: %d/%d aligned, %d moves; loopback: %d/%d aligned, %d moves, %d arm moves\n", a.aligned,
