@@ -152,7 +152,7 @@ CalibrationResult calibrate_paper(const CalibrationProblem& problem, const Paper
   ceres::Solver::Options o;
   o.linear_solver_type = ceres::DENSE_QR;
   o.max_num_iterations = options.max_iterations;
-  o.function_tolerance = 1e-12;
+  o.function_tolerance = 1e-16;  // gradient and step end it: the cost's change stopped 1e-7 rad short (bench/peers)
   o.gradient_tolerance = 1e-14;
   o.parameter_tolerance = 1e-12;
   o.logging_type = ceres::SILENT;

@@ -2,7 +2,8 @@
 /// The residual of one aligned record (issue 6): for each lit PSD of the
 /// record's target chain, the predicted crossing of the beam minus the
 /// reading, in that PSD's frame (mm), whitened by a constant square-root
-/// information matrix. Auto-diffed through the templated kinematics.
+/// information matrix. Auto-diffed, except the arm: its forward kinematics
+/// runs in double and enters the Jets through the joint twists (exact).
 ///
 /// Parameter blocks, in this order (n = joint count, m = chain length used):
 ///   [0, n)       delta_i            zero offset of joint i (rad), size 1 each
@@ -16,6 +17,7 @@
 
 #include <memory>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include <ceres/dynamic_autodiff_cost_function.h>
@@ -25,6 +27,7 @@
 
 #include "pointcal/kinematics/beam_optics.hpp"
 #include "pointcal/kinematics/forward_kinematics.hpp"
+#include "pointcal/kinematics/jacobian.hpp"
 #include "pointcal/kinematics/laser_beam.hpp"
 #include "pointcal/kinematics/robot_model.hpp"
 
@@ -68,6 +71,10 @@ kinematics::Ray<T> deviated_laser(const kinematics::LaserBeam& nominal, const Ei
   return ray;
 }
 
+/// The value of a scalar: itself for double, the real part of a Jet.
+inline double value_of(double x) { return x; }
+template <typename T, int N> double value_of(const ceres::Jet<T, N>& x) { return x.a; }
+
 /// One record's chain residual. Holds its measurement and constants only.
 class ChainResidual {
  public:
@@ -106,12 +113,34 @@ class ChainResidual {
 
   template <typename T> bool operator()(T const* const* parameters, T* residuals) const {
     const int n = joint_count(), m = chain_length();
-    std::vector<T> joints(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) joints[i] = T(q_[i]) + parameters[i][0];
-    const kinematics::Isometry3<T> T_base_flange =
-        kinematics::flange_pose<T>(*robot_, std::span<const T>(joints.data(), joints.size()));
+    // The arm in double, its derivative by the joint twists: the beam's
+    // velocity for joint i is z_i x (x - o_i) (the geometric Jacobian), exact,
+    // and far cheaper than forward kinematics on Jets (which auto-diff would
+    // repeat for every Jet stride, most of them not touching the arm).
+    Eigen::VectorXd joints(n);
+    for (int i = 0; i < n; ++i) joints[i] = q_[i] + value_of(parameters[i][0]);
+    const Eigen::Isometry3d T_base_flange = kinematics::flange_pose(*robot_, joints);
     const kinematics::Ray<T> beam_flange = deviated_laser<T>(laser_, laser_basis_, parameters[n + 2 + m]);
-    kinematics::Ray<T> beam_base{T_base_flange * beam_flange.origin, T_base_flange.linear() * beam_flange.direction};
+    kinematics::Ray<T> beam_base{T_base_flange.linear() * beam_flange.origin + T_base_flange.translation(),
+                                 T_base_flange.linear() * beam_flange.direction};
+    if constexpr (!std::is_same_v<T, double>) {
+      const kinematics::Matrix6X J = kinematics::geometric_jacobian(*robot_, joints);
+      Eigen::Vector3d origin, direction;
+      for (int c = 0; c < 3; ++c) {
+        origin[c] = value_of(beam_base.origin[c]);
+        direction[c] = value_of(beam_base.direction[c]);
+      }
+      for (int i = 0; i < n; ++i) {
+        const T d_theta = parameters[i][0] - T(value_of(parameters[i][0]));  // its derivative part only
+        const Eigen::Vector3d z = J.col(i).tail<3>();
+        const Eigen::Vector3d d_origin = J.col(i).head<3>() + z.cross(origin - T_base_flange.translation());
+        const Eigen::Vector3d d_direction = z.cross(direction);
+        for (int c = 0; c < 3; ++c) {
+          beam_base.origin[c] += d_origin[c] * d_theta;
+          beam_base.direction[c] += d_direction[c] * d_theta;
+        }
+      }
+    }
 
     const Eigen::Quaternion<T> q_base_fixture(parameters[n][3], parameters[n][0], parameters[n][1], parameters[n][2]);
     kinematics::Isometry3<T> T_base_fixture = kinematics::Isometry3<T>::Identity();
