@@ -1,0 +1,129 @@
+#pragma once
+/// `pointcal montecarlo` (issue 8): N independent simulated calibrations of
+/// one scenario, each with new noise, new true offsets, a new fixture
+/// placement and new PSD manufacturing errors, each solved exactly as
+/// `pointcal calibrate` solves (problem_from_dataset + the job's solver
+/// options). Per joint: the mean and standard deviation of error / reported
+/// sigma, the share of trials whose truth lies in the reported 95 % interval
+/// and the RMS error, over the trials in which the joint was identified.
+///
+/// A trial's records come either from the closed-loop session against the
+/// simulator (`session = true`, minutes per trial) or, by default, from the
+/// simulator's truth: the planner's poses (planned on a vision-like fixture
+/// estimate) are put exactly on each target's true ideal line by inverse
+/// kinematics of the true arm, moved off it by the alignment residual the
+/// fine servo leaves (the noiseless crossings drawn uniformly within its
+/// tolerance), and then read through sim::World, so the joint scatter,
+/// encoder and PSD quantisation, PSD noise and the optics (reflections,
+/// housings) are the simulator's own.
+///
+/// Trial t uses the seed trial_seed(seed, t) and nothing else, so results do
+/// not depend on how many threads run them.
+///
+/// Units mm and rad; joints 0-based here, 1-based in files and messages.
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "pointcal/datasets/yaml_node.hpp"
+#include "pointcal/servo/record.hpp"
+#include "pointcal/sim/scenario.hpp"
+#include "pointcal/solver/calibration.hpp"
+
+namespace pointcal::app {
+
+/// How each trial's world is drawn: the scenario's optional `montecarlo:`
+/// section (data/scenarios/README.md); defaults below.
+struct MonteCarloRanges {
+  /// True offsets uniform in [-this, this] per joint (rad); absent: the
+  /// largest |truth.joint_offsets| of the scenario (at least 1e-3).
+  std::optional<double> offset_range_rad;
+  double fixture_translation_mm = 20.0;  ///< truth.T_base_fixture moved uniformly +-this along each base axis
+  double fixture_yaw_rad = 0.1;          ///< ... turned uniformly +-this about base z
+  double fixture_tilt_rad = 0.02;        ///< ... and +-this about base x and y
+  double estimate_translation_mm = 1.0;  ///< 1-sigma per axis of the fixture estimate the session starts from
+  double estimate_rotation_rad = 0.005;  ///< 1-sigma per axis of its rotation error
+};
+
+/// Reads the optional `montecarlo:` section of a scenario document (its
+/// root). Errors are datasets::FileError naming the file and key.
+MonteCarloRanges read_monte_carlo_ranges(const datasets::YamlNode& root);
+
+struct MonteCarloOptions {
+  int trials = 100;
+  int jobs = 1;                 ///< threads; the result does not depend on it
+  std::uint64_t seed = 1;
+  bool session = false;         ///< full closed-loop servo session per trial instead of truth-aligned records
+  MonteCarloRanges ranges;
+  solver::SolverOptions solver;  ///< default: the calibration job's (default_job_solver_options)
+  MonteCarloOptions();
+};
+
+/// The seed of trial `trial` (0-based) of a run seeded with `seed`.
+std::uint64_t trial_seed(std::uint64_t seed, int trial);
+
+/// One simulated calibration.
+struct TrialResult {
+  int trial = 0;
+  std::uint64_t seed = 0;
+  bool solved = false;                 ///< converged; otherwise `failure` says why
+  std::string failure;
+  int planned = 0, records = 0;        ///< poses planned, records the solver got
+  Eigen::VectorXd true_offsets_rad;
+  Eigen::VectorXd offsets_rad;
+  std::vector<std::optional<double>> sigma_rad;
+  std::vector<bool> identifiable;
+  double reduced_chi2 = 0.0;
+};
+
+/// The statistics of one joint over the trials in which it was identified.
+struct JointStatistics {
+  int joint = 1;                       ///< 1-based
+  bool identifiable = false;           ///< identified in every solved trial
+  int trials_identified = 0;
+  double error_over_sigma_mean = 0.0;
+  double error_over_sigma_std = 0.0;   ///< sample standard deviation (n - 1)
+  double coverage_95 = 0.0;            ///< share with |error| <= 1.959964 sigma
+  double rms_error_rad = 0.0;
+  double rms_sigma_rad = 0.0;          ///< RMS of the reported sigma, to compare with rms_error_rad
+  std::vector<double> error_over_sigma;  ///< per identified trial, for the histogram
+};
+
+/// Statistics from paired errors (estimate - truth, rad) and reported sigmas
+/// (> 0). Throws std::invalid_argument for different sizes, a sigma <= 0 or
+/// a non-finite number. Empty input: zeros.
+JointStatistics joint_statistics(int joint, const std::vector<double>& errors_rad, const std::vector<double>& sigmas_rad);
+
+struct MonteCarloSummary {
+  std::string scenario;
+  MonteCarloOptions options;
+  std::vector<TrialResult> trials;     ///< in trial order
+  int solved = 0;
+  std::vector<JointStatistics> joints;
+};
+
+using TrialCallback = std::function<void(const TrialResult&, int done, int total)>;
+
+/// Runs one trial. Never throws for a trial that goes wrong numerically (its
+/// failure is in the result); throws std::invalid_argument for a scenario
+/// that cannot be simulated at all.
+TrialResult run_trial(const sim::Scenario& scenario, const MonteCarloOptions& options, int trial);
+
+/// Runs options.trials trials on options.jobs threads and summarises them.
+/// Throws std::invalid_argument for trials < 1 or jobs < 1.
+MonteCarloSummary run_monte_carlo(const sim::Scenario& scenario, const MonteCarloOptions& options,
+                                  const TrialCallback& progress = {});
+
+/// DIR/montecarlo.yaml's text: trials, solved, joints: [{joint, identifiable,
+/// error_over_sigma_mean, error_over_sigma_std, coverage_95, rms_error_rad, ...}].
+std::string monte_carlo_yaml(const MonteCarloSummary& summary);
+/// A self-contained page: the table and a histogram of error/sigma per joint.
+std::string monte_carlo_html(const MonteCarloSummary& summary);
+
+}  // namespace pointcal::app
