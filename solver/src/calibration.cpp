@@ -253,10 +253,12 @@ class FullModel {
   std::vector<Eigen::MatrixXd> sqrt_information_;
 };
 
-/// Whitened Jacobian over the free blocks at the current values.
-Eigen::MatrixXd whitened_jacobian(Built& b, double* cost = nullptr) {
+/// Whitened Jacobian over the free blocks at the current values; with
+/// `data_only` the rows of the records alone (no prior rows).
+Eigen::MatrixXd whitened_jacobian(Built& b, double* cost = nullptr, bool data_only = false) {
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = b.free_blocks;
+  if (data_only) eo.residual_blocks = b.data_blocks;
   ceres::CRSMatrix crs;
   double c = 0;
   b.problem->Evaluate(eo, &c, nullptr, nullptr, &crs);
@@ -486,29 +488,44 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   Freedom freedom = all;
   ceres::Solver::Summary summary;
   Built built;
-  // Fixes the free offset most aligned with the null direction of `b`, if
-  // the Jacobian has one; false when it has none (or, with a warning when
-  // `warn`, when the null direction is not an offset's).
+  // Fixes the free offset most aligned with a null direction of the
+  // records' Jacobian, if it has one; false when it has none (or, with a
+  // warning when `warn`, when the whole problem is rank deficient in other
+  // parameters). Gauges are null directions of the records alone: a prior
+  // (a laser mount or PSD tolerance) gives such a direction a finite sigma,
+  // but that sigma is the prior's, not the data's (with the laser mount
+  // free, a roll about the last joint axis moves the beam exactly as a mount
+  // change does, so delta_N would carry the mount prior's number).
   auto fix_gauge = [&](Built& b, bool warn) {
-    const Svd svd = analyse(whitened_jacobian(b));
-    const double smax = svd.singular_values.size() ? svd.singular_values[0] : 0.0;
-    const Eigen::Index last = svd.singular_values.size() - 1;
-    if (last < 0 || svd.singular_values[last] > options.null_tolerance * smax) return false;
-    const Eigen::VectorXd v = svd.V.col(last);
+    const Svd data_svd = analyse(whitened_jacobian(b, nullptr, true));
+    const double data_smax = data_svd.singular_values.size() ? data_svd.singular_values[0] : 0.0;
     int chosen = -1;
     double best_component = 0.0;
-    for (Eigen::Index k = 0; k < v.size(); ++k) {
-      const std::string& label = b.labels[static_cast<std::size_t>(k)];
-      if (label.rfind("delta_", 0) == 0 && std::abs(v[k]) > best_component) {
-        best_component = std::abs(v[k]);
-        chosen = std::stoi(label.substr(6)) - 1;
+    Eigen::VectorXd v;
+    for (Eigen::Index k = data_svd.singular_values.size() - 1; k >= 0; --k) {
+      if (data_svd.singular_values[k] > options.null_tolerance * data_smax) break;
+      const Eigen::VectorXd vk = data_svd.V.col(k);
+      for (Eigen::Index c = 0; c < vk.size(); ++c) {
+        const std::string& label = b.labels[static_cast<std::size_t>(c)];
+        if (label.rfind("delta_", 0) == 0 && std::abs(vk[c]) >= 0.05 && std::abs(vk[c]) > best_component) {
+          best_component = std::abs(vk[c]);
+          chosen = std::stoi(label.substr(6)) - 1;
+          v = vk;
+        }
       }
     }
-    const auto components = components_of(v, b.labels);
-    if (chosen < 0 || best_component < 0.05) {
-      if (warn) result.warnings.push_back("rank deficient in parameters other than the offsets: " + describe(components));
+    if (chosen < 0) {
+      // No offset in the records' null space; the full problem (priors
+      // included) must still have full rank.
+      const Svd svd = analyse(whitened_jacobian(b));
+      const double smax = svd.singular_values.size() ? svd.singular_values[0] : 0.0;
+      const Eigen::Index last = svd.singular_values.size() - 1;
+      if (warn && last >= 0 && svd.singular_values[last] <= options.null_tolerance * smax)
+        result.warnings.push_back("rank deficient in parameters other than the offsets: " +
+                                  describe(components_of(svd.V.col(last), b.labels)));
       return false;
     }
+    const auto components = components_of(v, b.labels);
     std::string partners;
     for (const auto& [name, value] : components)
       if (name != "delta_" + std::to_string(chosen + 1)) partners += (partners.empty() ? "" : ", ") + name;
