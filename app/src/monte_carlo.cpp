@@ -81,6 +81,32 @@ TrialWorld draw_trial_world(const sim::Scenario& base, const MonteCarloRanges& r
   T.translation() = T0.translation() + shift;
   s.truth.T_base_fixture = T;
 
+  // The real PSDs and laser mount, drawn from the files' tolerances (the
+  // priors the solver is given), where the files give one.
+  if (ranges.geometry_from_tolerances) {
+    s.truth.psds.clear();
+    for (const kinematics::Psd& psd : base.fixture.psds) {
+      if (!psd.tolerance) continue;
+      const double p = psd.tolerance->position_mm, a = psd.tolerance->angle_rad;
+      Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
+      D.translation() = Eigen::Vector3d(p * normal(rng), p * normal(rng), 0.0);
+      D.linear() = (Eigen::AngleAxisd(a * normal(rng), Eigen::Vector3d::UnitX()) *
+                    Eigen::AngleAxisd(a * normal(rng), Eigen::Vector3d::UnitY())).toRotationMatrix();
+      s.truth.psds.push_back({psd.id, psd.T_fixture_psd * D});
+    }
+    if (base.laser.tolerance) {
+      const kinematics::LaserBeam& nominal = base.laser;
+      const Eigen::Vector3d u = nominal.direction_flange.normalized();
+      const Eigen::Vector3d e1 = u.unitOrthogonal(), e2 = u.cross(e1);
+      const double p = nominal.tolerance->position_mm, a = nominal.tolerance->angle_rad;
+      kinematics::LaserBeam real = nominal;
+      real.tolerance.reset();
+      real.origin_flange_mm = nominal.origin_flange_mm + p * normal(rng) * e1 + p * normal(rng) * e2;
+      real.direction_flange = (u + a * normal(rng) * e1 + a * normal(rng) * e2).normalized();
+      s.truth.laser = real;
+    }
+  }
+
   // What vision would hand the session: the truth off by a millimetre and a few mrad.
   const Eigen::Vector3d dt(normal(rng), normal(rng), normal(rng));
   const Eigen::Vector3d dr(normal(rng), normal(rng), normal(rng));
@@ -247,6 +273,7 @@ MonteCarloRanges read_monte_carlo_ranges(const datasets::YamlNode& root) {
   if (auto v = section->optional("fixture_tilt_rad")) r.fixture_tilt_rad = non_negative(*v);
   if (auto v = section->optional("estimate_translation_mm")) r.estimate_translation_mm = non_negative(*v);
   if (auto v = section->optional("estimate_rotation_rad")) r.estimate_rotation_rad = non_negative(*v);
+  if (auto v = section->optional("geometry_from_tolerances")) r.geometry_from_tolerances = v->as_bool();
   return r;
 }
 

@@ -49,6 +49,12 @@ struct MonteCarloRanges {
   double fixture_tilt_rad = 0.02;        ///< ... and +-this about base x and y
   double estimate_translation_mm = 1.0;  ///< 1-sigma per axis of the fixture estimate the session starts from
   double estimate_rotation_rad = 0.005;  ///< 1-sigma per axis of its rotation error
+  /// true: each trial's real PSD frames (centre in plane, tilt about x and
+  /// y) and laser mount (origin across the beam, direction) are drawn from
+  /// N(0, tolerance) of the files, the priors the solver is told, where a
+  /// tolerance is given; false: the scenario's truth.laser and truth.psds
+  /// (or the simulator's uniform manufacturing draw, sim.psd_*_error).
+  bool geometry_from_tolerances = true;
 };
 
 /// Reads the optional `montecarlo:` section of a scenario document (its
