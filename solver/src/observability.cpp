@@ -1,0 +1,338 @@
+// Predicted covariance and greedy pose choice (observability.hpp): the same
+// residuals, whitening and priors as calibrate, linearised once.
+#include "pointcal/solver/observability.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+
+#include <ceres/manifold.h>
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
+
+#include "pointcal/solver/chain_residual.hpp"
+#include "prepared_records.hpp"
+
+namespace pointcal::solver {
+namespace {
+
+using detail::PreparedRecord;
+
+// Columns of the full parameter vector: offsets, fixture rotation tangent
+// (3), fixture translation (3), 4 per fixture PSD, laser mount (4).
+struct Layout {
+  int n = 0, psds = 0;
+  int rotation() const { return n; }
+  int translation() const { return n + 3; }
+  int psd(int k) const { return n + 6 + 4 * k; }
+  int laser() const { return n + 6 + 4 * psds; }
+  int size() const { return n + 10 + 4 * psds; }
+};
+
+struct Linearised {
+  Layout layout;
+  std::vector<Eigen::MatrixXd> rows;  // per record: whitened Jacobian, all columns
+  std::vector<std::string> labels;    // all columns
+  std::vector<bool> free;             // per column, before gauges
+  Eigen::VectorXd prior_information;  // per column: 1 / sigma^2, 0 without a prior
+};
+
+Linearised linearise(const CalibrationProblem& problem, const SolverOptions& options) {
+  if (!problem.T_base_fixture_guess)
+    throw std::invalid_argument("observability: a fixture pose estimate (T_base_fixture_guess) is required");
+  std::vector<std::string> warnings;
+  const std::vector<PreparedRecord> records = detail::prepare_records(problem, warnings);
+  const kinematics::Fixture& fixture = problem.fixture;
+  Linearised out;
+  Layout& L = out.layout;
+  L.n = problem.robot.joint_count();
+  L.psds = static_cast<int>(fixture.psds.size());
+  const int P = L.size();
+  out.labels.resize(static_cast<std::size_t>(P));
+  out.free.assign(static_cast<std::size_t>(P), false);
+  out.prior_information = Eigen::VectorXd::Zero(P);
+  for (int i = 0; i < L.n; ++i) {
+    out.labels[static_cast<std::size_t>(i)] = "delta_" + std::to_string(i + 1);
+    out.free[static_cast<std::size_t>(i)] =
+        std::find(options.fixed_joints.begin(), options.fixed_joints.end(), i) == options.fixed_joints.end();
+  }
+  const char* axes[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) {
+    out.labels[static_cast<std::size_t>(L.rotation() + a)] = std::string("T_base_fixture.rot_") + axes[a] + "_rad";
+    out.labels[static_cast<std::size_t>(L.translation() + a)] = std::string("T_base_fixture.") + axes[a] + "_mm";
+    out.free[static_cast<std::size_t>(L.rotation() + a)] = out.free[static_cast<std::size_t>(L.translation() + a)] = true;
+  }
+  const char* psd_names[4] = {".centre_x_mm", ".centre_y_mm", ".tilt_x_rad", ".tilt_y_rad"};
+  std::vector<bool> used(fixture.psds.size(), false);
+  for (const PreparedRecord& r : records)
+    for (int k : r.chain_psd) used[static_cast<std::size_t>(k)] = true;
+  for (int k = 0; k < L.psds; ++k) {
+    const kinematics::Psd& psd = fixture.psds[static_cast<std::size_t>(k)];
+    const bool is_free = options.free_psd_geometry && used[static_cast<std::size_t>(k)] && psd.tolerance &&
+                         psd.tolerance->position_mm > 0 && psd.tolerance->angle_rad > 0;
+    for (int c = 0; c < 4; ++c) {
+      const int col = L.psd(k) + c;
+      out.labels[static_cast<std::size_t>(col)] = psd.id + psd_names[c];
+      out.free[static_cast<std::size_t>(col)] = is_free;
+      if (is_free) {
+        const double sigma = c < 2 ? psd.tolerance->position_mm : psd.tolerance->angle_rad;
+        out.prior_information[col] = 1.0 / (sigma * sigma);
+      }
+    }
+  }
+  const bool laser_free = options.free_laser_mount && problem.laser.tolerance &&
+                          problem.laser.tolerance->position_mm > 0 && problem.laser.tolerance->angle_rad > 0;
+  const char* laser_names[4] = {"laser.origin_e1_mm", "laser.origin_e2_mm", "laser.tilt_e1_rad", "laser.tilt_e2_rad"};
+  for (int c = 0; c < 4; ++c) {
+    const int col = L.laser() + c;
+    out.labels[static_cast<std::size_t>(col)] = laser_names[c];
+    out.free[static_cast<std::size_t>(col)] = laser_free;
+    if (laser_free) {
+      const double sigma = c < 2 ? problem.laser.tolerance->position_mm : problem.laser.tolerance->angle_rad;
+      out.prior_information[col] = 1.0 / (sigma * sigma);
+    }
+  }
+
+  // The linearisation point: zero offsets and deviations, the fixture estimate.
+  const Eigen::Quaterniond q_fixture(problem.T_base_fixture_guess->linear());
+  double q_block[4] = {q_fixture.x(), q_fixture.y(), q_fixture.z(), q_fixture.w()};
+  double t_block[3] = {problem.T_base_fixture_guess->translation().x(), problem.T_base_fixture_guess->translation().y(),
+                       problem.T_base_fixture_guess->translation().z()};
+  double zero4[4] = {0, 0, 0, 0};
+  std::vector<double> offsets(static_cast<std::size_t>(L.n), 0.0);
+  double plus_jacobian[12];
+  ceres::EigenQuaternionManifold().PlusJacobian(q_block, plus_jacobian);
+  const Eigen::Map<const Eigen::Matrix<double, 4, 3, Eigen::RowMajor>> dq_dtangent(plus_jacobian);
+
+  const auto robot = std::make_shared<const kinematics::RobotModel>(problem.robot);
+  const double s_psd2 = problem.noise.psd_mm * problem.noise.psd_mm;
+  const double s_q2 = options.joint_noise_in_weights ? problem.noise.joint_rad * problem.noise.joint_rad : 0.0;
+  for (const PreparedRecord& rec : records) {
+    std::vector<Eigen::Isometry3d> drawn;
+    for (int k : rec.chain_psd) drawn.push_back(fixture.psds[static_cast<std::size_t>(k)].T_fixture_psd);
+    const int rows = 2 * static_cast<int>(rec.readings_mm.size());
+    const ChainResidual raw(robot, problem.laser, drawn, rec.lit, rec.joints_q_rad, rec.readings_mm,
+                            Eigen::MatrixXd::Identity(rows, rows));
+    std::unique_ptr<ceres::CostFunction> cost(ChainResidual::Create(raw));
+    std::vector<double*> blocks;
+    for (double& d : offsets) blocks.push_back(&d);
+    blocks.push_back(q_block);
+    blocks.push_back(t_block);
+    for (std::size_t k = 0; k < rec.chain_psd.size(); ++k) blocks.push_back(zero4);
+    blocks.push_back(zero4);
+    const std::vector<int> sizes = raw.block_sizes();
+    std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jac;
+    std::vector<double*> jac_ptr;
+    for (int size : sizes) {
+      jac.emplace_back(rows, size);
+      jac_ptr.push_back(jac.back().data());
+    }
+    Eigen::VectorXd e(rows);
+    if (!cost->Evaluate(blocks.data(), e.data(), jac_ptr.data()))
+      throw std::invalid_argument("observability: record " + std::to_string(rec.record_id) +
+                                  ": the beam misses its chain at the estimate");
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, P);
+    for (int i = 0; i < L.n; ++i) J.col(i) = jac[static_cast<std::size_t>(i)].col(0);
+    J.middleCols(L.rotation(), 3) = jac[static_cast<std::size_t>(L.n)] * dq_dtangent;
+    J.middleCols(L.translation(), 3) = jac[static_cast<std::size_t>(L.n + 1)];
+    for (std::size_t k = 0; k < rec.chain_psd.size(); ++k)
+      J.middleCols(L.psd(rec.chain_psd[k]), 4) = jac[static_cast<std::size_t>(L.n) + 2 + k];
+    J.middleCols(L.laser(), 4) = jac.back();
+    // Whitening as calibrate's: C = s_psd^2 I + s_q^2 J_q J_q^T.
+    const Eigen::MatrixXd J_q = J.leftCols(L.n);
+    const Eigen::MatrixXd C = s_psd2 * Eigen::MatrixXd::Identity(rows, rows) + s_q2 * J_q * J_q.transpose();
+    const Eigen::MatrixXd W = Eigen::LLT<Eigen::MatrixXd>(C.inverse()).matrixL().transpose();
+    out.rows.push_back(W * J);
+  }
+  return out;
+}
+
+std::vector<int> columns_of(const std::vector<bool>& keep) {
+  std::vector<int> c;
+  for (std::size_t k = 0; k < keep.size(); ++k)
+    if (keep[k]) c.push_back(static_cast<int>(k));
+  return c;
+}
+
+Eigen::MatrixXd stacked(const Linearised& lin, const std::vector<int>& records, const std::vector<int>& cols) {
+  int rows = 0;
+  for (int r : records) rows += static_cast<int>(lin.rows[static_cast<std::size_t>(r)].rows());
+  Eigen::MatrixXd J(rows, static_cast<Eigen::Index>(cols.size()));
+  int row = 0;
+  for (int r : records) {
+    const Eigen::MatrixXd& Jr = lin.rows[static_cast<std::size_t>(r)];
+    for (std::size_t c = 0; c < cols.size(); ++c) J.block(row, static_cast<Eigen::Index>(c), Jr.rows(), 1) = Jr.col(cols[c]);
+    row += static_cast<int>(Jr.rows());
+  }
+  return J;
+}
+
+// Offsets in the null space of the records alone, removed one at a time as
+// calibrate's gauge rule does (the offset most aligned with a null direction).
+std::vector<std::string> remove_gauges(const Linearised& lin, const std::vector<int>& records, std::vector<bool>& free,
+                                       double null_tolerance) {
+  std::vector<std::string> gauges;
+  for (int round = 0; round < lin.layout.n; ++round) {
+    const std::vector<int> cols = columns_of(free);
+    const Eigen::MatrixXd J = stacked(lin, records, cols);
+    Eigen::VectorXd scale = J.colwise().norm().transpose();
+    for (Eigen::Index c = 0; c < scale.size(); ++c)
+      if (!(scale[c] > 0)) scale[c] = 1.0;
+    const Eigen::MatrixXd Js = J * scale.cwiseInverse().asDiagonal();
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeFullV);
+    Eigen::VectorXd s = Eigen::VectorXd::Zero(Js.cols());
+    s.head(svd.singularValues().size()) = svd.singularValues();
+    const double smax = s.size() ? s[0] : 0.0;
+    int chosen = -1;
+    double best = 0.0;
+    for (Eigen::Index k = s.size() - 1; k >= 0 && s[k] <= null_tolerance * smax; --k)
+      for (std::size_t c = 0; c < cols.size(); ++c)
+        if (cols[c] < lin.layout.n && std::abs(svd.matrixV()(static_cast<Eigen::Index>(c), k)) >= 0.05 &&
+            std::abs(svd.matrixV()(static_cast<Eigen::Index>(c), k)) > best) {
+          best = std::abs(svd.matrixV()(static_cast<Eigen::Index>(c), k));
+          chosen = cols[c];
+        }
+    if (chosen < 0) break;
+    free[static_cast<std::size_t>(chosen)] = false;
+    gauges.push_back(lin.labels[static_cast<std::size_t>(chosen)]);
+  }
+  return gauges;
+}
+
+Eigen::MatrixXd information_of(const Linearised& lin, const std::vector<int>& records, const std::vector<int>& cols) {
+  const Eigen::MatrixXd J = stacked(lin, records, cols);
+  Eigen::MatrixXd I = J.transpose() * J;
+  for (std::size_t c = 0; c < cols.size(); ++c) I(static_cast<Eigen::Index>(c), static_cast<Eigen::Index>(c)) += lin.prior_information[cols[c]];
+  return I;
+}
+
+PredictedUncertainty predicted_from(const Linearised& lin, const std::vector<int>& records, const std::vector<bool>& free,
+                                    std::vector<std::string> gauges) {
+  PredictedUncertainty p;
+  p.gauges = std::move(gauges);
+  const std::vector<int> cols = columns_of(free);
+  for (int c : cols) p.labels.push_back(lin.labels[static_cast<std::size_t>(c)]);
+  // Condition number of the column-scaled whitened Jacobian, prior rows included.
+  Eigen::MatrixXd J = stacked(lin, records, cols);
+  Eigen::MatrixXd priors = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(cols.size()), J.cols());
+  for (std::size_t c = 0; c < cols.size(); ++c)
+    priors(static_cast<Eigen::Index>(c), static_cast<Eigen::Index>(c)) = std::sqrt(lin.prior_information[cols[c]]);
+  Eigen::MatrixXd A(J.rows() + priors.rows(), J.cols());
+  A << J, priors;
+  Eigen::VectorXd scale = A.colwise().norm().transpose();
+  for (Eigen::Index c = 0; c < scale.size(); ++c)
+    if (!(scale[c] > 0)) scale[c] = 1.0;
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A * scale.cwiseInverse().asDiagonal());
+  const Eigen::VectorXd s = svd.singularValues();
+  const double smin = A.rows() >= A.cols() && s.size() ? s[s.size() - 1] : 0.0;
+  p.condition_number = smin > 0 ? s[0] / smin : std::numeric_limits<double>::infinity();
+  if (!(smin > 1e-12 * s[0]))
+    throw std::runtime_error("observability: the information of the chosen poses is singular (condition number " +
+                             std::to_string(p.condition_number) + ")");
+  const Eigen::MatrixXd I = A.transpose() * A;
+  p.covariance = I.ldlt().solve(Eigen::MatrixXd::Identity(I.rows(), I.cols()));
+  p.offset_sigma_rad.assign(static_cast<std::size_t>(lin.layout.n), std::nullopt);
+  for (std::size_t c = 0; c < cols.size(); ++c)
+    if (cols[c] < lin.layout.n)
+      p.offset_sigma_rad[static_cast<std::size_t>(cols[c])] =
+          std::sqrt(p.covariance(static_cast<Eigen::Index>(c), static_cast<Eigen::Index>(c)));
+  return p;
+}
+
+std::vector<int> all_records(const Linearised& lin) {
+  std::vector<int> r(lin.rows.size());
+  for (std::size_t k = 0; k < r.size(); ++k) r[k] = static_cast<int>(k);
+  return r;
+}
+
+}  // namespace
+
+PredictedUncertainty predict_uncertainty(const CalibrationProblem& problem, const SolverOptions& options) {
+  const Linearised lin = linearise(problem, options);
+  const std::vector<int> records = all_records(lin);
+  std::vector<bool> free = lin.free;
+  std::vector<std::string> gauges = remove_gauges(lin, records, free, options.null_tolerance);
+  return predicted_from(lin, records, free, std::move(gauges));
+}
+
+ObservabilitySelection select_by_observability(const CalibrationProblem& candidates,
+                                               const std::map<std::string, int>& per_target,
+                                               const SolverOptions& options) {
+  std::vector<std::string> warnings;
+  const std::vector<PreparedRecord> prepared = detail::prepare_records(candidates, warnings);
+  const Linearised lin = linearise(candidates, options);
+  std::vector<bool> free = lin.free;
+  std::vector<std::string> gauges = remove_gauges(lin, all_records(lin), free, options.null_tolerance);
+  const std::vector<int> cols = columns_of(free);
+  const Eigen::Index m = static_cast<Eigen::Index>(cols.size());
+  std::vector<Eigen::Index> interest, nuisance;
+  for (Eigen::Index c = 0; c < m; ++c) (cols[static_cast<std::size_t>(c)] < lin.layout.n ? interest : nuisance).push_back(c);
+
+  // A ridge far below any record's information keeps the first steps finite.
+  Eigen::MatrixXd I = information_of(lin, all_records(lin), cols);
+  const Eigen::VectorXd ridge = 1e-9 * I.diagonal().cwiseMax(1e-300);
+  I = Eigen::MatrixXd::Zero(m, m);
+  for (std::size_t c = 0; c < cols.size(); ++c)
+    I(static_cast<Eigen::Index>(c), static_cast<Eigen::Index>(c)) = lin.prior_information[cols[c]] + ridge[static_cast<Eigen::Index>(c)];
+
+  // Marginal information of the offsets: log det of the inverse of their
+  // block of the covariance.
+  auto score = [&](const Eigen::MatrixXd& info) {
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(info);
+    const Eigen::MatrixXd cov = ldlt.solve(Eigen::MatrixXd::Identity(m, m));
+    Eigen::MatrixXd block(static_cast<Eigen::Index>(interest.size()), static_cast<Eigen::Index>(interest.size()));
+    for (std::size_t a = 0; a < interest.size(); ++a)
+      for (std::size_t b = 0; b < interest.size(); ++b)
+        block(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = cov(interest[a], interest[b]);
+    const Eigen::LLT<Eigen::MatrixXd> llt(block);
+    if (llt.info() != Eigen::Success) return -std::numeric_limits<double>::infinity();
+    double log_det = 0;
+    for (Eigen::Index k = 0; k < block.rows(); ++k) log_det += 2 * std::log(llt.matrixL()(k, k));
+    return -log_det;
+  };
+
+  std::vector<Eigen::MatrixXd> contribution;
+  for (std::size_t r = 0; r < lin.rows.size(); ++r) {
+    const Eigen::MatrixXd J = stacked(lin, {static_cast<int>(r)}, cols);
+    contribution.push_back(J.transpose() * J);
+  }
+  std::map<std::string, int> left = per_target;
+  std::vector<bool> taken(lin.rows.size(), false);
+  ObservabilitySelection out;
+  for (;;) {
+    int best = -1;
+    double best_score = -std::numeric_limits<double>::infinity();
+    for (std::size_t r = 0; r < lin.rows.size(); ++r) {
+      if (taken[r]) continue;
+      const auto it = left.find(prepared[r].target);
+      if (it == left.end() || it->second <= 0) continue;
+      const double s = score(I + contribution[r]);
+      if (s > best_score) best_score = s, best = static_cast<int>(r);
+    }
+    if (best < 0) break;
+    taken[static_cast<std::size_t>(best)] = true;
+    --left[prepared[static_cast<std::size_t>(best)].target];
+    I += contribution[static_cast<std::size_t>(best)];
+    out.chosen.push_back(best);
+  }
+  // Back to indices of candidates.records (records without a lit chain PSD were skipped).
+  std::vector<int> index_of_prepared;
+  for (const PreparedRecord& p : prepared)
+    for (std::size_t k = 0; k < candidates.records.size(); ++k)
+      if (candidates.records[k].id == p.record_id) {
+        index_of_prepared.push_back(static_cast<int>(k));
+        break;
+      }
+  const std::vector<int> chosen_prepared = out.chosen;
+  for (int& c : out.chosen) c = index_of_prepared[static_cast<std::size_t>(c)];
+  // Gauges of the chosen set, as calibrate would find them.
+  std::vector<bool> chosen_free = lin.free;
+  std::vector<std::string> chosen_gauges = remove_gauges(lin, chosen_prepared, chosen_free, options.null_tolerance);
+  out.predicted = predicted_from(lin, chosen_prepared, chosen_free, std::move(chosen_gauges));
+  (void)gauges;
+  return out;
+}
+
+}  // namespace pointcal::solver

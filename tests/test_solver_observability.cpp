@@ -1,0 +1,96 @@
+// Predicted uncertainty against calibrate's own covariance (a second
+// implementation: ceres::Covariance at the solution of noiseless records),
+// and the greedy choice against random choices of the same size.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "aligned_poses.hpp"
+#include "pointcal/solver/calibration.hpp"
+#include "pointcal/solver/observability.hpp"
+
+using namespace pointcal;
+
+namespace {
+solver::SolverOptions job_like() {
+  solver::SolverOptions o;
+  o.free_laser_mount = true;
+  o.free_psd_geometry = true;
+  return o;
+}
+
+solver::CalibrationProblem noiseless_problem(const std::vector<int>& per_target, unsigned seed) {
+  test::TrueWorld world = test::default_world(seed);
+  world.delta_rad.setZero();  // the prediction linearises at zero offsets and the drawn geometry
+  test::GeneratorNoise noise;
+  const auto specs = test::random_pose_specs(world.fixture, per_target, seed);
+  solver::CalibrationProblem p;
+  p.robot = world.robot;
+  p.laser = test::default_laser();
+  p.fixture = test::dual_psd_fixture();
+  test::GeneratorNoise zero;
+  zero.joint_rad = 0;
+  zero.psd_mm = 0;
+  p.records = test::aligned_records(world, specs, zero, seed + 1);
+  p.noise = servo::HardwareNoise{noise.joint_rad, noise.psd_mm};  // the noise the weights assume
+  p.T_base_fixture_guess = world.T_base_fixture;
+  return p;
+}
+
+double log_det_offsets(const solver::PredictedUncertainty& p) {
+  std::vector<Eigen::Index> idx;
+  for (std::size_t k = 0; k < p.labels.size(); ++k)
+    if (p.labels[k].rfind("delta_", 0) == 0) idx.push_back(static_cast<Eigen::Index>(k));
+  Eigen::MatrixXd block(static_cast<Eigen::Index>(idx.size()), static_cast<Eigen::Index>(idx.size()));
+  for (std::size_t a = 0; a < idx.size(); ++a)
+    for (std::size_t b = 0; b < idx.size(); ++b) block(a, b) = p.covariance(idx[a], idx[b]);
+  return std::log(block.determinant());
+}
+}  // namespace
+
+TEST(SolverObservability, PredictionMatchesCalibratesCovarianceOnNoiselessRecords) {
+  for (const auto& options : {solver::SolverOptions{}, job_like()}) {
+    const solver::CalibrationProblem problem = noiseless_problem({8, 8, 6}, 31);
+    const solver::PredictedUncertainty predicted = solver::predict_uncertainty(problem, options);
+    const solver::CalibrationResult solved = solver::calibrate(problem, options);
+    ASSERT_TRUE(solved.converged) << solved.status;
+    EXPECT_EQ(predicted.gauges, solved.gauges);
+    for (int j = 0; j < 6; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      ASSERT_EQ(predicted.offset_sigma_rad[k].has_value(), solved.offsets_sigma_rad[k].has_value()) << "joint " << j + 1;
+      if (!predicted.offset_sigma_rad[k]) continue;
+      EXPECT_NEAR(*predicted.offset_sigma_rad[k], *solved.offsets_sigma_rad[k], 1e-3 * *solved.offsets_sigma_rad[k])
+          << "joint " << j + 1;
+    }
+    EXPECT_NEAR(predicted.condition_number, solved.condition_number, 1e-3 * solved.condition_number);
+  }
+}
+
+TEST(SolverObservability, GreedyChoiceBeatsRandomChoicesOfTheSameSize) {
+  const solver::CalibrationProblem candidates = noiseless_problem({20, 20, 20}, 41);
+  const std::map<std::string, int> per_target{{"A", 4}, {"B", 4}, {"P", 4}};
+  const auto selection = solver::select_by_observability(candidates, per_target, job_like());
+  ASSERT_EQ(selection.chosen.size(), 12u);
+  std::map<std::string, int> count;
+  for (int c : selection.chosen) ++count[candidates.records[static_cast<std::size_t>(c)].target];
+  EXPECT_EQ(count, per_target);
+  const double greedy = log_det_offsets(selection.predicted);
+  // The same prediction from the chosen records alone.
+  solver::CalibrationProblem chosen = candidates;
+  chosen.records.clear();
+  for (int c : selection.chosen) chosen.records.push_back(candidates.records[static_cast<std::size_t>(c)]);
+  EXPECT_NEAR(log_det_offsets(solver::predict_uncertainty(chosen, job_like())), greedy, 1e-6);
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 10; ++trial) {
+    solver::CalibrationProblem random = candidates;
+    random.records.clear();
+    for (int t = 0; t < 3; ++t) {
+      std::vector<int> pool(20);
+      for (int k = 0; k < 20; ++k) pool[static_cast<std::size_t>(k)] = 20 * t + k;
+      std::shuffle(pool.begin(), pool.end(), rng);
+      for (int k = 0; k < 4; ++k) random.records.push_back(candidates.records[static_cast<std::size_t>(pool[k])]);
+    }
+    EXPECT_LT(greedy, log_det_offsets(solver::predict_uncertainty(random, job_like()))) << "random choice " << trial;
+  }
+}
