@@ -54,7 +54,8 @@ class Run {
       return finish();
     }
     summary_.T_base_fixture = estimate_.T_base_fixture;
-    const PosePlan plan = plan_poses(model_, estimate_.T_base_fixture, guard_.current(), o_.plan);
+    const PosePlan plan = o_.planner ? o_.planner(model_, estimate_.T_base_fixture, guard_.current())
+                                     : plan_poses(model_, estimate_.T_base_fixture, guard_.current(), o_.plan);
     summary_.plan_messages = plan.messages;
     summary_.planned = static_cast<int>(plan.poses.size());
     for (std::size_t i = 0; i < plan.poses.size(); ++i) {

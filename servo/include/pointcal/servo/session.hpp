@@ -65,6 +65,12 @@ struct SessionOptions {
   bool relocalise_each_pose = true;
   FixtureFusionOptions fusion;
   PosePlanOptions plan;
+  /// Chooses the poses once the fixture is located, from its estimate and
+  /// the arm's current readings; empty: plan_poses(model, estimate, q, plan).
+  /// The app sets a planner that chooses by observability (which needs the
+  /// solver, so it cannot live in servo).
+  std::function<PosePlan(const CellModel& model, const Eigen::Isometry3d& T_base_fixture, const Eigen::VectorXd& q)>
+      planner;
   ArmGuardOptions guard;
   CoarseOptions coarse;
   FineAlignmentOptions fine;
