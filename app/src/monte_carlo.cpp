@@ -345,7 +345,9 @@ TrialResult run_trial(const sim::Scenario& scenario, const MonteCarloOptions& op
     } else {
       const servo::CellModel model{s.robot, s.laser, s.camera, s.fixture};
       Eigen::VectorXd q_reference = s.session.view_joints.empty() ? world->readings() : s.session.view_joints.front();
-      const servo::PosePlan plan = servo::plan_poses(model, w.T_base_fixture_estimate, q_reference, session.plan);
+      const servo::PosePlan plan = session.planner
+                                       ? session.planner(model, w.T_base_fixture_estimate, q_reference)
+                                       : servo::plan_poses(model, w.T_base_fixture_estimate, q_reference, session.plan);
       r.planned = static_cast<int>(plan.poses.size());
       dataset.records = truth_aligned_records(*world, plan, session, r.seed, skipped);
       start = w.T_base_fixture_estimate;

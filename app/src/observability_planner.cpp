@@ -1,0 +1,81 @@
+#include "pointcal/app/observability_planner.hpp"
+
+#include <limits>
+#include <map>
+#include <string>
+
+namespace pointcal::app {
+
+std::vector<servo::PlannedPose> candidate_poses(const servo::CellModel& model, const Eigen::Isometry3d& T_base_fixture,
+                                                const Eigen::VectorXd& q_reference,
+                                                const servo::PosePlanOptions& options) {
+  // The planner returns every feasible candidate when asked for more poses
+  // than it has.
+  servo::PosePlanOptions all = options;
+  constexpr int kAll = 1 << 20;
+  all.default_poses_per_target = options.default_poses_per_target > 0 ? kAll : 0;
+  for (auto& [target, count] : all.poses_per_target) count = count > 0 ? kAll : 0;
+  return servo::plan_poses(model, T_base_fixture, q_reference, all).poses;
+}
+
+std::vector<servo::Record> aligned_stand_ins(const servo::CellModel& model, const std::vector<servo::PlannedPose>& poses) {
+  std::vector<servo::Record> records;
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    servo::Record r;
+    r.id = static_cast<int>(k);
+    r.target = poses[k].target;
+    r.joints = poses[k].joints;
+    for (const auto& id : model.fixture.targets.at(static_cast<std::size_t>(poses[k].target_index)).chain)
+      r.psd[id] = servo::PsdReading{0.0, 0.0, 1.0};
+    records.push_back(r);
+  }
+  return records;
+}
+
+servo::PosePlan plan_poses_by_observability(const servo::CellModel& model, const Eigen::Isometry3d& T_base_fixture,
+                                            const Eigen::VectorXd& q_reference, const servo::PosePlanOptions& options,
+                                            const servo::HardwareNoise& noise, const solver::SolverOptions& solver_options,
+                                            solver::PredictedUncertainty* predicted) {
+  const std::vector<servo::PlannedPose> candidates = candidate_poses(model, T_base_fixture, q_reference, options);
+  std::map<std::string, int> wanted, available;
+  for (const auto& target : model.fixture.targets) {
+    const auto found = options.poses_per_target.find(target.id);
+    wanted[target.id] = found != options.poses_per_target.end() ? found->second : options.default_poses_per_target;
+  }
+  for (const auto& pose : candidates) ++available[pose.target];
+  solver::CalibrationProblem problem;
+  problem.robot = model.robot;
+  problem.laser = model.laser;
+  problem.fixture = model.fixture;
+  problem.records = aligned_stand_ins(model, candidates);
+  problem.noise = noise;
+  problem.T_base_fixture_guess = T_base_fixture;
+  const solver::ObservabilitySelection selection = solver::select_by_observability(problem, wanted, solver_options);
+  if (predicted) *predicted = selection.predicted;
+
+  servo::PosePlan plan;
+  plan.feasible_candidates = available;
+  for (const auto& [target, count] : wanted)
+    if (count > available[target])
+      plan.messages.push_back("target " + target + ": " + std::to_string(available[target]) + " of " +
+                              std::to_string(count) + " poses planned (" + std::to_string(available[target]) +
+                              " feasible candidates)");
+  // Nearest-neighbour tour from the reference keeps each transfer move short.
+  std::vector<bool> used(selection.chosen.size(), false);
+  Eigen::VectorXd at = q_reference;
+  for (std::size_t step = 0; step < selection.chosen.size(); ++step) {
+    std::size_t next = 0;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < selection.chosen.size(); ++i) {
+      if (used[i]) continue;
+      const double d = (candidates[static_cast<std::size_t>(selection.chosen[i])].joints - at).norm();
+      if (d < best) best = d, next = i;
+    }
+    used[next] = true;
+    plan.poses.push_back(candidates[static_cast<std::size_t>(selection.chosen[next])]);
+    at = plan.poses.back().joints;
+  }
+  return plan;
+}
+
+}  // namespace pointcal::app
