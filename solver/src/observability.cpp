@@ -267,7 +267,7 @@ ObservabilitySelection select_by_observability(const CalibrationProblem& candida
   std::vector<std::string> gauges = remove_gauges(lin, all_records(lin), free, options.null_tolerance);
   const std::vector<int> cols = columns_of(free);
   const Eigen::Index m = static_cast<Eigen::Index>(cols.size());
-  std::vector<Eigen::Index> interest, nuisance;
+  std::vector<Eigen::Index> interest, nuisance;  // columns of the offsets and of the rest
   for (Eigen::Index c = 0; c < m; ++c) (cols[static_cast<std::size_t>(c)] < lin.layout.n ? interest : nuisance).push_back(c);
 
   // A ridge far below any record's information keeps the first steps finite.
@@ -277,44 +277,57 @@ ObservabilitySelection select_by_observability(const CalibrationProblem& candida
   for (std::size_t c = 0; c < cols.size(); ++c)
     I(static_cast<Eigen::Index>(c), static_cast<Eigen::Index>(c)) = lin.prior_information[cols[c]] + ridge[static_cast<Eigen::Index>(c)];
 
-  // Marginal information of the offsets: log det of the inverse of their
-  // block of the covariance.
-  auto score = [&](const Eigen::MatrixXd& info) {
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(info);
-    const Eigen::MatrixXd cov = ldlt.solve(Eigen::MatrixXd::Identity(m, m));
-    Eigen::MatrixXd block(static_cast<Eigen::Index>(interest.size()), static_cast<Eigen::Index>(interest.size()));
-    for (std::size_t a = 0; a < interest.size(); ++a)
-      for (std::size_t b = 0; b < interest.size(); ++b)
-        block(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = cov(interest[a], interest[b]);
-    const Eigen::LLT<Eigen::MatrixXd> llt(block);
-    if (llt.info() != Eigen::Success) return -std::numeric_limits<double>::infinity();
-    double log_det = 0;
-    for (Eigen::Index k = 0; k < block.rows(); ++k) log_det += 2 * std::log(llt.matrixL()(k, k));
-    return -log_det;
+  // The offsets' marginal information is the Schur complement
+  // S = I_oo - I_on I_nn^-1 I_no, and log det S = log det I - log det I_nn.
+  // Adding a record with whitened rows J (at most 2 x chain length of them)
+  // changes both by the determinant lemma: log det(I + J^T J) = log det I +
+  // log det(1 + J I^-1 J^T), likewise for the nuisance block with J_n, so a
+  // candidate's gain needs two small determinants.
+  std::vector<Eigen::MatrixXd> rows_of;
+  for (std::size_t r = 0; r < lin.rows.size(); ++r) rows_of.push_back(stacked(lin, {static_cast<int>(r)}, cols));
+  auto nuisance_rows = [&](const Eigen::MatrixXd& J) {
+    Eigen::MatrixXd Jn(J.rows(), static_cast<Eigen::Index>(nuisance.size()));
+    for (std::size_t c = 0; c < nuisance.size(); ++c) Jn.col(static_cast<Eigen::Index>(c)) = J.col(nuisance[c]);
+    return Jn;
   };
-
-  std::vector<Eigen::MatrixXd> contribution;
-  for (std::size_t r = 0; r < lin.rows.size(); ++r) {
-    const Eigen::MatrixXd J = stacked(lin, {static_cast<int>(r)}, cols);
-    contribution.push_back(J.transpose() * J);
-  }
+  std::vector<Eigen::MatrixXd> nuisance_of;
+  for (const auto& J : rows_of) nuisance_of.push_back(nuisance_rows(J));
+  auto log_det_spd = [](const Eigen::MatrixXd& A) {
+    const Eigen::LLT<Eigen::MatrixXd> llt(A);
+    double v = 0;
+    for (Eigen::Index k = 0; k < A.rows(); ++k) v += 2 * std::log(llt.matrixL()(k, k));
+    return v;
+  };
   std::map<std::string, int> left = per_target;
   std::vector<bool> taken(lin.rows.size(), false);
   ObservabilitySelection out;
   for (;;) {
+    const Eigen::MatrixXd I_inv = I.ldlt().solve(Eigen::MatrixXd::Identity(m, m));
+    Eigen::MatrixXd I_nn(static_cast<Eigen::Index>(nuisance.size()), static_cast<Eigen::Index>(nuisance.size()));
+    for (std::size_t a = 0; a < nuisance.size(); ++a)
+      for (std::size_t b = 0; b < nuisance.size(); ++b)
+        I_nn(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = I(nuisance[a], nuisance[b]);
+    const Eigen::MatrixXd I_nn_inv = nuisance.empty() ? Eigen::MatrixXd()
+                                                      : Eigen::MatrixXd(I_nn.ldlt().solve(Eigen::MatrixXd::Identity(I_nn.rows(), I_nn.cols())));
     int best = -1;
-    double best_score = -std::numeric_limits<double>::infinity();
+    double best_gain = -std::numeric_limits<double>::infinity();
     for (std::size_t r = 0; r < lin.rows.size(); ++r) {
       if (taken[r]) continue;
       const auto it = left.find(prepared[r].target);
       if (it == left.end() || it->second <= 0) continue;
-      const double s = score(I + contribution[r]);
-      if (s > best_score) best_score = s, best = static_cast<int>(r);
+      const Eigen::MatrixXd& J = rows_of[r];
+      const Eigen::Index k = J.rows();
+      double gain = log_det_spd(Eigen::MatrixXd::Identity(k, k) + J * I_inv * J.transpose());
+      if (!nuisance.empty()) {
+        const Eigen::MatrixXd& Jn = nuisance_of[r];
+        gain -= log_det_spd(Eigen::MatrixXd::Identity(k, k) + Jn * I_nn_inv * Jn.transpose());
+      }
+      if (gain > best_gain) best_gain = gain, best = static_cast<int>(r);
     }
     if (best < 0) break;
     taken[static_cast<std::size_t>(best)] = true;
     --left[prepared[static_cast<std::size_t>(best)].target];
-    I += contribution[static_cast<std::size_t>(best)];
+    I += rows_of[static_cast<std::size_t>(best)].transpose() * rows_of[static_cast<std::size_t>(best)];
     out.chosen.push_back(best);
   }
   // Back to indices of candidates.records (records without a lit chain PSD were skipped).
