@@ -5,6 +5,8 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "pointcal/app/calibration_job.hpp"
+#include "pointcal/app/observability_planner.hpp"
 #include "pointcal/datasets/atomic_file.hpp"
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/datasets/file_error.hpp"
@@ -12,6 +14,9 @@
 
 namespace pointcal::app {
 namespace {
+
+// session.planner when the scenario does not say (docs/PROTOCOLS.md).
+const char* const kDefaultPlanner = "observability";
 
 // The servo's record sink on a durable dataset: images go to images/ before
 // the record or frame that names them (DatasetWriter requires that order).
@@ -66,6 +71,19 @@ servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenari
   options.plan.roll_min_rad = scenario.session.roll_range_rad.x();
   options.plan.roll_max_rad = scenario.session.roll_range_rad.y();
   options.noise = scenario.noise;
+  if (scenario.session.cone_range_rad) {
+    options.plan.cone_min_rad = scenario.session.cone_range_rad->x();
+    options.plan.cone_max_rad = scenario.session.cone_range_rad->y();
+  }
+  const std::string planner = scenario.session.planner.empty() ? kDefaultPlanner : scenario.session.planner;
+  if (planner == "observability") {
+    const servo::PosePlanOptions plan = options.plan;
+    const servo::HardwareNoise noise = scenario.noise;
+    options.planner = [plan, noise](const servo::CellModel& model, const Eigen::Isometry3d& T_base_fixture,
+                                    const Eigen::VectorXd& q) {
+      return plan_poses_by_observability(model, T_base_fixture, q, plan, noise, default_job_solver_options());
+    };
+  }
   return options;
 }
 

@@ -106,6 +106,15 @@ Scenario read_scenario(const datasets::YamlNode& root) {
     if (!(s.session.distance_range_mm[0] > 0)) v.fail("distances > 0");
   });
   optional_key(session, "roll_range_rad", [&](const auto& v) { s.session.roll_range_rad = range(v); });
+  optional_key(session, "cone_range_rad", [&](const auto& v) {
+    s.session.cone_range_rad = range(v);
+    if (!((*s.session.cone_range_rad)[0] >= 0 && (*s.session.cone_range_rad)[1] < M_PI / 2))
+      v.fail("polar angles in [0, pi/2)");
+  });
+  optional_key(session, "planner", [&](const auto& v) {
+    s.session.planner = v.as_string();
+    if (s.session.planner != "observability" && s.session.planner != "spread") v.fail("observability or spread");
+  });
 
   {
     const datasets::YamlNode seed = root["seed"];

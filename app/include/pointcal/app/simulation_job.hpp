@@ -25,7 +25,10 @@ struct SimulationJob {
 };
 
 /// The session's options from a scenario: its view joints, poses per target,
-/// distance and roll ranges, on top of servo's defaults.
+/// distance and roll ranges, on top of servo's defaults, and its planner
+/// (session.planner: "observability" chooses the poses by the identification
+/// Jacobian, app/observability_planner.hpp; "spread" is servo's farthest-point
+/// spread; absent: the default of docs/PROTOCOLS.md).
 servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenario);
 
 /// Runs the closed-loop session of `scenario` against its simulated world

@@ -45,6 +45,12 @@ struct SessionPlan {
   std::vector<std::pair<std::string, int>> poses_per_target;  ///< in file order
   Eigen::Vector2d distance_range_mm = Eigen::Vector2d(100.0, 250.0);  ///< laser origin to the first PSD
   Eigen::Vector2d roll_range_rad = Eigen::Vector2d(-M_PI, M_PI);      ///< about the beam
+  /// session.planner: "observability" or "spread" (servo's farthest-point
+  /// spread); empty: the app's default (app/simulation_job.hpp).
+  std::string planner;
+  /// session.cone_range_rad: polar angles of one-PSD targets' beams about
+  /// the cone axis; absent: the planner's default (servo/pose_planner.hpp).
+  std::optional<Eigen::Vector2d> cone_range_rad;
 };
 
 struct Scenario {
