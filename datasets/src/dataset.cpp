@@ -98,6 +98,12 @@ void check_record(const Dataset& dataset, const servo::Record& record, std::size
         throw FileError(file, path + ".alignment.error_mm[" + std::to_string(k) + "]", "expected a finite number");
       }
     }
+    if (log.pose_index && *log.pose_index < 0) throw FileError(file, path + ".alignment.pose", "expected an index >= 0");
+    for (std::size_t k = 0; k < log.faults.size(); ++k) {
+      if (log.faults[k].kind.empty()) {
+        throw FileError(file, path + ".alignment.faults[" + std::to_string(k) + "].kind", "expected a fault kind");
+      }
+    }
   }
 }
 
@@ -134,6 +140,11 @@ servo::Record parse_record(const YamlNode& node) {
     if (auto errors = alignment->optional("error_mm")) {
       const Eigen::VectorXd e = errors->as_doubles();
       log.error_mm.assign(e.data(), e.data() + e.size());
+    }
+    if (auto pose = alignment->optional("pose")) log.pose_index = pose->as_int();
+    if (auto faults = alignment->optional("faults")) {
+      for (const YamlNode& fault : faults->elements())
+        log.faults.push_back({fault["kind"].as_string(), fault["message"].as_string()});
     }
     record.alignment = log;
   }
@@ -201,6 +212,18 @@ void emit_record(YAML::Emitter& out, const servo::Record& record) {
     out << YAML::Key << "error_mm" << YAML::Value;
     emit_doubles(out, Eigen::Map<const Eigen::VectorXd>(record.alignment->error_mm.data(),
                                                         static_cast<Eigen::Index>(record.alignment->error_mm.size())));
+    if (record.alignment->pose_index) out << YAML::Key << "pose" << YAML::Value << *record.alignment->pose_index;
+    if (!record.alignment->faults.empty()) {
+      out << YAML::Key << "faults" << YAML::Value << YAML::BeginSeq;
+      for (const auto& fault : record.alignment->faults) {
+        out << YAML::Flow << YAML::BeginMap << YAML::Key << "kind" << YAML::Value;
+        emit_string(out, fault.kind);
+        out << YAML::Key << "message" << YAML::Value;
+        emit_string(out, fault.message);
+        out << YAML::EndMap;
+      }
+      out << YAML::EndSeq;
+    }
     out << YAML::EndMap;
   }
   out << YAML::EndMap;

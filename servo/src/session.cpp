@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "pointcal/servo/cell_refinement.hpp"
+#include "pointcal/vision/camera_geometry.hpp"
 #include "pointcal/vision/tag_detector.hpp"
 
 namespace pointcal::servo {
@@ -23,6 +24,7 @@ const char* to_string(PoseResult result) {
     case PoseResult::not_converged: return "not converged";
     case PoseResult::joint_limit: return "joint limit";
     case PoseResult::model_failed: return "model failed";
+    case PoseResult::device_fault: return "device fault";
   }
   return "?";
 }
@@ -30,19 +32,31 @@ const char* to_string(PoseResult result) {
 namespace {
 
 std::string fmt(double v, int precision = 4) {
+  if (v == 0.0) v = 0.0;  // no "-0" in messages
   std::ostringstream s;
   s.precision(precision);
   s << v;
   return s.str();
 }
 
+// A device that kept failing during a pose: the pose is given up with this message.
+struct PoseAbort {
+  PoseResult result;
+  std::string message;
+};
+
 // One run of the session: devices, guard, the fixture estimate and the summary.
 class Run {
  public:
   Run(const CellModel& model, const SessionOptions& options, Devices devices, RecordSink& sink,
       const ProgressCallback& progress)
-      : model_(model), o_(options), d_(devices), guard_(devices.arm, options.guard), sink_(sink), progress_(progress),
-        detector_(model.fixture) {}
+      : model_(model), o_(options), d_(devices), guard_(devices.arm, options.guard, &faults_), sink_(sink),
+        progress_(progress), detector_(model.fixture), next_record_id_(options.first_record_id) {
+    add_listener(dynamic_cast<PoseListener*>(&devices.arm));
+    add_listener(dynamic_cast<PoseListener*>(&devices.psds));
+    add_listener(dynamic_cast<PoseListener*>(&devices.camera));
+    add_listener(dynamic_cast<PoseListener*>(&devices.laser));
+  }
 
   SessionSummary run() {
     d_.laser.set_on(false);
@@ -59,7 +73,24 @@ class Run {
     summary_.plan_messages = plan.messages;
     summary_.planned = static_cast<int>(plan.poses.size());
     for (std::size_t i = 0; i < plan.poses.size(); ++i) {
-      PoseOutcome outcome = align(static_cast<int>(i), static_cast<int>(plan.poses.size()), plan.poses[i]);
+      if (o_.skip_poses.count(static_cast<int>(i))) {
+        ++summary_.skipped;
+        continue;
+      }
+      for (PoseListener* listener : listeners_) listener->pose_started(static_cast<int>(i));
+      const std::size_t mark = faults_.mark();
+      const int moves0 = guard_.moves();
+      const double seconds0 = guard_.seconds();
+      PoseOutcome outcome;
+      try {
+        outcome = align(static_cast<int>(i), static_cast<int>(plan.poses.size()), plan.poses[i], mark);
+      } catch (const PoseAbort& abort) {
+        outcome = PoseOutcome{};
+        outcome.pose_index = static_cast<int>(i);
+        outcome.target = model_.fixture.targets[static_cast<std::size_t>(plan.poses[i].target_index)].id;
+        outcome = fail(outcome, abort.result, abort.message, moves0, seconds0);
+      }
+      outcome.faults = faults_.since(mark);
       report(outcome.pose_index, outcome.target, outcome.result == PoseResult::aligned ? "aligned" : "failed",
              outcome.fine_steps, outcome.final_error_mm, outcome.message);
       summary_.aligned += outcome.result == PoseResult::aligned;
@@ -71,6 +102,7 @@ class Run {
 
  private:
   SessionSummary finish() {
+    summary_.faults = faults_.events();
     summary_.T_base_fixture = servo_T_base_fixture();
     summary_.moves = guard_.moves();
     summary_.moves_after_first_sighting = first_sighting_moves_ ? guard_.moves() - *first_sighting_moves_ : 0;
@@ -92,9 +124,25 @@ class Run {
     return refined_ ? refined_->T_base_fixture : estimate_.T_base_fixture;
   }
 
+  void add_listener(PoseListener* listener) {
+    if (listener && std::find(listeners_.begin(), listeners_.end(), listener) == listeners_.end())
+      listeners_.push_back(listener);
+  }
+
+  // One frame; a lost frame (DeviceRefusal) is a fault and is grabbed again.
   cv::Mat grab(bool laser_on) {
     if (d_.laser.is_on() != laser_on) d_.laser.set_on(laser_on);
-    cv::Mat image = d_.camera.grab();
+    cv::Mat image;
+    for (int attempt = 0;; ++attempt) {
+      try {
+        image = d_.camera.grab();
+        break;
+      } catch (const DeviceRefusal& e) {
+        faults_.note(fault_kind::frame_lost, std::string("camera frame lost: ") + e.what());
+        if (attempt >= o_.max_frame_retries)
+          throw PoseAbort{PoseResult::device_fault, "the camera lost " + std::to_string(attempt + 1) + " frames in a row"};
+      }
+    }
     if (sink_.wants_images()) sink_.append_frame(image, CameraFrame{"", guard_.current(), laser_on});
     return image;
   }
@@ -106,8 +154,14 @@ class Run {
       return false;
     }
     ++summary_.views_tried;
-    const cv::Mat image = grab(false);
-    auto view = fixture_view_from_image(model_, detector_, image, guard_.current(), o_.fusion, &why);
+    cv::Mat image;
+    try {
+      image = grab(false);
+    } catch (const PoseAbort& abort) {
+      why = abort.message;
+      return false;
+    }
+    auto view = checked_view(image, &why);
     if (!view) return false;
     if (!first_sighting_moves_) first_sighting_moves_ = guard_.moves();
     views_.push_back(std::move(*view));
@@ -146,9 +200,107 @@ class Run {
     return true;
   }
 
+  // The view of one frame, noting what the frame shows wrong: tags the fit
+  // refused, and tags its pose puts well inside the image that were not seen.
+  std::optional<FixtureView> checked_view(const cv::Mat& image, std::string* why) {
+    const auto detections = detector_.detect(image);
+    const auto pose = vision::estimate_fixture_pose(model_.camera, model_.fixture, detections);
+    for (const auto& r : pose.tags_rejected)
+      faults_.note(fault_kind::tag_rejected, "tag " + std::to_string(r.id) + " refused by the pose fit: " + r.reason);
+    if (pose.status == vision::PoseStatus::ok) {
+      for (const auto& tag : model_.fixture.tags) {
+        const bool seen = std::any_of(detections.begin(), detections.end(), [&](const auto& d) { return d.id == tag.id; });
+        if (!seen && tag_expected(pose.T_camera_fixture, tag))
+          faults_.note(fault_kind::tag_missing, "tag " + std::to_string(tag.id) + " in view but not detected");
+      }
+    }
+    return fixture_view(model_, guard_.current(), pose, o_.fusion, why);
+  }
+
+  bool tag_expected(const Eigen::Isometry3d& T_camera_fixture, const kinematics::FixtureTag& tag) const {
+    const Eigen::Isometry3d T_camera_tag = T_camera_fixture * tag.T_fixture_tag;
+    // Facing the camera: the tag's z axis points back toward it.
+    if (T_camera_tag.linear().col(2).dot(T_camera_tag.translation()) >= 0) return false;
+    const double h = 0.5 * tag.size_mm;
+    Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
+    for (const Eigen::Vector3d& c : {Eigen::Vector3d(-h, -h, 0), Eigen::Vector3d(h, -h, 0), Eigen::Vector3d(h, h, 0),
+                                     Eigen::Vector3d(-h, h, 0)}) {
+      const auto px = vision::project_fixture_point(model_.camera, T_camera_tag, c);
+      if (!px) return false;
+      lo = lo.cwiseMin(*px);
+      hi = hi.cwiseMax(*px);
+    }
+    const double m = o_.tag_expected_margin_px;
+    return lo.x() >= m && lo.y() >= m && hi.x() <= model_.camera.width_px - 1 - m &&
+           hi.y() <= model_.camera.height_px - 1 - m && (hi - lo).minCoeff() >= o_.min_tag_px;
+  }
+
+  using PsdMap = std::map<std::string, std::optional<PsdReading>>;
+
+  bool agree(const std::optional<PsdReading>& a, const std::optional<PsdReading>& b) const {
+    if (a.has_value() != b.has_value()) return false;
+    return !a || (std::abs(a->x_mm - b->x_mm) <= o_.psd_agreement_mm && std::abs(a->y_mm - b->y_mm) <= o_.psd_agreement_mm);
+  }
+
+  // Two reads that agree; otherwise more (up to five) until, PSD by PSD, two
+  // agree: the first agreeing pair decides, every read that disagrees with it
+  // is a fault. A PSD on which no two agree counts as dark (psd_unstable).
+  PsdMap confirmed_read() {
+    std::vector<PsdMap> reads{d_.psds.read(), d_.psds.read()};
+    auto get = [](const PsdMap& m, const std::string& id) {
+      const auto it = m.find(id);
+      return it == m.end() ? std::optional<PsdReading>{} : it->second;
+    };
+    std::set<std::string> ids;
+    // Per PSD: the index of the first read in an agreeing pair, or -1.
+    auto decide = [&](const std::string& id) {
+      for (std::size_t i = 0; i < reads.size(); ++i)
+        for (std::size_t j = i + 1; j < reads.size(); ++j)
+          if (agree(get(reads[i], id), get(reads[j], id))) return static_cast<int>(i);
+      return -1;
+    };
+    for (;;) {
+      ids.clear();
+      for (const auto& m : reads)
+        for (const auto& kv : m) ids.insert(kv.first);
+      bool settled = true;
+      for (const auto& id : ids) settled = settled && decide(id) >= 0;
+      if (settled || reads.size() >= 5) break;
+      reads.push_back(d_.psds.read());
+    }
+    if (reads.size() == 2) return reads[0];  // the usual case: both agree
+    PsdMap out;
+    for (const auto& id : ids) {
+      const int pick = decide(id);
+      if (pick < 0) {
+        faults_.note(fault_kind::psd_unstable,
+                     id + ": no two of " + std::to_string(reads.size()) + " readings agree; taken as dark");
+        out[id] = std::nullopt;
+        continue;
+      }
+      const auto chosen = get(reads[static_cast<std::size_t>(pick)], id);
+      out[id] = chosen;
+      for (const auto& m : reads) {
+        const auto r = get(m, id);
+        if (agree(chosen, r)) continue;
+        if (chosen && !r) {
+          faults_.note(fault_kind::psd_dropout, id + " read dark once, lit at (" + fmt(chosen->x_mm) + ", " +
+                                                    fmt(chosen->y_mm) + ") mm by two agreeing reads");
+        } else if (!chosen) {
+          faults_.note(fault_kind::psd_spike, id + " read lit once at (" + fmt(r->x_mm) + ", " + fmt(r->y_mm) +
+                                                  ") mm, dark by two agreeing reads");
+        } else {
+          faults_.note(fault_kind::psd_spike, id + " read (" + fmt(r->x_mm) + ", " + fmt(r->y_mm) + ") mm once, (" +
+                                                  fmt(chosen->x_mm) + ", " + fmt(chosen->y_mm) + ") mm by two agreeing reads");
+        }
+      }
+    }
+    return out;
+  }
+
   std::vector<std::optional<Eigen::Vector2d>> chain_readings(const kinematics::Target& target,
                                                              std::map<std::string, PsdReading>* lit = nullptr) {
-    const auto all = d_.psds.read();
+    const auto all = confirmed_read();
     std::vector<std::optional<Eigen::Vector2d>> r;
     for (const auto& id : target.chain) {
       const auto it = all.find(id);
@@ -208,6 +360,13 @@ class Run {
             ++kept;
           }
         consistent = consistent && 2 * kept > static_cast<int>(r.size());  // most reads agree
+        if (static_cast<int>(r.size()) < taken)
+          faults_.note(fault_kind::psd_dropout, target.chain[k] + " dark in " + std::to_string(taken - static_cast<int>(r.size())) +
+                                                    " of " + std::to_string(taken) + " reads, lit in the others");
+        if (kept < static_cast<int>(r.size()))
+          faults_.note(fault_kind::psd_spike, target.chain[k] + ": " + std::to_string(static_cast<int>(r.size()) - kept) +
+                                                  " of " + std::to_string(r.size()) + " reads beyond " + fmt(gate) +
+                                                  " mm of the median (" + fmt(mx) + ", " + fmt(my) + ") mm, not averaged in");
         if (kept == 0) {  // the coordinate-wise median is no read's: take the read nearest it
           double nearest = std::numeric_limits<double>::infinity();
           for (const auto& x : r) {
@@ -236,7 +395,7 @@ class Run {
     return outcome;
   }
 
-  PoseOutcome align(int index, int count, const PlannedPose& planned) {
+  PoseOutcome align(int index, int count, const PlannedPose& planned, std::size_t fault_mark) {
     (void)count;
     const auto& target = model_.fixture.targets[static_cast<std::size_t>(planned.target_index)];
     PoseOutcome outcome;
@@ -275,15 +434,21 @@ class Run {
       FineAlignment coarse(coarse_model, guard_.limits(), co);
       bool lit = false;
       for (int k = 0; k <= o_.coarse.max_iterations && !lit; ++k) {
-        const cv::Mat on = grab(true);
-        const cv::Mat off = grab(false);
-        d_.laser.set_on(true);
-        const auto spot = vision::find_laser_spot(on, off, o_.spot);
+        std::optional<vision::LaserSpotDetection> spot;
+        cv::Mat off;
+        for (int attempt = 0; attempt <= o_.max_spot_retries && !spot; ++attempt) {
+          const cv::Mat on = grab(true);
+          off = grab(false);
+          d_.laser.set_on(true);
+          spot = vision::find_laser_spot(on, off, o_.spot);
+          if (!spot && attempt < o_.max_spot_retries)
+            faults_.note(fault_kind::spot_not_found, "no single laser spot in a frame pair (none, or a rival); grabbed again");
+        }
         if (!spot) return fail(outcome, PoseResult::spot_not_found, "no laser spot in the image for " + where.str(), moves0, seconds0);
         std::string why;
         Eigen::Isometry3d T_camera_fixture =
             camera_pose_base(model_, guard_.current()).inverse() * estimate_.T_base_fixture;
-        if (auto view = fixture_view_from_image(model_, detector_, off, guard_.current(), o_.fusion, &why)) {
+        if (auto view = checked_view(off, &why)) {
           T_camera_fixture = view->T_camera_fixture;
           if (o_.relocalise_each_pose) relocalised_ = std::move(view);
         }
@@ -374,8 +539,10 @@ class Run {
     log.moves = guard_.moves() - moves0;
     log.seconds = guard_.seconds() - seconds0;
     log.error_mm = fine.error_history();
-    record.alignment = log;
+    log.pose_index = index;
     if (sink_.wants_images()) record.images.push_back(sink_.save_record_image(grab(true), record.id));
+    log.faults = faults_.since(fault_mark);
+    record.alignment = log;
     d_.laser.set_on(true);
     sink_.append(record);
     outcome.record_id = record.id;
@@ -393,6 +560,7 @@ class Run {
   const CellModel& model_;
   const SessionOptions& o_;
   Devices d_;
+  FaultLog faults_;  // before guard_, which notes into it
   ArmGuard guard_;
   RecordSink& sink_;
   const ProgressCallback& progress_;
@@ -406,6 +574,7 @@ class Run {
   std::vector<AlignedBeam> beams_;
   std::optional<RefinedCell> refined_;
   int next_record_id_ = 0;
+  std::vector<PoseListener*> listeners_;
 };
 
 }  // namespace

@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 
 #include "pointcal/servo/devices.hpp"
+#include "pointcal/servo/faults.hpp"
 
 namespace pointcal::servo {
 
@@ -25,6 +26,12 @@ struct ArmGuardOptions {
   /// planner for clearance); infinity allows any planned transfer.
   double max_transfer_step_rad = std::numeric_limits<double>::infinity();
   double limit_margin_rad = 0.0;     ///< targets stay this far inside the limits
+  /// Settled readings farther than this from the target on any joint: the
+  /// arm stopped short (a fault); the target is commanded again, from where
+  /// the arm is, under the same checks. Above a driver's own settling tolerance.
+  double arrival_tolerance_rad = 5e-4;
+  /// Re-commands after a DeviceRefusal or a stop short before the move fails.
+  int max_move_retries = 3;
 };
 
 enum class MoveKind { servo, transfer };
@@ -32,12 +39,17 @@ enum class MoveKind { servo, transfer };
 class ArmGuard {
  public:
   /// Reads the limits and current joints from `arm` (which must outlive the guard).
-  explicit ArmGuard(RobotArm& arm, ArmGuardOptions options = {});
+  /// Faults (refusals, stops short) are noted in `faults` when given (it must outlive the guard).
+  explicit ArmGuard(RobotArm& arm, ArmGuardOptions options = {}, FaultLog* faults = nullptr);
 
   /// Moves when `q_target` is finite, of the right size, inside the limits
   /// (less the margin) and within the step limit of `kind` from the current
   /// readings; returns the settled readings. Otherwise refuses: returns
   /// nullopt, counts it and keeps the reason (last_refusal()).
+  /// A DeviceRefusal from the arm, or settled readings beyond the arrival
+  /// tolerance, is a fault: noted, and the target commanded again (each
+  /// re-command checked as a fresh move) up to max_move_retries times; then
+  /// the move is refused with the last fault as the reason.
   std::optional<Eigen::VectorXd> move(const Eigen::VectorXd& q_target, MoveKind kind);
 
   /// Fresh readings from the arm (also updates current()).
@@ -58,8 +70,10 @@ class ArmGuard {
 
  private:
   std::optional<Eigen::VectorXd> refuse(std::string reason);
+  std::optional<std::string> check(const Eigen::VectorXd& q_target, MoveKind kind) const;
 
   RobotArm& arm_;
+  FaultLog* faults_ = nullptr;
   MotionCounter* counter_ = nullptr;
   MotionCount start_count_;
   ArmGuardOptions options_;

@@ -9,6 +9,8 @@
 
 #include <Eigen/Core>
 
+#include "pointcal/servo/faults.hpp"
+
 namespace pointcal::servo {
 
 /// A PSD reading: where the beam crosses the active face, in the PSD frame (mm).
@@ -23,6 +25,11 @@ struct AlignmentLog {
   int moves = 0;                 ///< robot moves from the start of the pose to aligned
   double seconds = 0.0;          ///< robot time spent on them
   std::vector<double> error_mm;  ///< chain error norm after each fine step
+  /// Extensions of CONTRACT.md §5 (optional keys `pose`, `faults`): the
+  /// planned pose's index in the session plan (what a resumed session skips),
+  /// and the faults met while reaching this pose.
+  std::optional<int> pose_index;
+  std::vector<FaultEvent> faults;
 };
 
 /// One aligned pose.

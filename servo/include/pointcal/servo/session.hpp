@@ -11,6 +11,7 @@
 
 #include <functional>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,7 @@
 #include "pointcal/servo/cell_model.hpp"
 #include "pointcal/servo/coarse_alignment.hpp"
 #include "pointcal/servo/devices.hpp"
+#include "pointcal/servo/faults.hpp"
 #include "pointcal/servo/fine_alignment.hpp"
 #include "pointcal/servo/fixture_localisation.hpp"
 #include "pointcal/servo/pose_planner.hpp"
@@ -92,6 +94,21 @@ struct SessionOptions {
   /// ... and read again, up to this many, while the verdict "within
   /// tolerance" is closer to the tolerance than twice the mean's noise.
   int max_reads_per_observation = 16;
+  /// Resuming (e.g. `pointcal simulate --resume`): planned pose indices
+  /// already recorded, which are skipped, and the id of the next record.
+  std::set<int> skip_poses;
+  int first_record_id = 0;
+  /// Coarse stage: whether the first PSD is lit is two reads that must
+  /// agree (same PSDs lit, x and y within this, mm); otherwise up to five
+  /// decide and the odd ones are faults (dropout or spike). The fine stage's
+  /// observations (reads_per_observation) note the reads they reject too.
+  double psd_agreement_mm = 0.02;
+  int max_frame_retries = 3;   ///< re-grabs after a lost frame (DeviceRefusal) before the pose fails
+  int max_spot_retries = 2;    ///< re-grabbed frame pairs when no single spot is found
+  /// A tag whose projected corners all lie this far (px) inside the image,
+  /// facing the camera and at least min_tag_px across, is expected in a frame.
+  double tag_expected_margin_px = 20.0;
+  double min_tag_px = 30.0;
 };
 
 enum class PoseResult {
@@ -105,6 +122,7 @@ enum class PoseResult {
   not_converged,     ///< iteration limit
   joint_limit,       ///< the fine step was blocked by a joint limit
   model_failed,      ///< the model could not trace the chain
+  device_fault,      ///< a device kept refusing (frames lost) or PSD readings did not settle
 };
 const char* to_string(PoseResult result);
 
@@ -122,6 +140,7 @@ struct PoseOutcome {
   std::optional<double> final_error_mm;
   std::vector<double> error_mm; ///< chain error norm at each fine observation
   std::optional<int> record_id;
+  std::vector<FaultEvent> faults;  ///< met during this pose (also in its record)
 };
 
 struct SessionSummary {
@@ -137,6 +156,8 @@ struct SessionSummary {
   double seconds = 0.0;
   int guard_refusals = 0;
   double largest_servo_step_rad = 0.0;
+  std::vector<FaultEvent> faults;        ///< every fault, localisation included, in order
+  int skipped = 0;                       ///< planned poses skipped as already recorded (resume)
 };
 
 /// One line of progress per stage of a pose.

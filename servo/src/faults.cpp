@@ -1,0 +1,11 @@
+#include "pointcal/servo/faults.hpp"
+
+namespace pointcal::servo {
+
+std::map<std::string, int> count_faults(const std::vector<FaultEvent>& faults) {
+  std::map<std::string, int> counts;
+  for (const auto& f : faults) ++counts[f.kind];
+  return counts;
+}
+
+}  // namespace pointcal::servo
