@@ -147,6 +147,23 @@ Scenario read_scenario(const datasets::YamlNode& root) {
     optional_key(*sim, "psd_tilt_error_rad", [&](const auto& v) { s.psd_tilt_error_rad = non_negative(v); });
     optional_key(*sim, "image", [&](const auto& v) { read_image_options(v, w.render); });
   }
+  if (auto faults = root.optional("faults")) {
+    FaultRates& f = s.world.faults;
+    auto probability = [](const datasets::YamlNode& v) {
+      const double p = v.as_double();
+      if (!(p >= 0.0 && p <= 1.0)) v.fail("a probability in [0, 1]");
+      return p;
+    };
+    optional_key(*faults, "psd_dropout", [&](const auto& v) { f.psd_dropout = probability(v); });
+    optional_key(*faults, "psd_spike", [&](const auto& v) { f.psd_spike = probability(v); });
+    optional_key(*faults, "psd_spike_mm", [&](const auto& v) { f.psd_spike_mm = non_negative(v); });
+    optional_key(*faults, "tag_occluded", [&](const auto& v) { f.tag_occluded = probability(v); });
+    optional_key(*faults, "false_tag", [&](const auto& v) { f.false_tag = probability(v); });
+    optional_key(*faults, "second_spot", [&](const auto& v) { f.second_spot = probability(v); });
+    optional_key(*faults, "frame_lost", [&](const auto& v) { f.frame_lost = probability(v); });
+    optional_key(*faults, "move_refused", [&](const auto& v) { f.move_refused = probability(v); });
+    optional_key(*faults, "move_short", [&](const auto& v) { f.move_short = probability(v); });
+  }
   return s;
 }
 

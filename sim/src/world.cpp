@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "pointcal/kinematics/forward_kinematics.hpp"
+#include "pointcal/vision/camera_geometry.hpp"
 
 namespace pointcal::sim {
 namespace {
@@ -49,7 +50,8 @@ World::World(WorldTruth truth, vision::CameraModel nominal_camera, WorldOptions 
       seed_(seed),
       renderer_(truth_.camera),
       joint_rng_(mix(seed ^ 0x6a6f696e74ULL)),
-      psd_rng_(mix(seed ^ 0x707364ULL)) {
+      psd_rng_(mix(seed ^ 0x707364ULL)),
+      fault_rng_(mix(seed ^ 0x6661756c74ULL)) {
   truth_.robot.validate();
   if (truth_.joint_offsets_rad.size() != truth_.robot.joint_count() || !truth_.joint_offsets_rad.allFinite())
     throw std::invalid_argument("world: truth.joint_offsets needs " + std::to_string(truth_.robot.joint_count()) +
@@ -61,6 +63,12 @@ World::World(WorldTruth truth, vision::CameraModel nominal_camera, WorldOptions 
                    options_.psd_resolution_mm, options_.psd_intensity_noise, options_.settle_s})
     if (!std::isfinite(v) || v < 0) throw std::invalid_argument("world: noise, resolution and settle time must be >= 0");
   if (!(options_.joint_speed_rad_s > 0)) throw std::invalid_argument("world: joint speed must be > 0");
+  const FaultRates& f = options_.faults;
+  for (double p : {f.psd_dropout, f.psd_spike, f.tag_occluded, f.false_tag, f.second_spot, f.frame_lost,
+                   f.move_refused, f.move_short})
+    if (!(p >= 0 && p <= 1)) throw std::invalid_argument("world: fault probabilities must be in [0, 1]");
+  if (!std::isfinite(f.psd_spike_mm) || f.psd_spike_mm < 0)
+    throw std::invalid_argument("world: psd_spike_mm must be finite and >= 0");
   check_joints(truth_.robot, start_q, "world: start joints");
   plate_bounds_mm_ = plate_bounds(truth_.fixture, options_.render);
   q_reading_ = start_q;
@@ -133,15 +141,38 @@ std::vector<std::pair<double, double>> World::Arm::joint_limits() const {
 
 Eigen::VectorXd World::Arm::read_joints() { return w->q_reading_; }
 
+void World::start_pose(int pose_index) {
+  if (!options_.per_pose_streams) return;
+  const std::uint64_t pose = mix(static_cast<std::uint64_t>(pose_index) + 1);
+  joint_rng_.seed(mix(seed_ ^ pose ^ 0x6a6f696e74ULL));
+  psd_rng_.seed(mix(seed_ ^ pose ^ 0x707364ULL));
+  fault_rng_.seed(mix(seed_ ^ pose ^ 0x6661756c74ULL));
+  frames_ = (static_cast<std::uint64_t>(pose_index) + 1) << 32;
+}
+
+bool World::draw_fault(double probability, const char* kind) {
+  if (!(probability > 0)) return false;  // no draw: a fault-free world keeps its streams
+  if (std::uniform_real_distribution<double>(0.0, 1.0)(fault_rng_) >= probability) return false;
+  ++injected_[kind];
+  return true;
+}
+
 Eigen::VectorXd World::Arm::move_to(const Eigen::VectorXd& q_target) {
   check_joints(w->truth_.robot, q_target, "robot move_to");
   const WorldOptions& o = w->options_;
-  const double travel_rad = (q_target - w->q_reading_).cwiseAbs().maxCoeff();
+  if (w->draw_fault(o.faults.move_refused, "move_refused"))
+    throw servo::DeviceRefusal("simulated controller: move refused (injected fault)");
+  Eigen::VectorXd q_goal = q_target;
+  if (w->draw_fault(o.faults.move_short, "move_short")) {
+    const double fraction = std::uniform_real_distribution<double>(0.2, 0.8)(w->fault_rng_);
+    q_goal = w->q_reading_ + fraction * (q_target - w->q_reading_);
+  }
+  const double travel_rad = (q_goal - w->q_reading_).cwiseAbs().maxCoeff();
   w->count_.moves += 1;
   w->count_.seconds += travel_rad / o.joint_speed_rad_s + o.settle_s;
   std::normal_distribution<double> repeat(0.0, 1.0);
-  for (int i = 0; i < q_target.size(); ++i) {
-    w->q_reading_[i] = quantise(q_target[i], o.joint_resolution_rad);
+  for (int i = 0; i < q_goal.size(); ++i) {
+    w->q_reading_[i] = quantise(q_goal[i], o.joint_resolution_rad);
     w->q_error_[i] = o.joint_repeatability_rad * repeat(w->joint_rng_);
   }
   return w->q_reading_;
@@ -157,9 +188,55 @@ std::map<std::string, std::optional<servo::PsdReading>> World::Psds::read() {
     reading->y_mm = quantise(reading->y_mm + o.psd_noise_mm * unit(w->psd_rng_), o.psd_resolution_mm);
     reading->intensity = std::max(0.0, reading->intensity * (1.0 + o.psd_intensity_noise * unit(w->psd_rng_)));
   }
+  for (auto& [id, reading] : readings) {
+    if (!reading) continue;
+    if (w->draw_fault(o.faults.psd_dropout, "psd_dropout")) {
+      reading.reset();
+    } else if (w->draw_fault(o.faults.psd_spike, "psd_spike")) {
+      const double angle = std::uniform_real_distribution<double>(0.0, 2.0 * M_PI)(w->fault_rng_);
+      reading->x_mm += o.faults.psd_spike_mm * std::cos(angle);
+      reading->y_mm += o.faults.psd_spike_mm * std::sin(angle);
+    }
+  }
   return readings;
 }
 
-cv::Mat World::Cam::grab() { return w->render_frame(mix(w->seed_ ^ mix(++w->frames_))); }
+cv::Mat World::Cam::grab() { return w->grab_frame(); }
+
+cv::Mat World::grab_frame() {
+  const std::uint64_t frame_seed = mix(seed_ ^ mix(++frames_));
+  const FaultRates& f = options_.faults;
+  if (!f.any()) return render_frame(frame_seed);
+  if (draw_fault(f.frame_lost, "frame_lost")) throw servo::DeviceRefusal("simulated camera: frame lost (injected fault)");
+  // Faults of the scene: drawn on a copy of what the camera sees.
+  kinematics::Fixture scene = truth_.fixture;
+  RenderOptions render = options_.render;
+  render.plate_bounds_mm = plate_bounds_mm_;  // a false tag must not grow the plate
+  std::vector<LaserSpot> lit = spots();
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const Eigen::Vector4d& b = plate_bounds_mm_;
+  const Eigen::Isometry3d T_camera_fixture = true_T_camera_fixture();
+  if (!scene.tags.empty() && draw_fault(f.tag_occluded, "tag_occluded")) {
+    const auto& tag = scene.tags[static_cast<std::size_t>(unit(fault_rng_) * scene.tags.size()) % scene.tags.size()];
+    const Eigen::Vector3d c = tag.T_fixture_tag.translation();
+    const auto centre = vision::project_fixture_point(truth_.camera, T_camera_fixture, c);
+    const auto edge = vision::project_fixture_point(truth_.camera, T_camera_fixture,
+                                                    tag.T_fixture_tag * Eigen::Vector3d(0.8 * tag.size_mm, 0.0, 0.0));
+    if (centre && edge) render.occluders.push_back({*centre, (*edge - *centre).norm() + 2.0, 30.0});
+  }
+  if (!scene.tags.empty() && draw_fault(f.false_tag, "false_tag")) {
+    kinematics::FixtureTag fake =
+        scene.tags[static_cast<std::size_t>(unit(fault_rng_) * scene.tags.size()) % scene.tags.size()];
+    const double x = b[0] + unit(fault_rng_) * (b[1] - b[0]), y = b[2] + unit(fault_rng_) * (b[3] - b[2]);
+    const double yaw = unit(fault_rng_) * 2.0 * M_PI;
+    fake.T_fixture_tag = Eigen::Translation3d(x, y, 0.0) * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
+    scene.tags.push_back(fake);
+  }
+  if (laser_on_ && draw_fault(f.second_spot, "second_spot")) {
+    const double x = b[0] + unit(fault_rng_) * (b[1] - b[0]), y = b[2] + unit(fault_rng_) * (b[3] - b[2]);
+    lit.push_back({Eigen::Vector3d(x, y, 0.0), 0.6 + 0.4 * unit(fault_rng_)});
+  }
+  return renderer_.render(T_camera_fixture, scene, lit, render, frame_seed);
+}
 
 }  // namespace pointcal::sim

@@ -27,6 +27,7 @@
 #include "pointcal/kinematics/laser_beam.hpp"
 #include "pointcal/kinematics/robot_model.hpp"
 #include "pointcal/servo/devices.hpp"
+#include "pointcal/servo/faults.hpp"
 #include "pointcal/sim/camera_renderer.hpp"
 #include "pointcal/sim/optics.hpp"
 #include "pointcal/vision/camera_model.hpp"
@@ -43,6 +44,26 @@ struct WorldTruth {
   Eigen::Isometry3d T_base_fixture = Eigen::Isometry3d::Identity();
 };
 
+/// Faults the simulated hardware injects (scenario key `faults:`,
+/// data/scenarios/README.md). Probabilities in [0, 1], each drawn
+/// independently from the world's fault stream; all zero (the default):
+/// no fault and no draw, the world behaves exactly as without them.
+struct FaultRates {
+  double psd_dropout = 0.0;   ///< per read and lit PSD: reads dark
+  double psd_spike = 0.0;     ///< per read and lit PSD: x, y jump by psd_spike_mm in a random direction
+  double psd_spike_mm = 0.5;
+  double tag_occluded = 0.0;  ///< per frame: a disc covers one tag the camera sees
+  double false_tag = 0.0;     ///< per frame: a copy of a fixture tag lies elsewhere on the plate
+  double second_spot = 0.0;   ///< per frame with the laser on: a second bright spot on the plate
+  double frame_lost = 0.0;    ///< per grab: no frame (servo::DeviceRefusal)
+  double move_refused = 0.0;  ///< per move: the controller refuses, the arm stays (servo::DeviceRefusal)
+  double move_short = 0.0;    ///< per move: the arm stops at 20-80 % of the way
+  bool any() const {
+    return psd_dropout > 0 || psd_spike > 0 || tag_occluded > 0 || false_tag > 0 || second_spot > 0 ||
+           frame_lost > 0 || move_refused > 0 || move_short > 0;
+  }
+};
+
 /// The hardware's behaviour; defaults are those of data/scenarios/README.md.
 struct WorldOptions {
   double joint_repeatability_rad = 1.0e-5;  ///< 1-sigma of a joint's true position about its reading
@@ -54,6 +75,11 @@ struct WorldOptions {
   double psd_intensity_noise = 0.01;        ///< relative 1-sigma of the intensity
   OpticsOptions optics;
   RenderOptions render;
+  FaultRates faults;
+  /// Each planned pose (servo::PoseListener) draws its noise, frames and
+  /// faults from streams of its own (seed, pose index): a resumed session
+  /// meets the same draws at a pose as an uninterrupted one.
+  bool per_pose_streams = false;
 };
 
 class World {
@@ -75,6 +101,9 @@ class World {
   const WorldTruth& truth() const { return truth_; }
   const WorldOptions& options() const { return options_; }
   servo::MotionCount motion_count() const { return count_; }
+  /// Faults injected so far, by kind (psd_dropout, psd_spike, tag_occluded,
+  /// false_tag, second_spot, frame_lost, move_refused, move_short).
+  const std::map<std::string, int>& injected_faults() const { return injected_; }
 
   // Ground truth at the current pose, for tests and the report.
   Eigen::VectorXd readings() const { return q_reading_; }
@@ -90,7 +119,7 @@ class World {
   cv::Mat render_frame(std::uint64_t frame_seed) const;
 
  private:
-  struct Arm final : servo::RobotArm, servo::MotionCounter {
+  struct Arm final : servo::RobotArm, servo::MotionCounter, servo::PoseListener {
     World* w;
     explicit Arm(World* world) : w(world) {}
     int joint_count() const override;
@@ -98,6 +127,7 @@ class World {
     Eigen::VectorXd read_joints() override;
     Eigen::VectorXd move_to(const Eigen::VectorXd& q_target) override;
     servo::MotionCount motion_count() const override { return w->count_; }
+    void pose_started(int pose_index) override { w->start_pose(pose_index); }
   };
   struct Psds final : servo::PsdArray {
     World* w;
@@ -117,6 +147,10 @@ class World {
     bool is_on() const override { return w->laser_on_; }
   };
 
+  void start_pose(int pose_index);
+  bool draw_fault(double probability, const char* kind);
+  cv::Mat grab_frame();
+
   WorldTruth truth_;
   vision::CameraModel nominal_camera_;
   WorldOptions options_;
@@ -127,7 +161,8 @@ class World {
   bool laser_on_ = false;
   servo::MotionCount count_;
   std::uint64_t frames_ = 0;
-  std::mt19937_64 joint_rng_, psd_rng_;
+  std::mt19937_64 joint_rng_, psd_rng_, fault_rng_;
+  std::map<std::string, int> injected_;
   Arm arm_{this};
   Psds psds_{this};
   Cam camera_{this};
