@@ -1,4 +1,5 @@
 // `pointcal run --cell FILE --out DIR [--dry-run]`: the calibration session
+// (`--resume DIR` instead of `--out DIR` continues an interrupted one)
 // on a real cell (drivers/, docs/protocols/cell.md). --dry-run connects every
 // driver, reads everything once, prints what it sees and moves nothing.
 // A device failure stops the session: the robot holds where it is, the
@@ -6,6 +7,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -14,6 +16,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "pointcal/app/command_registry.hpp"
+#include "pointcal/app/session_resume.hpp"
 #include "pointcal/datasets/contract_sections.hpp"
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/drivers/cell_file.hpp"
@@ -28,7 +31,8 @@ namespace {
 // Records and their images straight into the durable dataset.
 class CellDatasetSink final : public servo::RecordSink {
  public:
-  explicit CellDatasetSink(datasets::DatasetWriter writer) : writer_(std::move(writer)) {}
+  explicit CellDatasetSink(datasets::DatasetWriter writer, int record_images = 0)
+      : writer_(std::move(writer)), images_(record_images) {}
   void append(const servo::Record& record) override { writer_.append(record); }
   void append_frame(const cv::Mat&, servo::CameraFrame) override {}
   std::string save_record_image(const cv::Mat& image, int record_id) override {
@@ -43,7 +47,7 @@ class CellDatasetSink final : public servo::RecordSink {
 
  private:
   datasets::DatasetWriter writer_;
-  int images_ = 0;
+  int images_;
 };
 
 int dry_run(const drivers::CellConfig& cell) {
@@ -94,7 +98,7 @@ int dry_run(const drivers::CellConfig& cell) {
   return 0;
 }
 
-int full_run(const drivers::CellConfig& cell, const std::filesystem::path& out_dir, bool overwrite) {
+int full_run(const drivers::CellConfig& cell, const std::filesystem::path& out_dir, bool overwrite, bool resume) {
   datasets::Dataset header;
   header.robot = cell.model.robot;
   header.laser = cell.model.laser;
@@ -105,10 +109,19 @@ int full_run(const drivers::CellConfig& cell, const std::filesystem::path& out_d
   options.view_joints = cell.view_joints;
   options.noise = cell.noise;
   for (const auto& [target, count] : cell.poses_per_target) options.plan.poses_per_target[target] = count;
+  std::optional<CellDatasetSink> resumed;
+  if (resume) {
+    datasets::DatasetWriter writer = datasets::DatasetWriter::resume(out_dir);
+    const ResumePoint point = resume_point(writer.dataset(), header, out_dir);
+    apply_resume(point, options);
+    std::cerr << "resuming: " << writer.dataset().records.size() << " records, " << point.recorded_poses.size()
+              << " planned poses done\n";
+    resumed.emplace(std::move(writer), point.record_images);
+  }
   servo::Session session(cell.model, options);
 
   drivers::CellDevices d = drivers::open_cell(cell);
-  CellDatasetSink sink(datasets::DatasetWriter::create(out_dir, header, overwrite));
+  CellDatasetSink sink = resumed ? std::move(*resumed) : CellDatasetSink(datasets::DatasetWriter::create(out_dir, header, overwrite));
   try {
     const servo::SessionSummary summary = session.run(
         servo::Devices{*d.arm, *d.psds, *d.camera, *d.laser}, sink, [](const servo::PoseProgress& p) {
@@ -119,6 +132,8 @@ int full_run(const drivers::CellConfig& cell, const std::filesystem::path& out_d
         });
     std::cout << "aligned " << summary.aligned << " of " << summary.planned << " poses, " << summary.moves
               << " moves; dataset " << (out_dir / "dataset.yaml").string() << "\n";
+    if (summary.skipped) std::cout << "  " << summary.skipped << " planned poses already recorded were skipped\n";
+    for (const auto& [kind, n] : servo::count_faults(summary.faults)) std::cout << "  fault " << kind << ": " << n << "\n";
     for (const auto& pose : summary.poses) {
       if (pose.result != servo::PoseResult::aligned) {
         std::cout << "  pose " << pose.pose_index + 1 << " (" << pose.target << "): " << servo::to_string(pose.result)
@@ -145,15 +160,22 @@ const RegisterCommand registration{"run", 25, [](CLI::App& app) {
   auto out_dir = std::make_shared<std::string>();
   auto dry = std::make_shared<bool>(false);
   auto overwrite = std::make_shared<bool>(false);
+  auto resume_dir = std::make_shared<std::string>();
   cmd->add_option("--cell", *cell_file, "Cell file (YAML): model sections, session plan, drivers")->required();
   cmd->add_option("--out", *out_dir, "Output dataset directory (required unless --dry-run)");
   cmd->add_flag("--dry-run", *dry, "Connect, read every device once, print what it sees; move nothing");
   cmd->add_flag("--overwrite", *overwrite, "Replace an existing dataset in --out");
-  return std::function<int()>([cell_file, out_dir, dry, overwrite]() {
+  cmd->add_option("--resume", *resume_dir,
+                  "Continue the interrupted session recorded in this directory (same cell file): the planned\n"
+                  "poses it holds are skipped, the rest are appended");
+  return std::function<int()>([cell_file, out_dir, dry, overwrite, resume_dir]() {
     const drivers::CellConfig cell = drivers::load_cell_file(*cell_file);
     if (*dry) return dry_run(cell);
-    if (out_dir->empty()) throw std::invalid_argument("run: --out DIR is required (or --dry-run)");
-    return full_run(cell, *out_dir, *overwrite);
+    if (!out_dir->empty() && !resume_dir->empty())
+      throw std::invalid_argument("run: give one of --out DIR (a new session) and --resume DIR, not both");
+    if (!resume_dir->empty()) return full_run(cell, *resume_dir, false, true);
+    if (out_dir->empty()) throw std::invalid_argument("run: --out DIR is required (or --dry-run, or --resume DIR)");
+    return full_run(cell, *out_dir, *overwrite, false);
   });
 }};
 

@@ -1,15 +1,19 @@
 #include "pointcal/app/simulation_job.hpp"
 
+#include <algorithm>
 #include <cstdio>
+#include <optional>
 #include <stdexcept>
 
 #include <opencv2/imgcodecs.hpp>
 
 #include "pointcal/app/calibration_job.hpp"
 #include "pointcal/app/observability_planner.hpp"
+#include "pointcal/app/session_resume.hpp"
 #include "pointcal/datasets/atomic_file.hpp"
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/datasets/file_error.hpp"
+#include "pointcal/datasets/yaml_node.hpp"
 #include "pointcal/sim/world.hpp"
 
 namespace pointcal::app {
@@ -22,8 +26,8 @@ const char* const kDefaultPlanner = "observability";
 // the record or frame that names them (DatasetWriter requires that order).
 class DatasetSink : public servo::RecordSink {
  public:
-  DatasetSink(datasets::DatasetWriter writer, bool save_images)
-      : writer_(std::move(writer)), save_images_(save_images) {}
+  DatasetSink(datasets::DatasetWriter writer, bool save_images, int frames = 0, int record_images = 0)
+      : writer_(std::move(writer)), save_images_(save_images), frame_count_(frames), record_image_count_(record_images) {}
 
   void append(const servo::Record& record) override { writer_.append(record); }
   void set_fixture_estimate(const Eigen::Isometry3d& T_base_fixture) { writer_.set_fixture_estimate(T_base_fixture); }
@@ -56,9 +60,23 @@ class DatasetSink : public servo::RecordSink {
 
   datasets::DatasetWriter writer_;
   bool save_images_;
-  int frame_count_ = 0;
-  int record_image_count_ = 0;
+  int frame_count_;
+  int record_image_count_;
 };
+
+// Beside dataset.yaml: the seed of the simulated session, so that a resume
+// with another seed (another world) is refused.
+constexpr const char* kSessionFile = "simulation.yaml";
+
+void check_session_seed(const std::filesystem::path& dir, std::uint64_t seed) {
+  const auto file = dir / kSessionFile;
+  if (!std::filesystem::exists(file)) return;  // recorded before the file existed: trust the caller
+  const datasets::YamlNode root = datasets::YamlNode::load_file(file);
+  const datasets::YamlNode recorded = root["seed"];
+  if (recorded.as_string() != std::to_string(seed))
+    recorded.fail("cannot resume: the session was recorded with seed " + recorded.as_string() + ", not " +
+                  std::to_string(seed) + " (pass --seed " + recorded.as_string() + ")");
+}
 
 }  // namespace
 
@@ -84,6 +102,8 @@ servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenari
       return plan_poses_by_observability(model, T_base_fixture, q, plan, noise, default_job_solver_options());
     };
   }
+  // Two reads of one pose agree to ~3 sigma of their difference; a fault is far beyond.
+  options.psd_agreement_mm = std::max(options.psd_agreement_mm, 10.0 * scenario.noise.psd_mm);
   return options;
 }
 
@@ -95,7 +115,7 @@ SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::files
     throw datasets::FileError(scenario.file, "fixture.tags",
                               "expected at least one tag: the simulated session finds the fixture by its tags");
   }
-  const servo::SessionOptions session_options = session_options_from_scenario(scenario);
+  servo::SessionOptions session_options = session_options_from_scenario(scenario);
   int planned = 0;  // as the planner counts: a target not listed gets the default
   for (const auto& target : scenario.fixture.targets) {
     const auto& listed = session_options.plan.poses_per_target;
@@ -106,25 +126,48 @@ SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::files
     throw datasets::FileError(scenario.file, "session.poses_per_target",
                               "expected at least one pose to align (every count is 0)");
   }
-  datasets::check_output_directory(out_dir);  // before the world is built
+  if (!options.resume) datasets::check_output_directory(out_dir);  // before the world is built
   datasets::Dataset header;
   header.robot = scenario.robot;
   header.laser = scenario.laser;
   header.camera = scenario.camera;
   header.fixture = scenario.fixture;
   header.noise = scenario.noise;
-  const std::unique_ptr<sim::World> world = sim::make_world(scenario);
+  sim::Scenario world_scenario = scenario;
+  world_scenario.world.per_pose_streams = true;
+  const std::unique_ptr<sim::World> world = sim::make_world(world_scenario);
   header.ground_truth = datasets::GroundTruth{world->truth().joint_offsets_rad, world->truth().T_base_fixture};
-  DatasetSink sink(datasets::DatasetWriter::create(out_dir, header, options.overwrite), options.save_images);
+
+  std::optional<DatasetSink> sink;
+  SimulationJob job;
+  if (options.resume) {
+    datasets::DatasetWriter writer = datasets::DatasetWriter::resume(out_dir);
+    const auto& recorded = writer.dataset();
+    const ResumePoint point = resume_point(recorded, header, out_dir);
+    const std::string file = (out_dir / "dataset.yaml").string();
+    if (!recorded.ground_truth ||
+        !recorded.ground_truth->joint_offsets_rad.isApprox(header.ground_truth->joint_offsets_rad, 0.0) ||
+        !recorded.ground_truth->T_base_fixture.isApprox(header.ground_truth->T_base_fixture, 0.0))
+      throw std::invalid_argument(file + ": cannot resume: its ground_truth is not this scenario's (" + scenario.file +
+                                  ")");
+    check_session_seed(out_dir, scenario.seed);
+    apply_resume(point, session_options);
+    job.records_before = static_cast<int>(recorded.records.size());
+    sink.emplace(std::move(writer), options.save_images, point.frames, point.record_images);
+  } else {
+    sink.emplace(datasets::DatasetWriter::create(out_dir, header, options.overwrite), options.save_images);
+    datasets::write_file_atomically(out_dir / kSessionFile, "format: pointcal-simulation\nseed: " +
+                                                                std::to_string(scenario.seed) + "\n");
+  }
 
   servo::CellModel model{scenario.robot, scenario.laser, scenario.camera, scenario.fixture};
   servo::Session session(model, session_options);
-  SimulationJob job;
   job.dataset_dir = out_dir;
-  job.summary = session.run(servo::Devices{world->arm(), world->psds(), world->camera(), world->laser()}, sink,
+  job.summary = session.run(servo::Devices{world->arm(), world->psds(), world->camera(), world->laser()}, *sink,
                             options.progress);
-  if (job.summary.fixture_found) sink.set_fixture_estimate(job.summary.T_base_fixture);
-  job.records = static_cast<int>(sink.writer().dataset().records.size());
+  job.injected_faults = world->injected_faults();
+  if (job.summary.fixture_found) sink->set_fixture_estimate(job.summary.T_base_fixture);
+  job.records = static_cast<int>(sink->writer().dataset().records.size());
   if (!job.summary.fixture_found) {
     throw std::runtime_error(scenario.file + ": the camera never found the fixture: " + job.summary.fixture_message);
   }

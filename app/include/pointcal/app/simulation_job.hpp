@@ -5,6 +5,8 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
+#include <string>
 #include <optional>
 
 #include "pointcal/servo/session.hpp"
@@ -16,12 +18,17 @@ struct SimulationJobOptions {
   bool save_images = false;              ///< keep the frames (contract `frames:`) and record images
   bool overwrite = false;                ///< replace an existing dataset.yaml in the output directory
   servo::ProgressCallback progress;      ///< one call per pose stage
+  /// Continue the interrupted session already in out_dir (same scenario and
+  /// seed): the planned poses it recorded are skipped, the others run.
+  bool resume = false;
 };
 
 struct SimulationJob {
   servo::SessionSummary summary;
   std::filesystem::path dataset_dir;
-  int records = 0;
+  int records = 0;                       ///< in the dataset, earlier ones (resume) included
+  int records_before = 0;                ///< already there when resumed
+  std::map<std::string, int> injected_faults;  ///< what the simulated hardware injected (sim::World)
 };
 
 /// The session's options from a scenario: its view joints, poses per target,
@@ -35,6 +42,11 @@ servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenari
 /// and records out_dir/dataset.yaml (ground truth included). Throws when the
 /// output cannot be written or the fixture is never found; poses that fail
 /// are in the summary and the dataset keeps every pose that aligned.
+/// Each planned pose draws its noise and faults from its own stream
+/// (sim::WorldOptions::per_pose_streams), so with `resume` the poses still
+/// to do meet the draws they would have met without the interruption; the
+/// session's state (the fixture estimate refined at each pose) still differs.
+/// A resumed dataset must hold the same scenario's truth (else an error).
 SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::filesystem::path& out_dir,
                                  const SimulationJobOptions& options);
 
