@@ -16,3 +16,8 @@ foreach(source ${bench_sources})
   endif()
 endforeach()
 add_subdirectory(peers)
+
+# The fault soak (a plain program, not a Google Benchmark): scripts/soak-faults.sh runs it.
+add_executable(soak_faults soak_faults.cpp)
+target_link_libraries(soak_faults PRIVATE ${libraries})
+target_compile_definitions(soak_faults PRIVATE POINTCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
