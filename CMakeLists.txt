@@ -23,6 +23,20 @@ if(POINTCAL_SANITIZE)
   # Eigen checks that every malloc result is aligned.
   add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
+# libFuzzer build (`make fuzz`, clang only): every library instrumented for
+# coverage and checked by ASan/UBSan; only the harnesses in tests/fuzz/ are defined.
+option(POINTCAL_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang)" OFF)
+if(POINTCAL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "POINTCAL_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang)")
+  endif()
+  # -O1 and line tables: the instrumented build compiles in half the time and still fuzzes fast.
+  set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O1 -gline-tables-only -DNDEBUG" CACHE STRING "" FORCE)
+  set(CMAKE_C_FLAGS_RELWITHDEBINFO "-O1 -gline-tables-only -DNDEBUG" CACHE STRING "" FORCE)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Every dependency comes from Debian's packages (scripts/install-deps.sh).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -34,6 +48,20 @@ find_package(CLI11 REQUIRED)
 find_package(GTest REQUIRED)
 
 include(cmake/pointcal_library.cmake)
+
+if(POINTCAL_FUZZ)
+  # Only what the parsers and `detect` need; servo contributes its headers
+  # (the record types datasets reads) and nothing to compile.
+  add_subdirectory(kinematics)
+  add_subdirectory(vision)
+  add_library(pointcal_servo INTERFACE)
+  target_include_directories(pointcal_servo INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/servo/include)
+  target_link_libraries(pointcal_servo INTERFACE pointcal::kinematics pointcal::vision)
+  add_library(pointcal::servo ALIAS pointcal_servo)
+  add_subdirectory(datasets)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 # One library target per folder, in pipeline order (DESIGN.md section 3):
 # a folder may depend only on those listed before it.

@@ -2,6 +2,9 @@
 # machine: install the Debian packages, configure, build with -j2.
 BUILD ?= build
 SAN_BUILD ?= build-asan
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 600
+FUZZ_CMAKE_FLAGS ?=
 JOBS ?= 2
 CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=RelWithDebInfo
 # A second test pass (make sanitize): the unit tests under AddressSanitizer (with
@@ -17,7 +20,7 @@ SAN_ENV = ASAN_OPTIONS=detect_leaks=1:check_initialization_order=1:strict_string
           UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
           LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizers/lsan.supp
 
-.PHONY: all deps configure build demo test sanitize bench clean
+.PHONY: all deps configure build demo test sanitize bench fuzz fuzz-build clean
 
 all: build
 
@@ -49,5 +52,16 @@ test: build
 bench: build
 	@for b in $(BUILD)/bench/bench_*; do echo "== $$b"; $$b; done
 
+# libFuzzer harnesses (tests/fuzz) in their own clang build with ASan and
+# UBSan, then each run for FUZZ_SECONDS, one at a time (one core). Not part of
+# `make test`; crashing inputs go to tests/fuzz-regressions/ (test_fuzz_regressions).
+fuzz-build: deps
+	cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang \
+	  -DCMAKE_CXX_COMPILER=clang++ -DPOINTCAL_FUZZ=ON $(FUZZ_CMAKE_FLAGS)
+	cmake --build $(FUZZ_BUILD) -j$(JOBS) --target fuzz_harnesses
+
+fuzz: fuzz-build
+	bash scripts/run-fuzzers.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
+
 clean:
-	rm -rf $(BUILD) $(SAN_BUILD)
+	rm -rf $(BUILD) $(SAN_BUILD) $(FUZZ_BUILD)
