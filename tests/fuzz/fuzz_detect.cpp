@@ -1,5 +1,5 @@
 // libFuzzer harness for `pointcal detect` on arbitrary image bytes: the
-// command's decode (cv::imread, grey) and then what it runs on the image:
+// command's decode (vision::read_image_file, grey) and then what it runs on the image:
 // tag detection restricted to the default fixture's tags, the fixture pose
 // from them, the single-image laser spot, and the pair version against the
 // mirrored image. A non-image must be refused by the decoder (empty Mat);
@@ -17,6 +17,7 @@
 
 #include "pointcal/datasets/section_files.hpp"
 #include "pointcal/vision/fixture_pose.hpp"
+#include "pointcal/vision/image_file.hpp"
 #include "pointcal/vision/laser_spot.hpp"
 #include "pointcal/vision/tag_detector.hpp"
 #include "fuzz_input.hpp"
@@ -45,8 +46,15 @@ pointcal::vision::CameraModel camera_for(const cv::Mat& image) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto path = pointcal::fuzz::write_input(data, size, "image");
-  const cv::Mat image = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
-  if (image.empty()) return 0;  // the command's "not a readable image" error
+  const pointcal::vision::ImageFile file = pointcal::vision::read_image_file(path);
+  if (file.image.empty()) {
+    if (file.problem.empty()) {
+      std::fprintf(stderr, "fuzz_detect: no image and no reason\n");
+      std::abort();
+    }
+    return 0;  // the command's one-line "not an image" error
+  }
+  const cv::Mat& image = file.image;
   try {
     pointcal::vision::TagDetector detector(fixture());
     const auto tags = detector.detect(image);
