@@ -203,13 +203,21 @@ class Run {
   // The view of one frame, noting what the frame shows wrong: tags the fit
   // refused, and tags its pose puts well inside the image that were not seen.
   std::optional<FixtureView> checked_view(const cv::Mat& image, std::string* why) {
-    const auto detections = detector_.detect(image);
+    std::vector<vision::TagRejection> refused;
+    const auto detections = detector_.detect(image, &refused);
     const auto pose = vision::estimate_fixture_pose(model_.camera, model_.fixture, detections);
     for (const auto& r : pose.tags_rejected)
       faults_.note(fault_kind::tag_rejected, "tag " + std::to_string(r.id) + " refused by the pose fit: " + r.reason);
+    // An id decoded more than once: a false tag somewhere (the detector refuses every copy).
+    std::set<int> doubled;
+    for (const auto& r : refused)
+      if (std::count_if(refused.begin(), refused.end(), [&](const auto& o) { return o.id == r.id; }) > 1 &&
+          doubled.insert(r.id).second)
+        faults_.note(fault_kind::tag_rejected, "tag " + std::to_string(r.id) + " refused: " + r.reason);
     if (pose.status == vision::PoseStatus::ok) {
       for (const auto& tag : model_.fixture.tags) {
-        const bool seen = std::any_of(detections.begin(), detections.end(), [&](const auto& d) { return d.id == tag.id; });
+        const bool seen = doubled.count(tag.id) ||
+                          std::any_of(detections.begin(), detections.end(), [&](const auto& d) { return d.id == tag.id; });
         if (!seen && tag_expected(pose.T_camera_fixture, tag))
           faults_.note(fault_kind::tag_missing, "tag " + std::to_string(tag.id) + " in view but not detected");
       }

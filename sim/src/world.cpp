@@ -163,7 +163,8 @@ Eigen::VectorXd World::Arm::move_to(const Eigen::VectorXd& q_target) {
   if (w->draw_fault(o.faults.move_refused, "move_refused"))
     throw servo::DeviceRefusal("simulated controller: move refused (injected fault)");
   Eigen::VectorXd q_goal = q_target;
-  if (w->draw_fault(o.faults.move_short, "move_short")) {
+  // A move that goes nowhere cannot stop short.
+  if ((q_target - w->q_reading_).cwiseAbs().maxCoeff() > 0 && w->draw_fault(o.faults.move_short, "move_short")) {
     const double fraction = std::uniform_real_distribution<double>(0.2, 0.8)(w->fault_rng_);
     q_goal = w->q_reading_ + fraction * (q_target - w->q_reading_);
   }
@@ -233,8 +234,17 @@ cv::Mat World::grab_frame() {
     scene.tags.push_back(fake);
   }
   if (laser_on_ && draw_fault(f.second_spot, "second_spot")) {
-    const double x = b[0] + unit(fault_rng_) * (b[1] - b[0]), y = b[2] + unit(fault_rng_) * (b[3] - b[2]);
-    lit.push_back({Eigen::Vector3d(x, y, 0.0), 0.6 + 0.4 * unit(fault_rng_)});
+    // A reflection on a PSD's grey housing, beside the window (on the white plate a spot saturates and is faint).
+    if (!scene.psds.empty()) {
+      const auto& psd = scene.psds[static_cast<std::size_t>(unit(fault_rng_) * scene.psds.size()) % scene.psds.size()];
+      const double side = unit(fault_rng_) < 0.5 ? -1.0 : 1.0;
+      const Eigen::Vector3d p_psd(side * (0.5 * psd.active_size_mm.x() + 0.5 * options_.render.psd_housing_margin_mm),
+                                  (unit(fault_rng_) - 0.5) * psd.active_size_mm.y(), 0.0);
+      lit.push_back({psd.T_fixture_psd * p_psd, 0.8 + 0.4 * unit(fault_rng_)});
+    } else {
+      const double x = b[0] + unit(fault_rng_) * (b[1] - b[0]), y = b[2] + unit(fault_rng_) * (b[3] - b[2]);
+      lit.push_back({Eigen::Vector3d(x, y, 0.0), 0.8 + 0.4 * unit(fault_rng_)});
+    }
   }
   return renderer_.render(T_camera_fixture, scene, lit, render, frame_seed);
 }
