@@ -7,8 +7,8 @@
 // the same planned poses (the run up to there is the same run); no planned
 // pose is recorded twice; ids are unique; every planned pose not recorded
 // before was attempted again; and poses recorded in both runs after the
-// interruption agree to within alignment accuracy (the resumed session's
-// fixture estimate is refined from different views, so not bit for bit).
+// interruption are of the same target and aligned in both (the resumed
+// session's model is refined from fewer beams, so not bit for bit).
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -50,6 +50,7 @@ fs::path short_scenario() {
     const auto at = text.find(from);
     if (at == std::string::npos) throw std::runtime_error("default scenario changed: update the test");
     text.replace(at, from.size(), "poses_per_target: {A: 2, B: 1, P: 2}");
+    text += "\nsim: {per_pose_streams: true}\n";  // each pose its own noise stream: resumed poses meet the same draws
     const fs::path f = scratch("short").string() + ".yaml";
     std::ofstream(f) << text;
     return f;
@@ -147,12 +148,14 @@ void expect_resumed_matches(const datasets::Dataset& before, const datasets::Dat
     EXPECT_GE(pose_of(r), 0);
     EXPECT_LT(pose_of(r), ref.planned);
   }
-  // Poses recorded after the interruption in both runs: same target, joints within alignment accuracy.
+  // Poses recorded after the interruption in both runs: the same target, aligned in both (the
+  // resumed session refines its model from fewer beams, so its joints may take another branch).
   for (const auto& r : after.records) {
     const auto it = ref.by_pose.find(pose_of(r));
     if (it == ref.by_pose.end()) continue;
     EXPECT_EQ(r.target, it->second.target);
-    EXPECT_LT((r.joints - it->second.joints).cwiseAbs().maxCoeff(), 0.01) << "pose " << pose_of(r);
+    for (const auto& [id, reading] : r.psd)
+      EXPECT_LT(std::max(std::abs(reading.x_mm), std::abs(reading.y_mm)), 0.05) << "pose " << pose_of(r) << " " << id;
   }
 }
 

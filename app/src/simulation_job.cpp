@@ -133,9 +133,7 @@ SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::files
   header.camera = scenario.camera;
   header.fixture = scenario.fixture;
   header.noise = scenario.noise;
-  sim::Scenario world_scenario = scenario;
-  world_scenario.world.per_pose_streams = true;
-  const std::unique_ptr<sim::World> world = sim::make_world(world_scenario);
+  const std::unique_ptr<sim::World> world = sim::make_world(scenario);
   header.ground_truth = datasets::GroundTruth{world->truth().joint_offsets_rad, world->truth().T_base_fixture};
 
   std::optional<DatasetSink> sink;

@@ -146,6 +146,7 @@ Scenario read_scenario(const datasets::YamlNode& root) {
     optional_key(*sim, "psd_centre_error_mm", [&](const auto& v) { s.psd_centre_error_mm = non_negative(v); });
     optional_key(*sim, "psd_tilt_error_rad", [&](const auto& v) { s.psd_tilt_error_rad = non_negative(v); });
     optional_key(*sim, "image", [&](const auto& v) { read_image_options(v, w.render); });
+    optional_key(*sim, "per_pose_streams", [&](const auto& v) { w.per_pose_streams = v.as_bool(); });
   }
   if (auto faults = root.optional("faults")) {
     FaultRates& f = s.world.faults;

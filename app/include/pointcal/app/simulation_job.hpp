@@ -42,10 +42,10 @@ servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenari
 /// and records out_dir/dataset.yaml (ground truth included). Throws when the
 /// output cannot be written or the fixture is never found; poses that fail
 /// are in the summary and the dataset keeps every pose that aligned.
-/// Each planned pose draws its noise and faults from its own stream
-/// (sim::WorldOptions::per_pose_streams), so with `resume` the poses still
-/// to do meet the draws they would have met without the interruption; the
-/// session's state (the fixture estimate refined at each pose) still differs.
+/// With the scenario's sim.per_pose_streams each planned pose draws its noise
+/// and faults from its own stream, so with `resume` the poses still to do
+/// meet the draws they would have met without the interruption; the
+/// session's state (the model refined at each pose) still differs.
 /// A resumed dataset must hold the same scenario's truth (else an error).
 SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::filesystem::path& out_dir,
                                  const SimulationJobOptions& options);
