@@ -114,6 +114,41 @@ TEST(ServoSession, TagsNotFoundIsReported) {
   EXPECT_TRUE(sink.records.empty());
 }
 
+// A planned pose the arm cannot reach: the session re-plans each pose under
+// its current estimate, finds no IK solution, says so for that pose and goes
+// on with the next one without moving for the unreachable one.
+TEST(ServoSession, IkFailureIsReportedPerPoseAndTheSessionContinues) {
+  const auto scenario = sim::load_scenario(kScenario);
+  auto world = sim::make_world(scenario);
+  auto options = options_of(scenario, {{"A", 1}, {"B", 0}, {"P", 1}});
+  options.initial_T_base_fixture = world->truth().T_base_fixture;
+  const auto default_planner = [&](const servo::CellModel& m, const Eigen::Isometry3d& T, const Eigen::VectorXd& q) {
+    return servo::plan_poses(m, T, q, options.plan);
+  };
+  const auto reference_plan = default_planner(cell_of(scenario), *options.initial_T_base_fixture,
+                                              world->arm().read_joints());
+  ASSERT_EQ(reference_plan.poses.size(), 2u);
+  // Five metres along the beam is far outside an IRB 120's reach (0.58 m).
+  options.planner = [&](const servo::CellModel& m, const Eigen::Isometry3d& T, const Eigen::VectorXd& q) {
+    auto plan = default_planner(m, T, q);
+    plan.poses.at(0).distance_mm = 5000.0;
+    return plan;
+  };
+  MemorySink sink;
+  sink.world = world.get();
+  sink.fixture = &scenario.fixture;
+  servo::Session session(cell_of(scenario), options);
+  const auto summary = session.run({world->arm(), world->psds(), world->camera(), world->laser()}, sink);
+  ASSERT_EQ(summary.poses.size(), 2u);
+  const auto& unreachable = summary.poses[0];
+  EXPECT_EQ(unreachable.result, servo::PoseResult::ik_failure) << unreachable.message;
+  EXPECT_NE(unreachable.message.find("no IK solution"), std::string::npos) << unreachable.message;
+  EXPECT_NE(unreachable.message.find("5000"), std::string::npos) << "the message names the pose: " << unreachable.message;
+  EXPECT_EQ(unreachable.moves, 0);
+  EXPECT_EQ(summary.poses[1].result, servo::PoseResult::aligned) << summary.poses[1].message;
+  EXPECT_EQ(sink.records.size(), 1u);
+}
+
 /// A laser whose switch is broken: the light never comes on.
 struct DeadLaser final : servo::Laser {
   void set_on(bool) override {}
