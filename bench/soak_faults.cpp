@@ -120,12 +120,7 @@ int main(int argc, char** argv) {
     const std::filesystem::path dir = root / ("s" + std::to_string(s));
     std::filesystem::remove_all(dir);
     const servo::CellModel model{scenario.robot, scenario.laser, scenario.camera, scenario.fixture};
-    datasets::Dataset header;
-    header.robot = scenario.robot;
-    header.laser = scenario.laser;
-    header.camera = scenario.camera;
-    header.fixture = scenario.fixture;
-    header.noise = scenario.noise;
+    const datasets::Dataset header = app::dataset_header_of(scenario);
     const bool interrupt = interrupt_every > 0 && s % interrupt_every == 0;
     ++t.sessions;
     std::vector<servo::Record> acknowledged;

@@ -324,12 +324,7 @@ TrialResult run_trial(const sim::Scenario& scenario, const MonteCarloOptions& op
     r.true_offsets_rad = s.truth.joint_offsets_rad;
     const std::unique_ptr<sim::World> world = sim::make_world(s);
     const servo::SessionOptions session = session_options_from_scenario(s);
-    datasets::Dataset dataset;
-    dataset.robot = s.robot;
-    dataset.laser = s.laser;
-    dataset.camera = s.camera;
-    dataset.fixture = s.fixture;
-    dataset.noise = s.noise;
+    datasets::Dataset dataset = dataset_header_of(s);
     std::optional<Eigen::Isometry3d> start;
     std::string skipped;
     if (options.session) {

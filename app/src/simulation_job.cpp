@@ -80,6 +80,16 @@ void check_session_seed(const std::filesystem::path& dir, std::uint64_t seed) {
 
 }  // namespace
 
+datasets::Dataset dataset_header_of(const sim::Scenario& scenario) {
+  datasets::Dataset header;
+  header.robot = scenario.robot;
+  header.laser = scenario.laser;
+  header.camera = scenario.camera;
+  header.fixture = scenario.fixture;
+  header.noise = scenario.noise;
+  return header;
+}
+
 servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenario) {
   servo::SessionOptions options;
   options.view_joints = scenario.session.view_joints;
@@ -127,12 +137,7 @@ SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::files
                               "expected at least one pose to align (every count is 0)");
   }
   if (!options.resume) datasets::check_output_directory(out_dir);  // before the world is built
-  datasets::Dataset header;
-  header.robot = scenario.robot;
-  header.laser = scenario.laser;
-  header.camera = scenario.camera;
-  header.fixture = scenario.fixture;
-  header.noise = scenario.noise;
+  datasets::Dataset header = dataset_header_of(scenario);
   const std::unique_ptr<sim::World> world = sim::make_world(scenario);
   header.ground_truth = datasets::GroundTruth{world->truth().joint_offsets_rad, world->truth().T_base_fixture};
 

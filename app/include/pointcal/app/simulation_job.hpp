@@ -9,6 +9,7 @@
 #include <string>
 #include <optional>
 
+#include "pointcal/datasets/dataset.hpp"
 #include "pointcal/servo/session.hpp"
 #include "pointcal/sim/scenario.hpp"
 
@@ -30,6 +31,10 @@ struct SimulationJob {
   int records_before = 0;                ///< already there when resumed
   std::map<std::string, int> injected_faults;  ///< what the simulated hardware injected (sim::World)
 };
+
+/// A dataset's header from a scenario: what the pipeline is told (robot,
+/// laser, camera, fixture) and the hardware's noise; no records, no truth.
+datasets::Dataset dataset_header_of(const sim::Scenario& scenario);
 
 /// The session's options from a scenario: its view joints, poses per target,
 /// distance and roll ranges, on top of servo's defaults, and its planner
