@@ -22,6 +22,7 @@
 #include <thread>
 #include <unistd.h>
 
+#include "command_runner.hpp"
 #include "pointcal/app/simulation_job.hpp"
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/datasets/file_error.hpp"
@@ -32,7 +33,7 @@ namespace {
 using namespace pointcal;
 namespace fs = std::filesystem;
 
-const std::string kPointcal = POINTCAL_BINARY_DIR "/app/pointcal";
+const std::string& kPointcal = test::pointcal_binary();
 
 fs::path scratch(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("pointcal-resume-" + std::to_string(::getpid())) / name;
@@ -68,19 +69,10 @@ std::string text_of(const datasets::Dataset& d, const servo::Record& r) {
   return datasets::dataset_to_yaml(one);
 }
 
+/// Exit status of `pointcal ARGS` (-1 when killed by a signal).
 int run_pointcal(const std::vector<std::string>& args) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    std::vector<char*> argv{const_cast<char*>(kPointcal.c_str())};
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    std::freopen("/dev/null", "w", stderr);
-    ::execv(kPointcal.c_str(), argv.data());
-    ::_exit(127);
-  }
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const test::CommandOutcome r = test::run_pointcal(args, 300.0);
+  return r.exited ? r.status : -1;
 }
 
 // Starts `pointcal simulate`, kills it with SIGKILL once dataset.yaml holds

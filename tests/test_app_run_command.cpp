@@ -20,6 +20,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "command_runner.hpp"
 #include "drivers_peers.hpp"
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/drivers/peers/psd_box_server.hpp"
@@ -31,7 +32,6 @@ using namespace pointcal;
 
 namespace {
 
-const std::string kBinary = POINTCAL_BINARY_DIR "/app/pointcal";
 const std::string kScenario = POINTCAL_SOURCE_DIR "/data/scenarios/irb120-dual-psd.yaml";
 
 fs::path scratch(const std::string& name) {
@@ -54,12 +54,16 @@ std::vector<std::string> lines_of(const fs::path& path) {
   return out;
 }
 
-/// Exit status of `pointcal ARGS`, stdout and stderr into dir/out.txt and dir/err.txt.
+/// Exit status of `pointcal ARGS` (words separated by spaces; -1 when killed
+/// by a signal), stdout and stderr into dir/out.txt and dir/err.txt.
 int run_pointcal(const std::string& args, const fs::path& dir) {
-  const int status = std::system((kBinary + " " + args + " > " + (dir / "out.txt").string() + " 2> " +
-                                  (dir / "err.txt").string())
-                                     .c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::vector<std::string> words;
+  std::istringstream in(args);
+  for (std::string w; in >> w;) words.push_back(w);
+  const test::CommandOutcome r = test::run_pointcal(words, 120.0);
+  std::ofstream(dir / "out.txt") << r.out;
+  std::ofstream(dir / "err.txt") << r.err;
+  return r.exited ? r.status : -1;
 }
 
 /// A TCP port on loopback that nothing listens on (bound, then released).
