@@ -95,6 +95,32 @@ TEST(TargetGeometry, FlangePoseOnLinePutsTheLaserOnTheLine) {
   }
 }
 
+TEST(TargetGeometry, FlangePoseOnLineTurnsByAboutTheMountChange) {
+  // The session re-plans each pose with the refined mount: a mount tilted by
+  // a small angle must turn the flange by about that angle, not by a jump of
+  // the roll reference (a beam near flange z tilted more toward x than y used
+  // to switch the reference from flange x to flange y: a 90 deg turn).
+  const Fixture f = dual_psd_fixture();
+  const Eigen::Isometry3d T_base_fixture = pointcal::test::default_T_base_fixture();
+  const LaserBeam nominal = pointcal::test::default_laser();  // along flange z
+  const Ray<double> lf = ideal_beam_fixture(f, f.targets[0]);
+  const Ray<double> lb{T_base_fixture * lf.origin, T_base_fixture.linear() * lf.direction};
+  for (const Eigen::Vector3d& tilted : {Eigen::Vector3d(0.010, -0.009, 1), Eigen::Vector3d(-0.009, 0.010, 1),
+                                        Eigen::Vector3d(0.012, 0.0, 1), Eigen::Vector3d(0.0, -0.012, 1)}) {
+    LaserBeam refined = nominal;
+    refined.direction_flange = tilted.normalized();
+    const double mount_angle = std::acos(refined.direction_flange.dot(nominal.direction_flange.normalized()));
+    for (double roll : {-2.0, 0.0, 0.7, 3.0}) {
+      const Eigen::Isometry3d T0 = flange_pose_on_line(nominal, lb, 180.0, roll);
+      const Eigen::Isometry3d T1 = flange_pose_on_line(refined, lb, 180.0, roll);
+      const double turn = Eigen::AngleAxisd(T0.linear().transpose() * T1.linear()).angle();
+      // Tilting the beam by the mount angle while it stays on the line: the
+      // flange turns by that angle, plus the second-order twist of the frame.
+      EXPECT_LT(turn, 1.5 * mount_angle) << tilted.transpose() << " roll " << roll;
+    }
+  }
+}
+
 TEST(TargetGeometry, GeneratedDefaultCellPosesAreReachableAndAligned) {
   // aligned_records checks every pose crosses the centres to 1e-7 mm; here with no noise
   // the readings must be zero and the readings reproduce the true flange pose.

@@ -71,11 +71,13 @@ Eigen::Isometry3d flange_pose_on_line(const LaserBeam& laser, const Ray<double>&
                                       double roll_rad, const Eigen::Vector3d& roll_reference_base) {
   const Eigen::Vector3d d_flange = laser.direction_flange.normalized();
   const Eigen::Vector3d u_base = line_base.direction.normalized();
-  // The laser's own frame in the flange: z along the beam, x from the flange
-  // axis least aligned with it (a fixed choice, so roll is well defined).
-  Eigen::Index axis = 0;
-  d_flange.cwiseAbs().minCoeff(&axis);
-  const Eigen::Matrix3d R_flange_laser = frame_about(d_flange, Eigen::Vector3d::Unit(axis));
+  // The laser's own frame in the flange: z along the beam, x from flange x
+  // (flange y for a beam within ~26 deg of flange x). The choice must not
+  // jump under a small change of the mount: the session re-plans each pose
+  // with the refined mount, and "the axis least aligned with the beam" flips
+  // by 90 deg for a beam near flange z tilted a little more toward x than y.
+  const Eigen::Vector3d reference = std::abs(d_flange.x()) > 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitX();
+  const Eigen::Matrix3d R_flange_laser = frame_about(d_flange, reference);
   const Eigen::Matrix3d R_base_laser0 = frame_about(u_base, roll_reference_base);
   const Eigen::Matrix3d R_base_laser =
       R_base_laser0 * Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();

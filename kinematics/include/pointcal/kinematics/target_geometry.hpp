@@ -34,8 +34,10 @@ Ray<double> ideal_beam_fixture(const Fixture& fixture, const Target& target,
 /// (origin: the point the light must reach, usually chain[0]'s centre;
 /// direction: unit, the way the light travels) with the laser's origin
 /// `distance_mm` before that point and the laser rolled by `roll_rad` about
-/// the line. Roll 0 puts the laser's reference axis (the flange axis among x,
-/// y, z least aligned with the beam, made perpendicular to it) along
+/// the line. Roll 0 puts the laser's reference axis (flange x made
+/// perpendicular to the beam; flange y when the beam is within about 26 deg
+/// of flange x, |direction.x| > 0.9; so a small change of the mount turns the
+/// flange by about as much, never by a jump) along
 /// `roll_reference_base` made perpendicular to the line (when that reference
 /// is within 1e-6 of the line, the base axis least aligned with it is used).
 /// Closed form; the result reproduces the line exactly.
