@@ -136,6 +136,47 @@ TEST(ServoPosePlanner, TourIsShorterThanRandomOrders) {
   EXPECT_LT(planned, 0.7 * random_mean);
 }
 
+// The session re-plans each pose (plan_single_pose) under its refined
+// fixture and laser-mount estimate. Poses at the edge of the workspace or of
+// the image, planned on the nominal cell, would fail then: every planned pose
+// of a wide P cone must survive a mount tilted by 0.6 deg and a fixture
+// estimate 1 mm and 3 mrad off, on its own IK branch.
+TEST(ServoPosePlanner, PlannedPosesSurviveTheRefinedEstimate) {
+  const auto cell = test::servo_cell();
+  const auto T_base_fixture = test::servo_T_base_fixture();
+  servo::PosePlanOptions options;
+  options.poses_per_target = {{"A", 6}, {"B", 6}, {"P", 30}};
+  options.distance_min_mm = 100;
+  options.distance_max_mm = 250;
+  options.cone_max_rad = 0.6;
+  options.cone_azimuths = 12;
+  auto refined = cell;
+  refined.laser.direction_flange = Eigen::Vector3d(0.008, -0.007, 1).normalized();
+  refined.laser.origin_flange_mm += Eigen::Vector3d(0.5, -0.4, 0.3);
+  Eigen::Isometry3d T_refined = T_base_fixture;
+  T_refined.translation() += Eigen::Vector3d(0.6, -0.5, 0.6);
+  T_refined.linear() = T_refined.linear() * Eigen::AngleAxisd(0.003, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  auto survivors = [&](const servo::PosePlanOptions& o, int* planned) {
+    const auto plan = servo::plan_poses(cell, T_base_fixture, test::servo_view_joints(), o);
+    *planned = static_cast<int>(plan.poses.size());
+    int ok = 0;
+    for (const auto& pose : plan.poses) {
+      const auto again = servo::plan_single_pose(refined, T_refined, pose, pose.joints, o);
+      if (again && (again->joints - pose.joints).cwiseAbs().maxCoeff() < 0.1) ++ok;
+    }
+    return ok;
+  };
+  int planned = 0;
+  EXPECT_EQ(survivors(options, &planned), planned);
+  EXPECT_GT(planned, 30);
+  // The check has teeth: planned without the margin, some pose does not survive.
+  servo::PosePlanOptions bare = options;
+  bare.robust_rotation_rad = 0;
+  bare.robust_translation_mm = 0;
+  int planned_bare = 0;
+  EXPECT_LT(survivors(bare, &planned_bare), planned_bare);
+}
+
 TEST(ServoPosePlanner, BadRequestsThrow) {
   const auto cell = test::servo_cell();
   auto options = small_plan();
@@ -143,6 +184,10 @@ TEST(ServoPosePlanner, BadRequestsThrow) {
   EXPECT_THROW(servo::plan_poses(cell, test::servo_T_base_fixture(), test::servo_view_joints(), options),
                std::invalid_argument);
   EXPECT_THROW(servo::plan_poses(cell, test::servo_T_base_fixture(), Eigen::VectorXd::Zero(5), small_plan()),
+               std::invalid_argument);
+  options = small_plan();
+  options.robust_rotation_rad = -0.01;
+  EXPECT_THROW(servo::plan_poses(cell, test::servo_T_base_fixture(), test::servo_view_joints(), options),
                std::invalid_argument);
 }
 

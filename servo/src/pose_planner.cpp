@@ -6,8 +6,11 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/QR>
+
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/kinematics/inverse_kinematics.hpp"
+#include "pointcal/kinematics/jacobian.hpp"
 #include "pointcal/kinematics/target_geometry.hpp"
 #include "pointcal/vision/camera_geometry.hpp"
 
@@ -31,6 +34,9 @@ void validate_options(const PosePlanOptions& o) {
           "need 0 <= cone_min_rad <= cone_max_rad < pi/2");
   require(o.cone_rings >= 1 && o.cone_azimuths >= 1, "cone_rings and cone_azimuths must be at least 1");
   require(o.joint_limit_margin_rad >= 0 && o.image_margin_px >= 0, "margins must not be negative");
+  require(o.robust_rotation_rad >= 0 && o.robust_translation_mm >= 0 && std::isfinite(o.robust_rotation_rad) &&
+              std::isfinite(o.robust_translation_mm),
+          "robust_rotation_rad and robust_translation_mm must be finite and not negative");
   if (o.cone_axis_fixture) require(o.cone_axis_fixture->allFinite() && o.cone_axis_fixture->norm() > 0,
                                    "cone_axis_fixture must be finite and non-zero");
 }
@@ -72,6 +78,40 @@ std::vector<Eigen::Vector3d> candidate_directions(const kinematics::Fixture& fix
       if (u.dot(n0) < -0.1) directions.push_back(u.normalized());  // must meet the active face
     }
   return directions;
+}
+
+// Whether joints `q`, feasible for `pose`, stay feasible on the same IK
+// branch when the flange pose is disturbed by o.robust_* (see PosePlanOptions).
+// Linearised (one Jacobian, one least-squares step per disturbance, checked
+// by FK): a step the Jacobian cannot make small and accurate (the edge of
+// the workspace, a singularity) counts as infeasible.
+bool robustly_feasible(const CellModel& model, const Eigen::Isometry3d& T_base_fixture, const kinematics::Target& target,
+                       const PlannedPose& pose, const Eigen::VectorXd& q, const PosePlanOptions& o) {
+  if (o.robust_rotation_rad == 0 && o.robust_translation_mm == 0) return true;
+  const kinematics::Matrix6X J = kinematics::geometric_jacobian(model.robot, q);
+  const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> solve(J);
+  const Eigen::Isometry3d T0 = kinematics::flange_pose(model.robot, q);
+  const Eigen::Vector3d lever = T0.translation() - pose.line_base.origin;
+  for (int axis = 0; axis < 3; ++axis)
+    for (double sign : {-1.0, 1.0}) {
+      const Eigen::Vector3d e = sign * Eigen::Vector3d::Unit(axis);
+      Eigen::Matrix<double, 6, 1> twists[2];
+      twists[0] << o.robust_rotation_rad * e.cross(lever), o.robust_rotation_rad * e;  // about chain[0]'s centre
+      twists[1] << o.robust_translation_mm * e, Eigen::Vector3d::Zero();
+      for (const auto& twist : twists) {
+        if (twist.isZero()) continue;
+        const Eigen::VectorXd dq = solve.solve(twist);
+        if (!dq.allFinite() || dq.cwiseAbs().maxCoeff() > 0.5 * o.branch_min_difference_rad) return false;
+        const Eigen::VectorXd q1 = q + dq;
+        const Eigen::Isometry3d T1 = kinematics::flange_pose(model.robot, q1);
+        const Eigen::Vector3d moved = T1.translation() - T0.translation();
+        const double turned = Eigen::AngleAxisd(T0.linear().transpose() * T1.linear()).angle();
+        const double v = twist.head<3>().norm(), w = twist.tail<3>().norm();
+        if ((moved - twist.head<3>()).norm() > 0.2 * v + 0.05 || std::abs(turned - w) > 0.2 * w + 1e-4) return false;
+        if (check_pose(model, T_base_fixture, target, q1, o) != PoseCheck::ok) return false;
+      }
+    }
+  return true;
 }
 
 }  // namespace
@@ -127,7 +167,7 @@ PoseCheck check_pose(const CellModel& model, const Eigen::Isometry3d& T_base_fix
 
 std::optional<PlannedPose> plan_single_pose(const CellModel& model, const Eigen::Isometry3d& T_base_fixture,
                                             const PlannedPose& spec, const Eigen::VectorXd& q_seed,
-                                            const PosePlanOptions& options) {
+                                            const PosePlanOptions& options, PoseCheck* refused) {
   const auto& target = model.fixture.targets.at(static_cast<std::size_t>(spec.target_index));
   const kinematics::Ray<double> line_fixture = kinematics::ideal_beam_fixture(model.fixture, target, spec.direction_fixture);
   PlannedPose pose = spec;
@@ -135,11 +175,16 @@ std::optional<PlannedPose> plan_single_pose(const CellModel& model, const Eigen:
   pose.T_base_flange = kinematics::flange_pose_on_line(model.laser, pose.line_base, spec.distance_mm, spec.roll_rad,
                                                        options.roll_reference_base);
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.robot.joint_count());
+  PoseCheck first_refusal = PoseCheck::unreachable;
+  bool first = true;
   for (const auto& q : kinematics::inverse_kinematics(model.robot, pose.T_base_flange, zero, q_seed)) {
-    if (check_pose(model, T_base_fixture, target, q, options) != PoseCheck::ok) continue;
+    const PoseCheck check = check_pose(model, T_base_fixture, target, q, options);
+    if (first) first_refusal = check, first = false;
+    if (check != PoseCheck::ok) continue;
     pose.joints = q;
     return pose;
   }
+  if (refused) *refused = first_refusal;
   return std::nullopt;
 }
 
@@ -190,6 +235,7 @@ PosePlan plan_poses(const CellModel& model, const Eigen::Isometry3d& T_base_fixt
             const int branch = static_cast<int>(kept.size());
             kept.push_back(q);  // a refused solution still occupies its branch
             if (check_pose(model, T_base_fixture, target, q, o) != PoseCheck::ok) continue;
+            if (!robustly_feasible(model, T_base_fixture, target, pose, q, o)) continue;
             pose.joints = q;
             pose.branch = branch;
             candidates.push_back(pose);

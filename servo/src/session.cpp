@@ -417,10 +417,13 @@ class Run {
           << " rad";
 
     // Re-plan under the current estimate, seeded by the planned joints.
-    const auto pose = plan_single_pose(servo_model(), servo_T_base_fixture(), planned, planned.joints, o_.plan);
+    PoseCheck refused = PoseCheck::ok;
+    const auto pose = plan_single_pose(servo_model(), servo_T_base_fixture(), planned, planned.joints, o_.plan, &refused);
     if (!pose)
       return fail(outcome, PoseResult::ik_failure,
-                  "no IK solution inside the joint limits and clear of the fixture for " + where.str(), moves0, seconds0);
+                  "no IK solution inside the joint limits and clear of the fixture for " + where.str() +
+                      " (nearest solution: " + to_string(refused) + ")",
+                  moves0, seconds0);
     report(index, target.id, "transfer", 0, std::nullopt);
     if (!guard_.move(pose->joints, MoveKind::transfer))
       return fail(outcome, PoseResult::guard_refused, guard_.last_refusal(), moves0, seconds0);

@@ -60,6 +60,15 @@ struct PosePlanOptions {
   double clearance_mm = 40.0;            ///< flange, laser and camera at least this far above the plate (z = 0)
   double arm_clearance_mm = 20.0;        ///< link origins over the plate's footprint at least this far above it
   double image_margin_px = 60.0;         ///< chain[0]'s centre at least this far inside the image
+  /// A candidate is planned only when it stays feasible (check_pose, IK
+  /// branch kept) with its flange pose rotated by +-`robust_rotation_rad`
+  /// about each base axis through chain[0]'s centre and moved by
+  /// +-`robust_translation_mm` along each: the session re-plans each pose
+  /// under the refined fixture and laser-mount estimate (a mount refined by
+  /// 1 deg turns the flange by as much), and a pose at the edge of the
+  /// workspace or of the image would then fail. 0 and 0: no such check.
+  double robust_rotation_rad = 0.02;
+  double robust_translation_mm = 2.0;
   /// Selection: poses are picked far apart in joint space (farthest-point),
   /// starting from the one nearest the reference, then ordered as a
   /// nearest-neighbour tour so that moves stay short.
@@ -106,9 +115,10 @@ PosePlan plan_poses(const CellModel& model, const Eigen::Isometry3d& T_base_fixt
 /// The nominal flange pose and joints for one pose spec (target, distance,
 /// roll, direction for a one-PSD chain), nearest to `q_seed`, or nullopt when
 /// no IK solution passes check_pose. Used to re-plan a pose for an updated
-/// fixture estimate.
+/// fixture estimate. `refused` (when given) gets why the IK solution nearest
+/// `q_seed` was refused (unreachable: no IK solution at all).
 std::optional<PlannedPose> plan_single_pose(const CellModel& model, const Eigen::Isometry3d& T_base_fixture,
                                             const PlannedPose& spec, const Eigen::VectorXd& q_seed,
-                                            const PosePlanOptions& options = {});
+                                            const PosePlanOptions& options = {}, PoseCheck* refused = nullptr);
 
 }  // namespace pointcal::servo
