@@ -83,6 +83,8 @@ void check_record(const Dataset& dataset, const servo::Record& record, std::size
                               std::pair{"intensity", reading.intensity}}) {
       if (!std::isfinite(value)) throw FileError(file, psd_path + "." + key, "expected a finite number");
     }
+    if (reading.reads < 1)
+      throw FileError(file, psd_path + ".reads", "expected a count >= 1 of reads averaged, got " + std::to_string(reading.reads));
   }
   for (std::size_t k = 0; k < record.images.size(); ++k) {
     check_image_name(record.images[k], file, path + ".images[" + std::to_string(k) + "]");
@@ -126,6 +128,7 @@ servo::Record parse_record(const YamlNode& node) {
       reading.x_mm = value["x"].as_double();
       reading.y_mm = value["y"].as_double();
       if (auto intensity = value.optional("intensity")) reading.intensity = intensity->as_double();
+      if (auto reads = value.optional("reads")) reading.reads = reads->as_int();
       record.psd[psd_id] = reading;
     }
   }
@@ -192,6 +195,7 @@ void emit_record(YAML::Emitter& out, const servo::Record& record) {
       emit_double(out, reading.y_mm);
       out << YAML::Key << "intensity" << YAML::Value;
       emit_double(out, reading.intensity);
+      if (reading.reads != 1) out << YAML::Key << "reads" << YAML::Value << reading.reads;
       out << YAML::EndMap;
     }
     out << YAML::EndMap;

@@ -384,6 +384,7 @@ class Run {
           kept = 1;
         }
         mean.x_mm /= kept, mean.y_mm /= kept, mean.intensity /= kept;
+        mean.reads = kept;  // the solver weights this mean by sqrt(kept)
         out[k] = Eigen::Vector2d(mean.x_mm, mean.y_mm);
         lit[target.chain[k]] = mean;
         largest = std::max({largest, std::abs(mean.x_mm), std::abs(mean.y_mm)});

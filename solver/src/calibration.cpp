@@ -134,16 +134,15 @@ class FullModel {
   }
 
   /// Recomputes each record's whitening at the estimate: the covariance of the
-  /// raw residual is sigma_psd^2 I + sigma_q^2 J_q J_q^T (errors in variables,
-  /// linearised at the estimate); W = chol(C^-1)^T so that W^T W = C^-1.
+  /// raw residual is sigma_psd^2 / N I + sigma_q^2 J_q J_q^T (N the reads
+  /// averaged into each reading; errors in variables, linearised at the
+  /// estimate); W = chol(C^-1)^T so that W^T W = C^-1.
   void update_weights(State& s) {
-    const double s_psd2 = problem_.noise.psd_mm * problem_.noise.psd_mm;
     const double s_q2 = options_.joint_noise_in_weights ? problem_.noise.joint_rad * problem_.noise.joint_rad : 0.0;
     for (std::size_t r = 0; r < records_.size(); ++r) {
       Eigen::VectorXd e;
       Eigen::MatrixXd J_q;
-      const int rows = 2 * static_cast<int>(records_[r].readings_mm.size());
-      Eigen::MatrixXd C = s_psd2 * Eigen::MatrixXd::Identity(rows, rows);
+      Eigen::MatrixXd C = records_[r].psd_covariance(problem_.noise.psd_mm);
       if (s_q2 > 0 && raw_residual(r, s, e, &J_q)) C += s_q2 * J_q * J_q.transpose();
       const Eigen::MatrixXd information = C.inverse();
       sqrt_information_[r] = Eigen::LLT<Eigen::MatrixXd>(information).matrixL().transpose();

@@ -107,7 +107,6 @@ Linearised linearise(const CalibrationProblem& problem, const SolverOptions& opt
   const Eigen::Map<const Eigen::Matrix<double, 4, 3, Eigen::RowMajor>> dq_dtangent(plus_jacobian);
 
   const auto robot = std::make_shared<const kinematics::RobotModel>(problem.robot);
-  const double s_psd2 = problem.noise.psd_mm * problem.noise.psd_mm;
   const double s_q2 = options.joint_noise_in_weights ? problem.noise.joint_rad * problem.noise.joint_rad : 0.0;
   for (const PreparedRecord& rec : records) {
     std::vector<Eigen::Isometry3d> drawn;
@@ -140,9 +139,9 @@ Linearised linearise(const CalibrationProblem& problem, const SolverOptions& opt
     for (std::size_t k = 0; k < rec.chain_psd.size(); ++k)
       J.middleCols(L.psd(rec.chain_psd[k]), 4) = jac[static_cast<std::size_t>(L.n) + 2 + k];
     J.middleCols(L.laser(), 4) = jac.back();
-    // Whitening as calibrate's: C = s_psd^2 I + s_q^2 J_q J_q^T.
+    // Whitening as calibrate's: C = s_psd^2 / N I + s_q^2 J_q J_q^T.
     const Eigen::MatrixXd J_q = J.leftCols(L.n);
-    const Eigen::MatrixXd C = s_psd2 * Eigen::MatrixXd::Identity(rows, rows) + s_q2 * J_q * J_q.transpose();
+    const Eigen::MatrixXd C = rec.psd_covariance(problem.noise.psd_mm) + s_q2 * J_q * J_q.transpose();
     const Eigen::MatrixXd W = Eigen::LLT<Eigen::MatrixXd>(C.inverse()).matrixL().transpose();
     out.rows.push_back(W * J);
   }

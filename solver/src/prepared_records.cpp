@@ -55,7 +55,11 @@ std::vector<PreparedRecord> prepare_records(const CalibrationProblem& problem, s
       if (it != record.psd.end()) {
         if (!std::isfinite(it->second.x_mm) || !std::isfinite(it->second.y_mm))
           throw std::invalid_argument(where + ": non-finite reading of " + id);
+        if (it->second.reads < 1)
+          throw std::invalid_argument(where + ": reading of " + id + " averages " + std::to_string(it->second.reads) +
+                                      " reads; expected at least 1");
         p.readings_mm.emplace_back(it->second.x_mm, it->second.y_mm);
+        p.reads.push_back(it->second.reads);
       }
     }
     out.push_back(std::move(p));

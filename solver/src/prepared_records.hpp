@@ -17,7 +17,18 @@ struct PreparedRecord {
   std::vector<int> chain_psd;   ///< fixture PSD indices of the chain up to the last lit one
   std::vector<bool> lit;        ///< per chain_psd entry
   std::vector<Eigen::Vector2d> readings_mm;  ///< lit ones, chain order
+  std::vector<int> reads;                    ///< per reading: device reads averaged into it (>= 1)
   Eigen::VectorXd joints_q_rad;
+
+  /// Covariance of the readings (2 per lit PSD, chain order) from the PSD
+  /// noise alone: a mean of N reads has sigma psd_mm / sqrt(N) in x and y.
+  Eigen::MatrixXd psd_covariance(double psd_mm) const {
+    const Eigen::Index rows = 2 * static_cast<Eigen::Index>(readings_mm.size());
+    Eigen::VectorXd variance(rows);
+    for (Eigen::Index k = 0; k < rows; ++k)
+      variance[k] = psd_mm * psd_mm / static_cast<double>(reads[static_cast<std::size_t>(k / 2)]);
+    return variance.asDiagonal();
+  }
 };
 
 /// Validates and prepares; throws std::invalid_argument naming the record.

@@ -18,6 +18,10 @@ struct PsdReading {
   double x_mm = 0.0;
   double y_mm = 0.0;
   double intensity = 0.0;  ///< relative, 0..1
+  /// Device reads averaged into x and y (an extension of CONTRACT.md §5,
+  /// optional key `reads`): the session records the mean of several reads,
+  /// whose noise is the single read's sigma (`noise.psd_mm`) / sqrt(reads).
+  int reads = 1;
 };
 
 /// How an aligned pose was reached.
