@@ -48,6 +48,10 @@ servo::SessionOptions options_of(const sim::Scenario& s) {
   o.plan.distance_max_mm = s.session.distance_range_mm[1];
   o.plan.roll_min_rad = s.session.roll_range_rad[0];
   o.plan.roll_max_rad = s.session.roll_range_rad[1];
+  if (s.session.cone_range_rad) {
+    o.plan.cone_min_rad = (*s.session.cone_range_rad)[0];
+    o.plan.cone_max_rad = (*s.session.cone_range_rad)[1];
+  }
   o.noise = s.noise;
   return o;
 }
