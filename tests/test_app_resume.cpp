@@ -47,7 +47,7 @@ fs::path short_scenario() {
   static const fs::path file = [] {
     std::ifstream in(POINTCAL_SOURCE_DIR "/data/scenarios/irb120-dual-psd.yaml");
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const std::string from = "poses_per_target: {A: 12, B: 12, P: 8}";
+    const std::string from = "poses_per_target: {A: 4, B: 4, P: 24}";
     const auto at = text.find(from);
     if (at == std::string::npos) throw std::runtime_error("default scenario changed: update the test");
     text.replace(at, from.size(), "poses_per_target: {A: 2, B: 1, P: 2}");

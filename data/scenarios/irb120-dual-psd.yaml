@@ -65,5 +65,10 @@ truth:
   # truth.psds absent: each PSD gets a drawn manufacturing error (sim.psd_centre_error_mm, sim.psd_tilt_error_rad).
 session:
   view_joints: [[0.0331901, 0.0836024, 0.497384, 0.148173, 0.603374, -1.89326]]
-  poses_per_target: {A: 12, B: 12, P: 8}
+  # The protocol of docs/PROTOCOLS.md: few line poses, many point-only (P)
+  # poses with beams up to 0.6 rad off vertical from up to 400 mm away (the
+  # spread of joints 1 and 2 over the poses is what determines delta_2, delta_3).
+  poses_per_target: {A: 4, B: 4, P: 24}
+  cone_range_rad: [0.15, 0.6]
+  distance_range_mm: [100, 400]
 seed: 1
