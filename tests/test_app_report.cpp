@@ -6,7 +6,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
@@ -93,14 +92,20 @@ TEST(Report, HtmlIsSelfContainedAndEveryChartHasContent) {
   EXPECT_EQ(count(html, "https://"), 0);
   EXPECT_EQ(html.find("<link"), std::string::npos);
   EXPECT_EQ(html.find(" src="), std::string::npos);
-  // Each chart is an <svg> ... </svg> block holding bars or a line.
-  const std::regex svg_block("<svg[^>]*>([\\s\\S]*?)</svg>");
+  // Each chart is an <svg ...> ... </svg> block holding bars or a line. Found
+  // with find, not std::regex: libstdc++'s regex executor recurses once per
+  // character matched and overflowed the stack on a chart's body under ASan.
   int charts = 0;
-  for (auto it = std::sregex_iterator(html.begin(), html.end(), svg_block); it != std::sregex_iterator(); ++it) {
-    const std::string body = (*it)[1];
+  for (std::size_t open = html.find("<svg"); open != std::string::npos; open = html.find("<svg", open)) {
+    const std::size_t body_begin = html.find('>', open);
+    ASSERT_NE(body_begin, std::string::npos) << "chart " << charts << ": unterminated <svg tag";
+    const std::size_t close = html.find("</svg>", body_begin);
+    ASSERT_NE(close, std::string::npos) << "chart " << charts << " is not closed";
+    const std::string body = html.substr(body_begin + 1, close - body_begin - 1);
     EXPECT_TRUE(body.find("class=\"bar\"") != std::string::npos || body.find("class=\"line\"") != std::string::npos)
         << "chart " << charts << " is empty";
     ++charts;
+    open = close + 6;
   }
   EXPECT_GE(charts, 5);  // residuals, whitened histogram, alignment, validation, tool sigma
 }
