@@ -6,7 +6,11 @@ find_package(orocos_kdl QUIET)
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 # Test files that `make sanitize` (the ASan/UBSan pass of `make test`) skips,
 # each with its reason; they carry the ctest label no_sanitizer.
-set(no_sanitizer_tests)
+set(no_sanitizer_tests
+  # whole `pointcal simulate` sessions, killed (SIGKILL, in-process abort) and
+  # resumed, compared with an uninterrupted run: 15 min wall under ASan (2 shared cores)
+  # (SimulateResume.KilledWithSigkill... alone ~10 min, near its 600 s timeout)
+  test_app_resume)
 foreach(source ${test_sources})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
