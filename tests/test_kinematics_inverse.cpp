@@ -12,6 +12,7 @@
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/kinematics/inverse_kinematics.hpp"
 #include "pointcal/kinematics/jacobian.hpp"
+#include "pointcal/kinematics/target_geometry.hpp"
 #include "test_robots.hpp"
 
 using namespace pointcal::kinematics;
@@ -287,4 +288,106 @@ TEST(InverseKinematics, MisuseThrows) {
   IkOptions bad;
   bad.position_tolerance_mm = 0;
   EXPECT_THROW(inverse_kinematics(robot, T, zeros(robot), zeros(robot), bad), std::invalid_argument);
+}
+
+// --- The beam, roll free: beam_inverse_kinematics ---------------------------
+
+namespace {
+
+LaserBeam test_laser() {
+  LaserBeam laser;
+  laser.origin_flange_mm = Eigen::Vector3d(0.0, 40.0, 30.0);
+  laser.direction_flange = Eigen::Vector3d(0.1, -0.05, 1.0).normalized();
+  return laser;
+}
+
+// The beam at q by forward kinematics: the light leaves the laser's origin
+// along its direction.
+Ray<double> beam_at(const RobotModel& robot, const LaserBeam& laser, const Eigen::VectorXd& q,
+                    const Eigen::VectorXd& delta) {
+  const Eigen::Isometry3d T = flange_pose(robot, q, delta);
+  return {T * laser.origin_flange_mm, T.linear() * laser.direction_flange};
+}
+
+// Each solution's beam, by forward kinematics, leaves `distance` before the
+// line's point along the line's direction.
+void expect_on_beam(const RobotModel& robot, const LaserBeam& laser, const std::vector<Eigen::VectorXd>& solutions,
+                    const Ray<double>& line, double distance, const Eigen::VectorXd& delta) {
+  for (const Eigen::VectorXd& s : solutions) {
+    ASSERT_TRUE(s.allFinite());
+    const Ray<double> b = beam_at(robot, laser, s, delta);
+    EXPECT_LT((b.origin - (line.origin - distance * line.direction)).norm(), 1e-7) << robot.name << " " << s.transpose();
+    EXPECT_LT(b.direction.cross(line.direction).norm(), 1e-9) << robot.name << " " << s.transpose();
+    EXPECT_GT(b.direction.dot(line.direction), 0.0) << robot.name;
+    EXPECT_TRUE(robot.within_limits(s)) << robot.name << " " << s.transpose();
+  }
+}
+
+}  // namespace
+
+TEST(BeamInverseKinematics, FiveJointArmReachesBeamsItsPoseIkCannot) {
+  // The IRB 120 without axis 4 reaches a given flange pose only on a
+  // 5-dimensional set, so a beam at an arbitrary roll is almost never a
+  // reachable pose; the beam itself (five conditions) is.
+  RobotModel five = irb120();
+  five.name = "5-joint";
+  five.joints.erase(five.joints.begin() + 3);
+  const LaserBeam laser = test_laser();
+  std::mt19937 rng(41);
+  for (int trial = 0; trial < 8; ++trial) {
+    const Eigen::VectorXd q = random_joints(five, rng);
+    const Ray<double> b = beam_at(five, laser, q, zeros(five));
+    const double distance = 150.0;
+    const Ray<double> line{b.origin + distance * b.direction, b.direction};
+    // Rolled by 0.3 rad about the beam: a flange pose the arm does not reach.
+    const Eigen::Isometry3d rolled = flange_pose_on_line(laser, line, distance, 0.3);
+    EXPECT_TRUE(inverse_kinematics(five, rolled, zeros(five), q).empty());
+    Eigen::VectorXd seed = q;
+    seed.array() += 0.05;
+    const auto solutions = beam_inverse_kinematics(five, laser, line, distance, zeros(five), seed);
+    ASSERT_FALSE(solutions.empty()) << "q = " << q.transpose();
+    expect_on_beam(five, laser, solutions, line, distance, zeros(five));
+    EXPECT_LT(distance_to_nearest(solutions, q), 1e-6) << "the generating joints are among the solutions";
+  }
+}
+
+TEST(BeamInverseKinematics, SixJointSolutionsAreOnTheBeamAtSomeRollWithOffsets) {
+  // For a six-joint arm every roll is reachable; each solution, with the
+  // offsets honoured, lies on the beam, and its flange pose is the
+  // closed-form IK's pose on the line at that solution's own roll.
+  const RobotModel robot = irb120();
+  const LaserBeam laser = test_laser();
+  Eigen::VectorXd delta(6);
+  delta << 0.002, -0.003, 0.0025, -0.004, 0.003, -0.0035;
+  std::mt19937 rng(43);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Eigen::VectorXd q = random_joints(robot, rng);
+    const Ray<double> b = beam_at(robot, laser, q, delta);
+    const Ray<double> line{b.origin + 200.0 * b.direction, b.direction};
+    const auto solutions = beam_inverse_kinematics(robot, laser, line, 200.0, delta, q);
+    ASSERT_FALSE(solutions.empty());
+    expect_on_beam(robot, laser, solutions, line, 200.0, delta);
+    EXPECT_LT(distance_to_nearest(solutions, q), 1e-6) << "the seed itself is a solution";
+    for (const Eigen::VectorXd& s : solutions) {
+      const Eigen::Isometry3d T = flange_pose(robot, s, delta);
+      const auto closed = inverse_kinematics(robot, T, delta, s);
+      EXPECT_LT(distance_to_nearest(closed, s), 1e-6);
+    }
+  }
+}
+
+TEST(BeamInverseKinematics, UnreachableBeamAndMisuse) {
+  const RobotModel robot = irb120();
+  const LaserBeam laser = test_laser();
+  // A beam 3 m away: out of reach.
+  const Ray<double> far{Eigen::Vector3d(3000, 0, 0), Eigen::Vector3d(0, 0, -1)};
+  EXPECT_TRUE(beam_inverse_kinematics(robot, laser, far, 150.0, zeros(robot), zeros(robot)).empty());
+  const Ray<double> bad_line{Eigen::Vector3d(400, 0, 0), Eigen::Vector3d(0, 0, -2)};
+  EXPECT_THROW(beam_inverse_kinematics(robot, laser, bad_line, 150.0, zeros(robot), zeros(robot)), std::invalid_argument);
+  LaserBeam bad_laser = laser;
+  bad_laser.direction_flange = Eigen::Vector3d(0, 0, 0);
+  EXPECT_THROW(beam_inverse_kinematics(robot, bad_laser, far, 150.0, zeros(robot), zeros(robot)), std::invalid_argument);
+  EXPECT_THROW(beam_inverse_kinematics(robot, laser, far, NAN, zeros(robot), zeros(robot)), std::invalid_argument);
+  EXPECT_THROW(beam_inverse_kinematics(robot, laser, far, 150.0, Eigen::VectorXd::Zero(5), zeros(robot)),
+               std::invalid_argument);
 }

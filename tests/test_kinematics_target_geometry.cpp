@@ -121,6 +121,23 @@ TEST(TargetGeometry, FlangePoseOnLineTurnsByAboutTheMountChange) {
   }
 }
 
+TEST(TargetGeometry, RollOnLineInvertsFlangePoseOnLine) {
+  // roll_on_line(flange_pose_on_line(roll)) == roll for rolls all round and a
+  // laser not along a flange axis; a flange pose turned about the line by
+  // 0.4 rad (checked as the rotation between the two) reads 0.4 more.
+  LaserBeam laser = pointcal::test::default_laser();
+  laser.direction_flange = Eigen::Vector3d(0.05, -0.02, 1).normalized();
+  const Ray<double> line{Eigen::Vector3d(390, 30, 80), Eigen::Vector3d(0.1, 0.2, -1).normalized()};
+  const Eigen::Vector3d reference(0.3, 1, 0.1);
+  for (double roll = -3.1; roll < 3.14; roll += 0.37) {
+    const Eigen::Isometry3d T = flange_pose_on_line(laser, line, 150.0, roll, reference);
+    EXPECT_NEAR(roll_on_line(laser, line, T, reference), roll, 1e-12);
+    Eigen::Isometry3d turned = T;
+    turned.linear() = Eigen::AngleAxisd(0.4, line.direction).toRotationMatrix() * T.linear();
+    EXPECT_NEAR(std::remainder(roll_on_line(laser, line, turned, reference) - roll - 0.4, 2 * M_PI), 0.0, 1e-12);
+  }
+}
+
 TEST(TargetGeometry, GeneratedDefaultCellPosesAreReachableAndAligned) {
   // aligned_records checks every pose crosses the centres to 1e-7 mm; here with no noise
   // the readings must be zero and the readings reproduce the true flange pose.

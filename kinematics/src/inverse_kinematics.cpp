@@ -9,6 +9,7 @@
 
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/kinematics/jacobian.hpp"
+#include "pointcal/kinematics/target_geometry.hpp"
 #include "pointcal/kinematics/transform.hpp"
 
 namespace pointcal::kinematics {
@@ -45,11 +46,36 @@ void validate_inputs(const RobotModel& model, const Eigen::Isometry3d& T_base_fl
   require(options.distinct_tolerance_rad >= 0, "distinct_tolerance_rad must not be negative");
 }
 
-/// [position error (mm); orientation error as a rotation vector (rad)], both in the base frame.
-Vector6d pose_error(const Eigen::Isometry3d& T_target, const Eigen::Isometry3d& T_current) {
+/// What the numeric IK matches: a point fixed in the flange frame (the flange
+/// origin for a pose, the laser origin for a beam) and the orientation, all
+/// of it or (with `free_axis`) all but the turn about that flange-frame axis.
+struct IkTask {
+  Eigen::Vector3d point_flange = Eigen::Vector3d::Zero();
+  std::optional<Eigen::Vector3d> free_axis_flange;  ///< unit; the roll about it is left free
+};
+
+/// [position error of the task point (mm); orientation error as a rotation
+/// vector (rad): of the whole frame, or with a free axis the turn that takes
+/// the current axis onto the target's], both in the base frame.
+Vector6d pose_error(const Eigen::Isometry3d& T_target, const Eigen::Isometry3d& T_current, const IkTask& task = {}) {
   Vector6d e;
-  e.head<3>() = T_target.translation() - T_current.translation();
-  e.tail<3>() = rotation_vector(T_target.linear() * T_current.linear().transpose());
+  e.head<3>() = T_target * task.point_flange - T_current * task.point_flange;
+  if (!task.free_axis_flange) {
+    e.tail<3>() = rotation_vector(T_target.linear() * T_current.linear().transpose());
+    return e;
+  }
+  // The shortest turn of the current axis onto the target's: the roll about
+  // it does not enter, however large it is.
+  const Eigen::Vector3d from = T_current.linear() * *task.free_axis_flange;
+  const Eigen::Vector3d to = T_target.linear() * *task.free_axis_flange;
+  Eigen::Vector3d axis = from.cross(to);
+  const double sine = axis.norm();
+  if (sine > 0) {
+    axis /= sine;
+  } else {  // parallel or opposite: any axis perpendicular to `from`
+    axis = from.unitOrthogonal();
+  }
+  e.tail<3>() = std::atan2(sine, from.dot(to)) * axis;
   return e;
 }
 
@@ -58,9 +84,9 @@ bool within_tolerance(const Vector6d& e, const IkOptions& options) {
 }
 
 bool reproduces(const RobotModel& model, const Eigen::Isometry3d& T_target, const Eigen::VectorXd& q,
-                const Eigen::VectorXd& delta, const IkOptions& options) {
+                const Eigen::VectorXd& delta, const IkOptions& options, const IkTask& task = {}) {
   if (!q.allFinite()) return false;
-  return within_tolerance(pose_error(T_target, flange_pose(model, q, delta)), options);
+  return within_tolerance(pose_error(T_target, flange_pose(model, q, delta), task), options);
 }
 
 double wrap_to_pi(double angle_rad) {
@@ -72,10 +98,11 @@ double wrap_to_pi(double angle_rad) {
 // ---------------------------------------------------------------------------
 // Damped least squares (Levenberg–Marquardt) on the 6-D pose error.
 
-/// Pose and geometric Jacobian (base frame, flange origin) of a standard-DH
-/// model in one pass over the chain.
+/// Pose and geometric Jacobian (base frame, at the task's point; with a free
+/// axis the angular rows lose their component along it, as pose_error's does) of
+/// a standard-DH model in one pass over the chain.
 void pose_and_jacobian(const RobotModel& std_model, const Eigen::VectorXd& joints, Eigen::Isometry3d& T_base_flange,
-                       Matrix6X& J) {
+                       Matrix6X& J, const IkTask& task = {}) {
   const int n = std_model.joint_count();
   J.resize(6, n);
   Eigen::Isometry3d T = std_model.T_base_link0;
@@ -87,10 +114,14 @@ void pose_and_jacobian(const RobotModel& std_model, const Eigen::VectorXd& joint
     T = T * link_transform<double>(DhConvention::standard, joint, joints[i] + joint.theta_offset_rad);
   }
   T_base_flange = T * std_model.T_linkN_flange;
-  const Eigen::Vector3d p = T_base_flange.translation();
+  const Eigen::Vector3d p = T_base_flange * task.point_flange;
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3d z = J.block<3, 1>(3, i), o = J.block<3, 1>(0, i);
     J.block<3, 1>(0, i) = z.cross(p - o);
+  }
+  if (task.free_axis_flange) {  // a turn about the current axis does not move it
+    const Eigen::Vector3d a = T_base_flange.linear() * *task.free_axis_flange;
+    J.bottomRows<3>() = (Eigen::Matrix3d::Identity() - a * a.transpose()) * J.bottomRows<3>();
   }
 }
 
@@ -112,7 +143,7 @@ void project_onto_limits(const RobotModel& model, Eigen::VectorXd& q) {
 /// Runs LM from `q` (readings) for at most `max_iterations`; true when the
 /// final q reproduces the target within the tolerances. q stays finite.
 bool damped_least_squares(const RobotModel& std_model, const Eigen::Isometry3d& T_target, const Eigen::VectorXd& delta,
-                          const IkOptions& options, int max_iterations, Eigen::VectorXd& q) {
+                          const IkOptions& options, int max_iterations, Eigen::VectorXd& q, const IkTask& task = {}) {
   const int n = std_model.joint_count();
   const double length_mm = arm_length_scale_mm(std_model);
   Vector6d weight;
@@ -120,8 +151,8 @@ bool damped_least_squares(const RobotModel& std_model, const Eigen::Isometry3d& 
 
   Eigen::Isometry3d T;
   Matrix6X J;
-  pose_and_jacobian(std_model, q + delta, T, J);
-  Vector6d e = pose_error(T_target, T);
+  pose_and_jacobian(std_model, q + delta, T, J, task);
+  Vector6d e = pose_error(T_target, T, task);
   double cost = e.cwiseProduct(weight).squaredNorm();
   double lambda = -1;  // set from J^T J on the first iteration
   int polish_steps = 0;
@@ -152,8 +183,8 @@ bool damped_least_squares(const RobotModel& std_model, const Eigen::Isometry3d& 
     if (options.enforce_limits) project_onto_limits(std_model, q_new);
     Eigen::Isometry3d T_new;
     Matrix6X J_new;
-    pose_and_jacobian(std_model, q_new + delta, T_new, J_new);
-    const Vector6d e_new = pose_error(T_target, T_new);
+    pose_and_jacobian(std_model, q_new + delta, T_new, J_new, task);
+    const Vector6d e_new = pose_error(T_target, T_new, task);
     const double cost_new = e_new.cwiseProduct(weight).squaredNorm();
     if (std::isfinite(cost_new) && cost_new <= cost) {
       q = q_new;
@@ -213,15 +244,15 @@ void add_distinct(std::vector<Eigen::VectorXd>& solutions, const Eigen::VectorXd
 
 std::vector<Eigen::VectorXd> numeric_ik(const RobotModel& model, const Eigen::Isometry3d& T_target,
                                         const Eigen::VectorXd& delta, const Eigen::VectorXd& seed_q,
-                                        const IkOptions& options) {
+                                        const IkOptions& options, const IkTask& task = {}) {
   const RobotModel std_model = to_standard_dh(model);  // exact, and one axis rule for the Jacobian
   std::vector<Eigen::VectorXd> solutions;
   for (int start = -1; start < options.restarts; ++start) {
     Eigen::VectorXd q = start < 0 ? seed_q : restart_point(model, start);
     if (options.enforce_limits) project_onto_limits(model, q);
-    if (!damped_least_squares(std_model, T_target, delta, options, options.max_iterations, q)) continue;
+    if (!damped_least_squares(std_model, T_target, delta, options, options.max_iterations, q, task)) continue;
     if (options.enforce_limits && !model.within_limits(q)) continue;
-    if (!reproduces(model, T_target, q, delta, options)) continue;  // the check on the caller's own model
+    if (!reproduces(model, T_target, q, delta, options, task)) continue;  // the check on the caller's own model
     add_distinct(solutions, q, options.distinct_tolerance_rad);
   }
   return solutions;
@@ -416,6 +447,28 @@ std::vector<Eigen::VectorXd> inverse_kinematics(const RobotModel& model, const E
   } else {
     solutions = numeric_ik(model, T_base_flange, delta, seed_q, options);
   }
+  std::stable_sort(solutions.begin(), solutions.end(), [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+    return (a - seed_q).squaredNorm() < (b - seed_q).squaredNorm();
+  });
+  return solutions;
+}
+
+std::vector<Eigen::VectorXd> beam_inverse_kinematics(const RobotModel& model, const LaserBeam& laser,
+                                                     const Ray<double>& line_base, double distance_mm,
+                                                     const Eigen::VectorXd& delta, const Eigen::VectorXd& seed_q,
+                                                     const IkOptions& options) {
+  require(std::isfinite(distance_mm), "distance_mm is not finite");
+  require(laser.origin_flange_mm.allFinite() && laser.direction_flange.allFinite() &&
+              std::abs(laser.direction_flange.norm() - 1.0) < 1e-9,
+          "the laser's origin must be finite and its direction a unit vector");
+  require(line_base.origin.allFinite() && line_base.direction.allFinite() &&
+              std::abs(line_base.direction.norm() - 1.0) < 1e-9,
+          "the line's origin must be finite and its direction a unit vector");
+  // Any flange pose on the line will do as the target: its roll is left free.
+  const Eigen::Isometry3d T_target = flange_pose_on_line(laser, line_base, distance_mm, 0.0);
+  validate_inputs(model, T_target, delta, seed_q, options);
+  const IkTask task{laser.origin_flange_mm, laser.direction_flange};
+  std::vector<Eigen::VectorXd> solutions = numeric_ik(model, T_target, delta, seed_q, options, task);
   std::stable_sort(solutions.begin(), solutions.end(), [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
     return (a - seed_q).squaredNorm() < (b - seed_q).squaredNorm();
   });

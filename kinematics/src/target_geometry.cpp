@@ -67,17 +67,25 @@ Ray<double> ideal_beam_fixture(const Fixture& fixture, const Target& target,
   return Ray<double>{c0, u};
 }
 
+namespace {
+
+/// The laser's own frame in the flange: z along the beam, x from flange x
+/// (flange y for a beam within ~26 deg of flange x). The choice must not
+/// jump under a small change of the mount: the session re-plans each pose
+/// with the refined mount, and "the axis least aligned with the beam" flips
+/// by 90 deg for a beam near flange z tilted a little more toward x than y.
+Eigen::Matrix3d laser_frame_in_flange(const LaserBeam& laser) {
+  const Eigen::Vector3d d_flange = laser.direction_flange.normalized();
+  const Eigen::Vector3d reference = std::abs(d_flange.x()) > 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitX();
+  return frame_about(d_flange, reference);
+}
+
+}  // namespace
+
 Eigen::Isometry3d flange_pose_on_line(const LaserBeam& laser, const Ray<double>& line_base, double distance_mm,
                                       double roll_rad, const Eigen::Vector3d& roll_reference_base) {
-  const Eigen::Vector3d d_flange = laser.direction_flange.normalized();
   const Eigen::Vector3d u_base = line_base.direction.normalized();
-  // The laser's own frame in the flange: z along the beam, x from flange x
-  // (flange y for a beam within ~26 deg of flange x). The choice must not
-  // jump under a small change of the mount: the session re-plans each pose
-  // with the refined mount, and "the axis least aligned with the beam" flips
-  // by 90 deg for a beam near flange z tilted a little more toward x than y.
-  const Eigen::Vector3d reference = std::abs(d_flange.x()) > 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitX();
-  const Eigen::Matrix3d R_flange_laser = frame_about(d_flange, reference);
+  const Eigen::Matrix3d R_flange_laser = laser_frame_in_flange(laser);
   const Eigen::Matrix3d R_base_laser0 = frame_about(u_base, roll_reference_base);
   const Eigen::Matrix3d R_base_laser =
       R_base_laser0 * Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
@@ -86,6 +94,17 @@ Eigen::Isometry3d flange_pose_on_line(const LaserBeam& laser, const Ray<double>&
   const Eigen::Vector3d origin_base = line_base.origin - distance_mm * u_base;
   T_base_flange.translation() = origin_base - T_base_flange.linear() * laser.origin_flange_mm;
   return T_base_flange;
+}
+
+double roll_on_line(const LaserBeam& laser, const Ray<double>& line_base, const Eigen::Isometry3d& T_base_flange,
+                    const Eigen::Vector3d& roll_reference_base) {
+  const Eigen::Vector3d u_base = line_base.direction.normalized();
+  const Eigen::Matrix3d R_base_laser0 = frame_about(u_base, roll_reference_base);
+  const Eigen::Matrix3d R_base_laser = T_base_flange.linear() * laser_frame_in_flange(laser);
+  // Turn the pose's laser axis onto the line (identity when it is on it).
+  const Eigen::Quaterniond onto = Eigen::Quaterniond::FromTwoVectors(R_base_laser.col(2), u_base);
+  const Eigen::Vector3d x = onto * R_base_laser.col(0);
+  return std::atan2(R_base_laser0.col(1).dot(x), R_base_laser0.col(0).dot(x));
 }
 
 }  // namespace pointcal::kinematics

@@ -15,6 +15,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "pointcal/kinematics/beam_optics.hpp"
+#include "pointcal/kinematics/laser_beam.hpp"
 #include "pointcal/kinematics/robot_model.hpp"
 
 namespace pointcal::kinematics {
@@ -61,6 +63,22 @@ bool has_closed_form_ik(const RobotModel& model);
 std::vector<Eigen::VectorXd> inverse_kinematics(const RobotModel& model, const Eigen::Isometry3d& T_base_flange,
                                                 const Eigen::VectorXd& delta, const Eigen::VectorXd& seed_q,
                                                 const IkOptions& options = {});
+
+/// All distinct joint readings q (within limits) that put `laser` on the
+/// base-frame line `line_base` with its origin `distance_mm` before
+/// line_base.origin (as flange_pose_on_line), the roll about the beam left
+/// free: five conditions, so an arm with fewer than six joints (which reaches
+/// a given roll only by chance) can still be put on a beam. Damped least
+/// squares from the seed and `options.restarts` deterministic starts, for
+/// any joint count; sorted by distance to `seed_q`; every solution checked by
+/// FK (laser origin within position_tolerance_mm, beam direction within
+/// orientation_tolerance_rad). Empty when the arm cannot reach the beam.
+/// Throws std::invalid_argument as inverse_kinematics, or when the laser's or
+/// the line's direction is not a unit vector.
+std::vector<Eigen::VectorXd> beam_inverse_kinematics(const RobotModel& model, const LaserBeam& laser,
+                                                     const Ray<double>& line_base, double distance_mm,
+                                                     const Eigen::VectorXd& delta, const Eigen::VectorXd& seed_q,
+                                                     const IkOptions& options = {});
 
 /// The solution nearest to `seed_q`, or std::nullopt when unreachable.
 std::optional<Eigen::VectorXd> nearest_inverse_kinematics(const RobotModel& model,

@@ -45,4 +45,11 @@ Eigen::Isometry3d flange_pose_on_line(const LaserBeam& laser, const Ray<double>&
                                       double roll_rad,
                                       const Eigen::Vector3d& roll_reference_base = Eigen::Vector3d::UnitX());
 
+/// The roll about `line_base` of a flange pose that puts `laser` on that line:
+/// the roll_rad, in (-pi, pi], for which flange_pose_on_line (same laser,
+/// line and reference) gives T_base_flange's orientation. For a pose off the
+/// line, the roll of its laser axis turned onto the line by the shortest turn.
+double roll_on_line(const LaserBeam& laser, const Ray<double>& line_base, const Eigen::Isometry3d& T_base_flange,
+                    const Eigen::Vector3d& roll_reference_base = Eigen::Vector3d::UnitX());
+
 }  // namespace pointcal::kinematics
