@@ -10,6 +10,7 @@
 
 #include "pointcal/kinematics/beam_optics.hpp"
 #include "pointcal/kinematics/forward_kinematics.hpp"
+#include "pointcal/kinematics/target_geometry.hpp"
 #include "pointcal/servo/pose_planner.hpp"
 #include "pointcal/vision/camera_geometry.hpp"
 #include "test_servo_cell.hpp"
@@ -24,6 +25,30 @@ servo::PosePlanOptions small_plan() {
   return o;
 }
 
+// The nominal beam at the pose's joints, traced by forward kinematics,
+// crosses every PSD of its chain at the centre, with the laser's origin
+// distance_mm before the first (within the planner's default range).
+void expect_beam_centred(const servo::CellModel& cell, const Eigen::Isometry3d& T_base_fixture,
+                         const servo::PlannedPose& pose) {
+  const auto& target = cell.fixture.targets[static_cast<std::size_t>(pose.target_index)];
+  ASSERT_EQ(pose.target, target.id);
+  const Eigen::Isometry3d T_base_flange = kinematics::flange_pose(cell.robot, pose.joints);
+  kinematics::Ray<double> ray{T_base_flange * cell.laser.origin_flange_mm,
+                              T_base_flange.linear() * cell.laser.direction_flange};
+  std::vector<Eigen::Isometry3d> frames;
+  for (const auto& id : target.chain)
+    frames.push_back(T_base_fixture * cell.fixture.psds[cell.fixture.psd_index(id)].T_fixture_psd);
+  std::vector<Eigen::Vector2d> readings(frames.size());
+  std::vector<Eigen::Vector3d> points(frames.size());
+  ASSERT_EQ(kinematics::trace_chain<double>(ray, frames, readings, points), static_cast<int>(frames.size()));
+  for (const auto& r : readings) EXPECT_LT(r.norm(), 1e-6) << pose.target;
+  const double distance = (frames[0].translation() - ray.origin).norm();
+  EXPECT_NEAR(distance, pose.distance_mm, 1e-6);
+  EXPECT_GE(distance, 110.0 - 1e-9);
+  EXPECT_LE(distance, 200.0 + 1e-9);
+  EXPECT_TRUE(cell.robot.within_limits(pose.joints));
+}
+
 TEST(ServoPosePlanner, EveryPoseCentresTheNominalBeamOnItsChain) {
   const auto cell = test::servo_cell();
   const auto T_base_fixture = test::servo_T_base_fixture();
@@ -32,27 +57,48 @@ TEST(ServoPosePlanner, EveryPoseCentresTheNominalBeamOnItsChain) {
   std::map<std::string, int> count;
   for (const auto& pose : plan.poses) {
     ++count[pose.target];
-    const auto& target = cell.fixture.targets[static_cast<std::size_t>(pose.target_index)];
-    ASSERT_EQ(pose.target, target.id);
-    const Eigen::Isometry3d T_base_flange = kinematics::flange_pose(cell.robot, pose.joints);
-    kinematics::Ray<double> ray{T_base_flange * cell.laser.origin_flange_mm,
-                                T_base_flange.linear() * cell.laser.direction_flange};
-    std::vector<Eigen::Isometry3d> frames;
-    for (const auto& id : target.chain)
-      frames.push_back(T_base_fixture * cell.fixture.psds[cell.fixture.psd_index(id)].T_fixture_psd);
-    std::vector<Eigen::Vector2d> readings(frames.size());
-    std::vector<Eigen::Vector3d> points(frames.size());
-    ASSERT_EQ(kinematics::trace_chain<double>(ray, frames, readings, points), static_cast<int>(frames.size()));
-    for (const auto& r : readings) EXPECT_LT(r.norm(), 1e-6) << pose.target;
-    // The laser origin is distance_mm before the first PSD's centre.
-    const double distance = (frames[0].translation() - ray.origin).norm();
-    EXPECT_NEAR(distance, pose.distance_mm, 1e-6);
-    EXPECT_GE(distance, 110.0 - 1e-9);
-    EXPECT_LE(distance, 200.0 + 1e-9);
+    expect_beam_centred(cell, T_base_fixture, pose);
   }
   EXPECT_EQ(count["A"], 5);
   EXPECT_EQ(count["B"], 5);
   EXPECT_EQ(count["P"], 4);
+}
+
+TEST(ServoPosePlanner, FiveJointArmIsPutOnTheBeamsWithTheRollFree) {
+  // Five joints (base yaw, three parallel pitches, tool roll) reach a beam at
+  // one roll only: the planner must solve for the beam, not for a flange
+  // pose at a sampled roll (which it would almost never reach). With the
+  // laser along the roll axis such an arm points only within the vertical
+  // plane of its arm: the A and B beams of a level fixture (straight down)
+  // are reachable, a P beam of a sampled cone direction is not.
+  auto cell = test::servo_cell();
+  const double h = M_PI / 2;
+  cell.robot.name = "5-joint";
+  cell.robot.joints = {kinematics::JointDh{290, 0, -h, 0, -2.88, 2.88}, kinematics::JointDh{0, 270, 0, -h, -1.92, 1.92},
+                       kinematics::JointDh{0, 302, 0, 0, -2.5, 2.5}, kinematics::JointDh{0, 0, -h, 0, -2.5, 2.5},
+                       kinematics::JointDh{72, 0, 0, 0, -6.98, 6.98}};
+  cell.robot.T_linkN_flange = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d T_base_fixture = Eigen::Isometry3d::Identity();
+  T_base_fixture.translation() = test::servo_T_base_fixture().translation();
+  T_base_fixture.linear() = Eigen::AngleAxisd(0.25, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  Eigen::VectorXd q_reference(5);
+  q_reference << 0.2, 0.3, 0.9, 0.4, 0.5;
+  const auto plan = servo::plan_poses(cell, T_base_fixture, q_reference, small_plan());
+  std::map<std::string, int> count;
+  for (const auto& pose : plan.poses) {
+    ++count[pose.target];
+    expect_beam_centred(cell, T_base_fixture, pose);
+    // The roll reported is the one the joints give.
+    const Eigen::Isometry3d T = kinematics::flange_pose_on_line(cell.laser, pose.line_base, pose.distance_mm,
+                                                                pose.roll_rad, small_plan().roll_reference_base);
+    EXPECT_LT((T.linear() - pose.T_base_flange.linear()).norm(), 1e-6) << pose.target;
+    EXPECT_LT((T.translation() - pose.T_base_flange.translation()).norm(), 1e-6) << pose.target;
+  }
+  EXPECT_EQ(count["A"], 5) << (plan.messages.empty() ? "" : plan.messages[0]);
+  EXPECT_EQ(count["B"], 5);
+  EXPECT_EQ(count["P"], 0);
+  ASSERT_EQ(plan.messages.size(), 1u);
+  EXPECT_EQ(plan.messages[0], "target P: 0 of 4 poses planned (0 feasible candidates)");
 }
 
 TEST(ServoPosePlanner, PosesRespectLimitsClearanceAndCameraView) {

@@ -165,6 +165,40 @@ PoseCheck check_pose(const CellModel& model, const Eigen::Isometry3d& T_base_fix
   return PoseCheck::ok;
 }
 
+namespace {
+
+/// An arm with fewer than six joints reaches a given roll about the beam only
+/// by chance: its poses are put on the beam with the roll left free.
+bool roll_is_free(const CellModel& model) { return model.robot.joint_count() < 6; }
+
+/// Joint readings (nominal model) that put the laser on `line_base` with its
+/// origin `distance_mm` before the line's point, nearest `seed` first: at
+/// `roll_rad` by the pose IK, or with the roll free by the beam IK.
+std::vector<Eigen::VectorXd> joints_on_line(const CellModel& model, const kinematics::Ray<double>& line_base,
+                                            double distance_mm, double roll_rad, const PosePlanOptions& o,
+                                            const Eigen::VectorXd& seed) {
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.robot.joint_count());
+  if (roll_is_free(model)) return kinematics::beam_inverse_kinematics(model.robot, model.laser, line_base, distance_mm, zero, seed);
+  return kinematics::inverse_kinematics(
+      model.robot, kinematics::flange_pose_on_line(model.laser, line_base, distance_mm, roll_rad, o.roll_reference_base),
+      zero, seed);
+}
+
+/// `pose` (line, distance and roll set) at joints q: its flange pose, and
+/// when the roll was free the roll q gives.
+void place_at(const CellModel& model, const Eigen::VectorXd& q, const PosePlanOptions& o, PlannedPose& pose) {
+  pose.joints = q;
+  if (roll_is_free(model)) {
+    pose.T_base_flange = kinematics::flange_pose(model.robot, q);
+    pose.roll_rad = kinematics::roll_on_line(model.laser, pose.line_base, pose.T_base_flange, o.roll_reference_base);
+  } else {
+    pose.T_base_flange = kinematics::flange_pose_on_line(model.laser, pose.line_base, pose.distance_mm, pose.roll_rad,
+                                                         o.roll_reference_base);
+  }
+}
+
+}  // namespace
+
 std::optional<PlannedPose> plan_single_pose(const CellModel& model, const Eigen::Isometry3d& T_base_fixture,
                                             const PlannedPose& spec, const Eigen::VectorXd& q_seed,
                                             const PosePlanOptions& options, PoseCheck* refused) {
@@ -172,16 +206,13 @@ std::optional<PlannedPose> plan_single_pose(const CellModel& model, const Eigen:
   const kinematics::Ray<double> line_fixture = kinematics::ideal_beam_fixture(model.fixture, target, spec.direction_fixture);
   PlannedPose pose = spec;
   pose.line_base = {T_base_fixture * line_fixture.origin, T_base_fixture.linear() * line_fixture.direction};
-  pose.T_base_flange = kinematics::flange_pose_on_line(model.laser, pose.line_base, spec.distance_mm, spec.roll_rad,
-                                                       options.roll_reference_base);
-  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.robot.joint_count());
   PoseCheck first_refusal = PoseCheck::unreachable;
   bool first = true;
-  for (const auto& q : kinematics::inverse_kinematics(model.robot, pose.T_base_flange, zero, q_seed)) {
+  for (const auto& q : joints_on_line(model, pose.line_base, spec.distance_mm, spec.roll_rad, options, q_seed)) {
     const PoseCheck check = check_pose(model, T_base_fixture, target, q, options);
     if (first) first_refusal = check, first = false;
     if (check != PoseCheck::ok) continue;
-    pose.joints = q;
+    place_at(model, q, options, pose);
     return pose;
   }
   if (refused) *refused = first_refusal;
@@ -197,10 +228,11 @@ PosePlan plan_poses(const CellModel& model, const Eigen::Isometry3d& T_base_fixt
               std::to_string(model.robot.joint_count()) + " joints");
   require(q_reference.allFinite() && T_base_fixture.matrix().allFinite(), "q_reference and T_base_fixture must be finite");
 
-  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.robot.joint_count());
   const auto distances = spread(o.distance_min_mm, o.distance_max_mm, o.distance_steps, false);
   const bool full_circle = o.roll_max_rad - o.roll_min_rad >= 2 * kPi - 1e-9;
-  const auto rolls = spread(o.roll_min_rad, o.roll_max_rad, o.roll_steps, full_circle);
+  // With the roll free one solve per line and distance finds every branch.
+  const auto rolls = roll_is_free(model) ? std::vector<double>{o.roll_min_rad}
+                                         : spread(o.roll_min_rad, o.roll_max_rad, o.roll_steps, full_circle);
 
   PosePlan plan;
   std::vector<PlannedPose> chosen_all;
@@ -224,10 +256,8 @@ PosePlan plan_poses(const CellModel& model, const Eigen::Isometry3d& T_base_fixt
           pose.roll_rad = roll;
           pose.direction_fixture = line_fixture.direction;
           pose.line_base = line_base;
-          pose.T_base_flange = kinematics::flange_pose_on_line(model.laser, line_base, distance, roll,
-                                                               o.roll_reference_base);
           std::vector<Eigen::VectorXd> kept;
-          for (const auto& q : kinematics::inverse_kinematics(model.robot, pose.T_base_flange, zero, q_reference)) {
+          for (const auto& q : joints_on_line(model, line_base, distance, roll, o, q_reference)) {
             if (static_cast<int>(kept.size()) >= o.ik_branches) break;
             bool distinct = true;
             for (const auto& k : kept) distinct = distinct && wrapped_distance(q, k) > o.branch_min_difference_rad;
@@ -235,8 +265,10 @@ PosePlan plan_poses(const CellModel& model, const Eigen::Isometry3d& T_base_fixt
             const int branch = static_cast<int>(kept.size());
             kept.push_back(q);  // a refused solution still occupies its branch
             if (check_pose(model, T_base_fixture, target, q, o) != PoseCheck::ok) continue;
-            if (!robustly_feasible(model, T_base_fixture, target, pose, q, o)) continue;
-            pose.joints = q;
+            // The margin is a six-joint flange twist; an arm with the roll
+            // free is re-planned on the beam alone, which the check cannot judge.
+            if (!roll_is_free(model) && !robustly_feasible(model, T_base_fixture, target, pose, q, o)) continue;
+            place_at(model, q, o, pose);
             pose.branch = branch;
             candidates.push_back(pose);
           }
