@@ -38,8 +38,7 @@ int run_demo(const std::filesystem::path& out) {
               s.aligned ? double(s.moves_after_first_sighting) / s.aligned : 0.0, s.seconds);
   for (const auto& pose : s.poses) {
     if (pose.result != servo::PoseResult::aligned)
-      std::printf("      pose %d (target %s): %s: %s\n", pose.pose_index + 1, pose.target.c_str(),
-                  servo::to_string(pose.result), pose.message.c_str());
+      std::printf("      pose %d (target %s): %s\n", pose.pose_index + 1, pose.target.c_str(), pose.message.c_str());
   }
 
   std::printf("[2/3] calibration: Ceres, whitened by PSD and joint noise, identifiability and covariance\n");

@@ -130,14 +130,15 @@ int full_run(const drivers::CellConfig& cell, const std::filesystem::path& out_d
                     << (p.residual_mm ? std::to_string(*p.residual_mm) + " mm" : std::string("n/a"))
                     << (p.message.empty() ? "" : " (" + p.message + ")") << "\n";
         });
+    if (summary.fixture_found && summary.planned == 0) throw std::runtime_error(servo::no_pose_planned(summary));
+    for (const auto& m : summary.plan_messages) std::cout << "  plan: " << m << "\n";
     std::cout << "aligned " << summary.aligned << " of " << summary.planned << " poses, " << summary.moves
               << " moves; dataset " << (out_dir / "dataset.yaml").string() << "\n";
     if (summary.skipped) std::cout << "  " << summary.skipped << " planned poses already recorded were skipped\n";
     for (const auto& [kind, n] : servo::count_faults(summary.faults)) std::cout << "  fault " << kind << ": " << n << "\n";
     for (const auto& pose : summary.poses) {
       if (pose.result != servo::PoseResult::aligned) {
-        std::cout << "  pose " << pose.pose_index + 1 << " (" << pose.target << "): " << servo::to_string(pose.result)
-                  << ": " << pose.message << "\n";
+        std::cout << "  pose " << pose.pose_index + 1 << " (" << pose.target << "): " << pose.message << "\n";
       }
     }
     return summary.fixture_found ? 0 : 1;

@@ -45,13 +45,14 @@ int run_simulate(const SimulateArgs& args) {
   if (options.resume)
     std::fprintf(stderr, "simulate: resumed with %d records; %d planned poses already recorded were skipped\n",
                  job.records_before, s.skipped);
+  for (const auto& m : s.plan_messages) std::fprintf(stderr, "simulate: plan: %s\n", m.c_str());
   std::fprintf(stderr, "simulate: %d of %d poses aligned, %d records in %s; %d moves after first sighting, %.1f s of robot time\n",
                s.aligned, s.planned, job.records, (job.dataset_dir / "dataset.yaml").string().c_str(),
                s.moves_after_first_sighting, s.seconds);
   for (const auto& pose : s.poses) {
     if (pose.result != servo::PoseResult::aligned)
-      std::fprintf(stderr, "simulate: pose %d (target %s): %s: %s\n", pose.pose_index + 1, pose.target.c_str(),
-                   servo::to_string(pose.result), pose.message.c_str());
+      std::fprintf(stderr, "simulate: pose %d (target %s): %s\n", pose.pose_index + 1, pose.target.c_str(),
+                   pose.message.c_str());
   }
   if (!s.faults.empty()) {
     std::string counts;

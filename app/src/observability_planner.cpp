@@ -43,6 +43,14 @@ servo::PosePlan plan_poses_by_observability(const servo::CellModel& model, const
     wanted[target.id] = found != options.poses_per_target.end() ? found->second : options.default_poses_per_target;
   }
   for (const auto& pose : candidates) ++available[pose.target];
+  servo::PosePlan plan;
+  plan.feasible_candidates = available;
+  for (const auto& [target, count] : wanted)
+    if (count > available[target])
+      plan.messages.push_back("target " + target + ": " + std::to_string(available[target]) + " of " +
+                              std::to_string(count) + " poses planned (" + std::to_string(available[target]) +
+                              " feasible candidates)");
+  if (candidates.empty()) return plan;  // nothing to choose from; the messages say so
   solver::CalibrationProblem problem;
   problem.robot = model.robot;
   problem.laser = model.laser;
@@ -53,13 +61,6 @@ servo::PosePlan plan_poses_by_observability(const servo::CellModel& model, const
   const solver::ObservabilitySelection selection = solver::select_by_observability(problem, wanted, solver_options);
   if (predicted) *predicted = selection.predicted;
 
-  servo::PosePlan plan;
-  plan.feasible_candidates = available;
-  for (const auto& [target, count] : wanted)
-    if (count > available[target])
-      plan.messages.push_back("target " + target + ": " + std::to_string(available[target]) + " of " +
-                              std::to_string(count) + " poses planned (" + std::to_string(available[target]) +
-                              " feasible candidates)");
   // Nearest-neighbour tour from the reference keeps each transfer move short.
   std::vector<bool> used(selection.chosen.size(), false);
   Eigen::VectorXd at = q_reference;

@@ -109,7 +109,17 @@ servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenari
     const servo::HardwareNoise noise = scenario.noise;
     options.planner = [plan, noise](const servo::CellModel& model, const Eigen::Isometry3d& T_base_fixture,
                                     const Eigen::VectorXd& q) {
-      return plan_poses_by_observability(model, T_base_fixture, q, plan, noise, default_job_solver_options());
+      // Candidates that cannot identify the offsets together (a singular
+      // information) leave nothing to rank: spread them and say so; the
+      // calibration then reports what the records can identify.
+      try {
+        return plan_poses_by_observability(model, T_base_fixture, q, plan, noise, default_job_solver_options());
+      } catch (const std::runtime_error& e) {
+        servo::PosePlan spread = servo::plan_poses(model, T_base_fixture, q, plan);
+        spread.messages.insert(spread.messages.begin(),
+                               std::string("observability planner: ") + e.what() + "; poses spread in joint space instead");
+        return spread;
+      }
     };
   }
   // Two reads of one pose agree to ~3 sigma of their difference; a fault is far beyond.
@@ -174,6 +184,7 @@ SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::files
   if (!job.summary.fixture_found) {
     throw std::runtime_error(scenario.file + ": the camera never found the fixture: " + job.summary.fixture_message);
   }
+  if (job.summary.planned == 0) throw std::runtime_error(scenario.file + ": " + servo::no_pose_planned(job.summary));
   return job;
 }
 

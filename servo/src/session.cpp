@@ -612,4 +612,12 @@ SessionSummary Session::run(Devices devices, RecordSink& sink, const ProgressCal
   return run.run();
 }
 
+std::string no_pose_planned(const SessionSummary& summary) {
+  std::string why;
+  for (const auto& m : summary.plan_messages) why += (why.empty() ? "" : "; ") + m;
+  return "no pose could be planned (" + (why.empty() ? std::string("no target asked for poses") : why) +
+         "): the arm cannot put the beam on a target within the session's distance, roll and cone ranges with the "
+         "camera seeing the PSD and clear of the fixture";
+}
+
 }  // namespace pointcal::servo

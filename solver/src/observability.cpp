@@ -259,6 +259,8 @@ PredictedUncertainty predict_uncertainty(const CalibrationProblem& problem, cons
 ObservabilitySelection select_by_observability(const CalibrationProblem& candidates,
                                                const std::map<std::string, int>& per_target,
                                                const SolverOptions& options) {
+  if (candidates.records.empty())
+    throw std::invalid_argument("select_by_observability: no candidate poses to choose from");
   std::vector<std::string> warnings;
   const std::vector<PreparedRecord> prepared = detail::prepare_records(candidates, warnings);
   const Linearised lin = linearise(candidates, options);

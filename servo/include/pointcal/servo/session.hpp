@@ -130,7 +130,7 @@ struct PoseOutcome {
   int pose_index = 0;
   std::string target;
   PoseResult result = PoseResult::aligned;
-  std::string message;          ///< empty when aligned
+  std::string message;          ///< empty when aligned, else "<result>: why"
   int moves = 0;
   double seconds = 0.0;
   int coarse_steps = 0, fine_steps = 0, reacquisitions = 0;
@@ -159,6 +159,10 @@ struct SessionSummary {
   std::vector<FaultEvent> faults;        ///< every fault, localisation included, in order
   int skipped = 0;                       ///< planned poses skipped as already recorded (resume)
 };
+
+/// Why a session planned no pose, for its one error line: the planner's
+/// messages (which targets, how many feasible candidates).
+std::string no_pose_planned(const SessionSummary& summary);
 
 /// One line of progress per stage of a pose.
 struct PoseProgress {
