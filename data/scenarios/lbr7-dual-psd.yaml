@@ -1,0 +1,72 @@
+# A redundant 7-joint arm, with the default cell's wrist laser, camera and
+# dual-PSD V fixture (data/fixtures/dual-psd.yaml), here 500 mm out and 100 mm up, turned 0.25 rad.
+# view_joints: the inverse kinematics of the flange that puts the camera
+# 320 mm straight above the fixture's origin, looking down.
+# A second robot for the end-to-end tests (tests/test_app_other_robots.cpp):
+# nothing in the pipeline knows which robot it is.
+format: pointcal-scenario
+version: 1
+robot:
+  # Seven joints in standard DH with the link lengths of a KUKA LBR iiwa 7
+  # (340, 400, 400, 126 mm; joint limits rounded from its data sheet).
+  name: 7-joint arm (LBR iiwa 7 geometry)
+  convention: dh
+  joints:
+    - {d: 340.0, a: 0.0, alpha: -1.5707963267948966, theta_offset: 0.0, min: -2.96, max: 2.96}
+    - {d: 0.0,   a: 0.0, alpha: 1.5707963267948966,  theta_offset: 0.0, min: -2.09, max: 2.09}
+    - {d: 400.0, a: 0.0, alpha: 1.5707963267948966,  theta_offset: 0.0, min: -2.96, max: 2.96}
+    - {d: 0.0,   a: 0.0, alpha: -1.5707963267948966, theta_offset: 0.0, min: -2.09, max: 2.09}
+    - {d: 400.0, a: 0.0, alpha: -1.5707963267948966, theta_offset: 0.0, min: -2.96, max: 2.96}
+    - {d: 0.0,   a: 0.0, alpha: 1.5707963267948966,  theta_offset: 0.0, min: -2.09, max: 2.09}
+    - {d: 126.0, a: 0.0, alpha: 0.0,                 theta_offset: 0.0, min: -3.05, max: 3.05}
+  T_base_link0: {translation: [0, 0, 0], quat_wxyz: [1, 0, 0, 0]}
+  T_linkN_flange: {translation: [0, 0, 0], quat_wxyz: [1, 0, 0, 0]}
+laser:
+  origin: [0.0, 40.0, 30.0]
+  direction: [0.0, 0.0, 1.0]
+  tolerance: {position_mm: 1.0, angle_rad: 0.0175}
+camera:
+  width: 1280
+  height: 1024
+  fx: 1100.0
+  fy: 1100.0
+  cx: 639.5
+  cy: 511.5
+  distortion: [-0.08, 0.05, 0.0002, -0.0003, 0.0]
+  # 85 mm beside the laser, tipped 0.4 rad toward it so the spot stays in view.
+  T_flange_camera: {translation: [0.0, -45.0, 25.0], quat_wxyz: [0.9800665778412416, -0.19866933079506122, 0.0, 0.0]}
+fixture:
+  name: dual-PSD V fixture
+  psds:
+    - id: PSD1
+      T_fixture_psd: {translation: [-40.0, 0.0, 20.0], quat_wxyz: [0.9238795325112867, 0.0, 0.3826834323650898, 0.0]}
+      active_size: [10.0, 10.0]
+      reflectance: 0.3
+      tolerance: {position_mm: 0.1, angle_rad: 0.005}
+    - id: PSD2
+      T_fixture_psd: {translation: [40.0, 0.0, 20.0], quat_wxyz: [0.9238795325112867, 0.0, -0.3826834323650898, 0.0]}
+      active_size: [10.0, 10.0]
+      reflectance: 0.3
+      tolerance: {position_mm: 0.1, angle_rad: 0.005}
+  tags:
+    - {id: 0, family: tag36h11, size: 24.0, T_fixture_tag: {translation: [-80.0, -50.0, 0.0], quat_wxyz: [1, 0, 0, 0]}}
+    - {id: 1, family: tag36h11, size: 24.0, T_fixture_tag: {translation: [80.0, -50.0, 0.0], quat_wxyz: [1, 0, 0, 0]}}
+    - {id: 2, family: tag36h11, size: 24.0, T_fixture_tag: {translation: [80.0, 50.0, 0.0], quat_wxyz: [1, 0, 0, 0]}}
+    - {id: 3, family: tag36h11, size: 24.0, T_fixture_tag: {translation: [-80.0, 50.0, 0.0], quat_wxyz: [1, 0, 0, 0]}}
+  targets:
+    - {id: A, chain: [PSD1, PSD2]}
+    - {id: B, chain: [PSD2, PSD1]}
+    - {id: P, chain: [PSD1]}
+noise: {joint_rad: 1.0e-5, psd_mm: 0.002}
+truth:
+  joint_offsets: [0.002, -0.003, 0.0025, -0.004, 0.003, -0.0035, 0.0015]
+  T_base_fixture: {translation: [500.0, 0.0, 100.0], quat_wxyz: [0.9921956828346561, 0.0019843940115287, 0.00024934930053751084, 0.12467448403584405]}
+  # The real mount: 0.92 mm and 0.77 deg off the nominal.
+  laser: {origin: [0.7, 40.6, 30.0], direction: [0.009999095122835224, -0.008999185610551701, 0.9999095122835223]}
+  # The real hand-eye: about 1 mm and 0.9 deg off the nominal.
+  T_flange_camera: {translation: [0.8, -44.4, 25.5], quat_wxyz: [0.9812261042965627, -0.1927824747014389, -0.005396797991453917, 0.0010603143023820243]}
+  # truth.psds absent: each PSD gets a drawn manufacturing error (sim.psd_centre_error_mm, sim.psd_tilt_error_rad).
+session:
+  view_joints: [[-0.10056899, 0.38103189, -0.12440612, -1.6312237, -2.681517, -1.2578838, -0.38998879]]
+  poses_per_target: {A: 12, B: 12, P: 8}
+seed: 1
