@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -100,6 +101,7 @@ void print_levers(const sim::Scenario& scenario, const servo::CellModel& model, 
       solver::PredictedUncertainty u;
       const servo::PosePlan chosen =
           app::plan_poses_by_observability(model, T_base_fixture, q_reference, plan, scenario.noise, job, &u);
+      if (chosen.poses.empty()) throw std::runtime_error("no feasible candidate in this planning space");
       std::string cells;
       for (int j = 1; j < 5; ++j) {
         const auto& s = u.offset_sigma_rad[static_cast<std::size_t>(j)];

@@ -353,8 +353,8 @@ TEST(BeamInverseKinematics, FiveJointArmReachesBeamsItsPoseIkCannot) {
 
 TEST(BeamInverseKinematics, SixJointSolutionsAreOnTheBeamAtSomeRollWithOffsets) {
   // For a six-joint arm every roll is reachable; each solution, with the
-  // offsets honoured, lies on the beam, and its flange pose is the
-  // closed-form IK's pose on the line at that solution's own roll.
+  // offsets honoured, lies on the beam, and its flange pose is
+  // flange_pose_on_line's pose at the roll roll_on_line reads from it.
   const RobotModel robot = irb120();
   const LaserBeam laser = test_laser();
   Eigen::VectorXd delta(6);
@@ -370,8 +370,9 @@ TEST(BeamInverseKinematics, SixJointSolutionsAreOnTheBeamAtSomeRollWithOffsets) 
     EXPECT_LT(distance_to_nearest(solutions, q), 1e-6) << "the seed itself is a solution";
     for (const Eigen::VectorXd& s : solutions) {
       const Eigen::Isometry3d T = flange_pose(robot, s, delta);
-      const auto closed = inverse_kinematics(robot, T, delta, s);
-      EXPECT_LT(distance_to_nearest(closed, s), 1e-6);
+      const Eigen::Isometry3d on_line = flange_pose_on_line(laser, line, 200.0, roll_on_line(laser, line, T));
+      EXPECT_LT(position_gap_mm(on_line, T), 1e-6);
+      EXPECT_LT(rotation_gap_rad(on_line, T), 1e-8);
     }
   }
 }

@@ -7,6 +7,7 @@
 #include <mutex>
 #include <random>
 #include <sstream>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -182,7 +183,16 @@ std::vector<servo::Record> truth_aligned_records(sim::World& world, const servo:
     const double roll = std::atan2(u.dot(a.cross(b)), a.dot(b));
     const Eigen::Isometry3d T_goal = kinematics::flange_pose_on_line(truth.laser, line_base, pose.distance_mm, roll,
                                                                      session.plan.roll_reference_base);
-    const auto q = kinematics::nearest_inverse_kinematics(truth.robot, T_goal, truth.joint_offsets_rad, pose.joints);
+    // An arm with fewer than six joints is planned with the roll free (as
+    // servo's planner does): put it on the true beam, whatever its roll.
+    std::optional<Eigen::VectorXd> q;
+    if (truth.robot.joint_count() < 6) {
+      const auto on_beam = kinematics::beam_inverse_kinematics(truth.robot, truth.laser, line_base, pose.distance_mm,
+                                                               truth.joint_offsets_rad, pose.joints);
+      if (!on_beam.empty()) q = on_beam.front();
+    } else {
+      q = kinematics::nearest_inverse_kinematics(truth.robot, T_goal, truth.joint_offsets_rad, pose.joints);
+    }
     // The servo starts from the planned joints and stays on their branch.
     if (!q || (*q - pose.joints).cwiseAbs().maxCoeff() > 0.1) {
       ++unreachable;

@@ -114,7 +114,7 @@ servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenari
       // calibration then reports what the records can identify.
       try {
         return plan_poses_by_observability(model, T_base_fixture, q, plan, noise, default_job_solver_options());
-      } catch (const std::runtime_error& e) {
+      } catch (const solver::SingularInformation& e) {
         servo::PosePlan spread = servo::plan_poses(model, T_base_fixture, q, plan);
         spread.messages.insert(spread.messages.begin(),
                                std::string("observability planner: ") + e.what() + "; poses spread in joint space instead");

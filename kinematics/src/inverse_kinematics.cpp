@@ -427,6 +427,14 @@ std::vector<Eigen::VectorXd> closed_form_ik(const RobotModel& model, const Robot
   return solutions;
 }
 
+/// Nearest `seed_q` first (stable: equally near solutions keep their order).
+std::vector<Eigen::VectorXd> sorted_by_distance(std::vector<Eigen::VectorXd> solutions, const Eigen::VectorXd& seed_q) {
+  std::stable_sort(solutions.begin(), solutions.end(), [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+    return (a - seed_q).squaredNorm() < (b - seed_q).squaredNorm();
+  });
+  return solutions;
+}
+
 }  // namespace
 
 bool has_closed_form_ik(const RobotModel& model) {
@@ -447,10 +455,7 @@ std::vector<Eigen::VectorXd> inverse_kinematics(const RobotModel& model, const E
   } else {
     solutions = numeric_ik(model, T_base_flange, delta, seed_q, options);
   }
-  std::stable_sort(solutions.begin(), solutions.end(), [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-    return (a - seed_q).squaredNorm() < (b - seed_q).squaredNorm();
-  });
-  return solutions;
+  return sorted_by_distance(std::move(solutions), seed_q);
 }
 
 std::vector<Eigen::VectorXd> beam_inverse_kinematics(const RobotModel& model, const LaserBeam& laser,
@@ -458,21 +463,17 @@ std::vector<Eigen::VectorXd> beam_inverse_kinematics(const RobotModel& model, co
                                                      const Eigen::VectorXd& delta, const Eigen::VectorXd& seed_q,
                                                      const IkOptions& options) {
   require(std::isfinite(distance_mm), "distance_mm is not finite");
-  require(laser.origin_flange_mm.allFinite() && laser.direction_flange.allFinite() &&
-              std::abs(laser.direction_flange.norm() - 1.0) < 1e-9,
+  // Directions as the files give them (unit within their 1e-6), used normalised.
+  const auto usable = [](const Eigen::Vector3d& v) { return v.allFinite() && v.norm() > 0.5 && v.norm() < 1.5; };
+  require(laser.origin_flange_mm.allFinite() && usable(laser.direction_flange),
           "the laser's origin must be finite and its direction a unit vector");
-  require(line_base.origin.allFinite() && line_base.direction.allFinite() &&
-              std::abs(line_base.direction.norm() - 1.0) < 1e-9,
+  require(line_base.origin.allFinite() && usable(line_base.direction),
           "the line's origin must be finite and its direction a unit vector");
   // Any flange pose on the line will do as the target: its roll is left free.
   const Eigen::Isometry3d T_target = flange_pose_on_line(laser, line_base, distance_mm, 0.0);
   validate_inputs(model, T_target, delta, seed_q, options);
-  const IkTask task{laser.origin_flange_mm, laser.direction_flange};
-  std::vector<Eigen::VectorXd> solutions = numeric_ik(model, T_target, delta, seed_q, options, task);
-  std::stable_sort(solutions.begin(), solutions.end(), [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-    return (a - seed_q).squaredNorm() < (b - seed_q).squaredNorm();
-  });
-  return solutions;
+  const IkTask task{laser.origin_flange_mm, laser.direction_flange.normalized()};
+  return sorted_by_distance(numeric_ik(model, T_target, delta, seed_q, options, task), seed_q);
 }
 
 std::optional<Eigen::VectorXd> nearest_inverse_kinematics(const RobotModel& model,

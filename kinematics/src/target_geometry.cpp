@@ -104,7 +104,8 @@ double roll_on_line(const LaserBeam& laser, const Ray<double>& line_base, const 
   // Turn the pose's laser axis onto the line (identity when it is on it).
   const Eigen::Quaterniond onto = Eigen::Quaterniond::FromTwoVectors(R_base_laser.col(2), u_base);
   const Eigen::Vector3d x = onto * R_base_laser.col(0);
-  return std::atan2(R_base_laser0.col(1).dot(x), R_base_laser0.col(0).dot(x));
+  const double roll = std::atan2(R_base_laser0.col(1).dot(x), R_base_laser0.col(0).dot(x));
+  return roll > -3.141592653589793 ? roll : 3.141592653589793;  // (-pi, pi]: atan2 may give -pi
 }
 
 }  // namespace pointcal::kinematics

@@ -29,6 +29,7 @@ void validate_options(const PosePlanOptions& o) {
   require(o.distance_min_mm > 0 && o.distance_min_mm <= o.distance_max_mm, "need 0 < distance_min_mm <= distance_max_mm");
   require(o.roll_min_rad <= o.roll_max_rad, "need roll_min_rad <= roll_max_rad");
   require(o.distance_steps >= 1 && o.roll_steps >= 1, "distance_steps and roll_steps must be at least 1");
+  require(o.branch_min_difference_rad > 0, "branch_min_difference_rad must be positive");
   require(o.ik_branches >= 1, "ik_branches must be at least 1");
   require(o.cone_min_rad >= 0 && o.cone_min_rad <= o.cone_max_rad && o.cone_max_rad < kPi / 2,
           "need 0 <= cone_min_rad <= cone_max_rad < pi/2");
@@ -230,7 +231,8 @@ PosePlan plan_poses(const CellModel& model, const Eigen::Isometry3d& T_base_fixt
 
   const auto distances = spread(o.distance_min_mm, o.distance_max_mm, o.distance_steps, false);
   const bool full_circle = o.roll_max_rad - o.roll_min_rad >= 2 * kPi - 1e-9;
-  // With the roll free one solve per line and distance finds every branch.
+  // With the roll free one solve per line and distance finds every branch;
+  // the roll range does not apply (the arm has one roll per beam and branch).
   const auto rolls = roll_is_free(model) ? std::vector<double>{o.roll_min_rad}
                                          : spread(o.roll_min_rad, o.roll_max_rad, o.roll_steps, full_circle);
 

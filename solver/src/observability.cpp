@@ -228,7 +228,7 @@ PredictedUncertainty predicted_from(const Linearised& lin, const std::vector<int
   const double smin = A.rows() >= A.cols() && s.size() ? s[s.size() - 1] : 0.0;
   p.condition_number = smin > 0 ? s[0] / smin : std::numeric_limits<double>::infinity();
   if (!(smin > 1e-12 * s[0]))
-    throw std::runtime_error("observability: the information of the chosen poses is singular (condition number " +
+    throw SingularInformation("observability: the information of the chosen poses is singular (condition number " +
                              std::to_string(p.condition_number) + ")");
   const Eigen::MatrixXd I = A.transpose() * A;
   p.covariance = I.ldlt().solve(Eigen::MatrixXd::Identity(I.rows(), I.cols()));

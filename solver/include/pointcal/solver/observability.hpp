@@ -12,6 +12,7 @@
 
 #include <map>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -29,11 +30,17 @@ struct PredictedUncertainty {
   double condition_number = 0.0;      ///< of the column-scaled whitened Jacobian (records and priors)
 };
 
+/// The poses' information does not determine every free parameter (beyond
+/// the gauges): nothing can be predicted or ranked.
+struct SingularInformation : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 /// The covariance calibrate would report for `problem.records` with
 /// `options` (same free blocks, priors, whitening, gauge rule), linearised
 /// at zero offsets and problem.T_base_fixture_guess. Throws
 /// std::invalid_argument without a fixture guess or for bad records (as
-/// calibrate), std::runtime_error when the information is singular.
+/// calibrate), SingularInformation when the information is singular.
 PredictedUncertainty predict_uncertainty(const CalibrationProblem& problem, const SolverOptions& options = {});
 
 struct ObservabilitySelection {
