@@ -547,6 +547,10 @@ const std::vector<BadInputCase>& cases() {
          return simulate_edited(d, "session.poses_per_target", "{A: 0, B: 0, P: 0}",
                                 {"session.poses_per_target", "at least one pose"});
        }},
+      {"SimulateFineToleranceNotPositive",
+       [](const fs::path& d) {
+         return simulate_edited(d, "session.fine_tolerance_mm", "0", {"session.fine_tolerance_mm", "> 0"});
+       }},
       {"SimulateOutputNotWritable",
        [](const fs::path& d) {
          const fs::path out = blocked_dir(d);

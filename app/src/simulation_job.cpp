@@ -103,6 +103,7 @@ servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenari
     options.plan.cone_min_rad = scenario.session.cone_range_rad->x();
     options.plan.cone_max_rad = scenario.session.cone_range_rad->y();
   }
+  if (scenario.session.fine_tolerance_mm) options.fine.tolerance_mm = *scenario.session.fine_tolerance_mm;
   const std::string planner = scenario.session.planner.empty() ? kDefaultPlanner : scenario.session.planner;
   if (planner == "observability") {
     const servo::PosePlanOptions plan = options.plan;

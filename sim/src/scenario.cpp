@@ -111,6 +111,11 @@ Scenario read_scenario(const datasets::YamlNode& root) {
     if (!((*s.session.cone_range_rad)[0] >= 0 && (*s.session.cone_range_rad)[1] < M_PI / 2))
       v.fail("polar angles in [0, pi/2)");
   });
+  optional_key(session, "fine_tolerance_mm", [&](const auto& v) {
+    const double t = v.as_double();
+    if (!(t > 0) || !std::isfinite(t)) v.fail("a tolerance > 0 in mm");
+    s.session.fine_tolerance_mm = t;
+  });
   optional_key(session, "planner", [&](const auto& v) {
     s.session.planner = v.as_string();
     if (s.session.planner != "observability" && s.session.planner != "spread") v.fail("observability or spread");

@@ -51,6 +51,9 @@ struct SessionPlan {
   /// session.cone_range_rad: polar angles of one-PSD targets' beams about
   /// the cone axis; absent: the planner's default (servo/pose_planner.hpp).
   std::optional<Eigen::Vector2d> cone_range_rad;
+  /// session.fine_tolerance_mm: the fine servo stops when every chain
+  /// reading is within this of the centre; absent: servo/fine_alignment.hpp.
+  std::optional<double> fine_tolerance_mm;
 };
 
 struct Scenario {
