@@ -1,7 +1,9 @@
 // The session on the simulator, measured (not timed tests):
-//   BM_DefaultSession/<tolerance um>/<noise model>: all 32 poses of the
-//     default scenario; counters: aligned, planned, median and max moves per
-//     aligned pose (transfer included), robot seconds. Noise model 0 is the
+//   BM_DefaultSession/<tolerance um>/<noise model>: every planned pose of the
+//     default scenario, planned as `pointcal simulate` plans them (50 um is
+//     the shipped fine tolerance, 5 um the former one); counters: aligned,
+//     planned, median and max moves per aligned pose (transfer included),
+//     robot seconds. Noise model 0 is the
 //     baseline of the same run: no known noise (no landing filter, no
 //     read gating) and no refinement from aligned beams.
 //   BM_Sweep*: convergence rate (aligned / planned) over `kTrials` worlds
@@ -19,6 +21,7 @@
 #include <cmath>
 #include <random>
 
+#include "pointcal/app/simulation_job.hpp"
 #include "pointcal/servo/session.hpp"
 #include "pointcal/sim/scenario.hpp"
 #include "pointcal/sim/world.hpp"
@@ -40,21 +43,9 @@ const sim::Scenario& scenario() {
   return s;
 }
 
-servo::SessionOptions options_of(const sim::Scenario& s) {
-  servo::SessionOptions o;
-  o.view_joints = s.session.view_joints;
-  for (const auto& [t, n] : s.session.poses_per_target) o.plan.poses_per_target[t] = n;
-  o.plan.distance_min_mm = s.session.distance_range_mm[0];
-  o.plan.distance_max_mm = s.session.distance_range_mm[1];
-  o.plan.roll_min_rad = s.session.roll_range_rad[0];
-  o.plan.roll_max_rad = s.session.roll_range_rad[1];
-  if (s.session.cone_range_rad) {
-    o.plan.cone_min_rad = (*s.session.cone_range_rad)[0];
-    o.plan.cone_max_rad = (*s.session.cone_range_rad)[1];
-  }
-  o.noise = s.noise;
-  return o;
-}
+// The session exactly as `pointcal simulate` runs it (observability planner,
+// the scenario's protocol and tolerances).
+servo::SessionOptions options_of(const sim::Scenario& s) { return app::session_options_from_scenario(s); }
 
 servo::SessionSummary run(const sim::Scenario& s, const servo::SessionOptions& o) {
   auto world = sim::make_world(s);
@@ -86,7 +77,7 @@ void BM_DefaultSession(benchmark::State& state) {
   }
   for (auto _ : state) count(state, run(scenario(), o));
 }
-BENCHMARK(BM_DefaultSession)->ArgsProduct({{5, 10}, {1, 0}})->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_DefaultSession)->ArgsProduct({{5, 50}, {1, 0}})->Iterations(1)->Unit(benchmark::kSecond);
 
 // Runs kTrials worlds (seed 1..kTrials) with `setup(trial, scenario, options)`; rate = aligned / planned.
 template <class Setup>
@@ -99,6 +90,7 @@ void sweep(benchmark::State& state, Setup setup) {
       s.seed = static_cast<std::uint64_t>(trial);
       auto o = options_of(s);
       o.plan.poses_per_target = {{"A", 1}, {"B", 1}, {"P", 1}};
+      o.planner = {};  // three poses: the servo's spread planner (too few to rank by observability)
       setup(trial, s, o);
       const auto summary = run(s, o);
       fixture_lost += !summary.fixture_found;

@@ -9,6 +9,7 @@
 
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/datasets/result_file.hpp"
+#include "pointcal/sim/scenario.hpp"
 
 namespace fs = std::filesystem;
 using namespace pointcal;
@@ -62,9 +63,14 @@ TEST(EndToEnd, DemoCalibratesTheEmbeddedScenarioWithinItsSigma) {
   ASSERT_EQ(status, 0) << text_of(out.string() + ".log");
   const auto dataset = datasets::read_dataset(out / "dataset");
   ASSERT_TRUE(dataset.ground_truth.has_value());
-  // Every planned pose of the embedded scenario (12 A + 12 B + 8 P) aligns at the 5 um tolerance.
-  EXPECT_EQ(dataset.records.size(), 32u);
-  EXPECT_NE(text_of(out.string() + ".log").find("32 of 32 poses aligned"), std::string::npos);
+  // Every planned pose of the embedded scenario (the source tree's default) aligns.
+  std::size_t planned = 0;
+  for (const auto& [target, count] :
+       sim::load_scenario(POINTCAL_SOURCE_DIR "/data/scenarios/irb120-dual-psd.yaml").session.poses_per_target)
+    planned += static_cast<std::size_t>(count);
+  EXPECT_EQ(dataset.records.size(), planned);
+  const std::string n = std::to_string(planned);
+  EXPECT_NE(text_of(out.string() + ".log").find(n + " of " + n + " poses aligned"), std::string::npos);
   const auto result = datasets::read_result_file(out / "result.yaml");
   expect_offsets_match_truth(result, *dataset.ground_truth);
   EXPECT_TRUE(fs::exists(out / "report.html"));

@@ -47,10 +47,10 @@ fs::path short_scenario() {
   static const fs::path file = [] {
     std::ifstream in(POINTCAL_SOURCE_DIR "/data/scenarios/irb120-dual-psd.yaml");
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const std::string from = "poses_per_target: {A: 4, B: 4, P: 24}";
-    const auto at = text.find(from);
-    if (at == std::string::npos) throw std::runtime_error("default scenario changed: update the test");
-    text.replace(at, from.size(), "poses_per_target: {A: 2, B: 1, P: 2}");
+    const auto at = text.find("poses_per_target: {");
+    const auto end = at == std::string::npos ? at : text.find('}', at);
+    if (end == std::string::npos) throw std::runtime_error("default scenario changed: update the test");
+    text.replace(at, end + 1 - at, "poses_per_target: {A: 2, B: 1, P: 2}");
     text += "\nsim: {per_pose_streams: true}\n";  // each pose its own noise stream: resumed poses meet the same draws
     const fs::path f = scratch("short").string() + ".yaml";
     std::ofstream(f) << text;

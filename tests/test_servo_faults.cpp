@@ -189,9 +189,9 @@ TEST(SessionFaults, PsdDropoutsAndSpikesAreReportedAndNeverRecorded) {
 
 TEST(SessionFaults, RefusedMovesAndLostFramesAreAllReportedAndNoCommandIsUnsafe) {
   sim::FaultRates rates;
-  rates.move_refused = 0.05;
+  rates.move_refused = 0.1;  // per move: the short session makes ~40 of them
   rates.move_short = 0.05;
-  rates.frame_lost = 0.1;
+  rates.frame_lost = 0.2;
   rates.tag_occluded = 0.2;
   rates.false_tag = 0.1;
   rates.second_spot = 0.1;

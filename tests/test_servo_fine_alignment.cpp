@@ -91,6 +91,7 @@ TEST(ServoFineAlignment, LandingFilterAveragesObservationsInClosedForm) {
   options.reading_noise_mm = 0.001;
   options.motion_model_error = 0.0;
   options.broyden = false;
+  options.tolerance_mm = 0.001;  // the filter, not the stop rule: every observation here is outside it
   servo::FineAlignment fine(plant, wide_limits(), options);
   const Eigen::VectorXd q0 = plant->q_star + Eigen::VectorXd::Constant(6, 1e-4);
   const Eigen::VectorXd scatter0 = (Eigen::VectorXd(4) << 0.012, -0.008, 0.02, 0.011).finished();
@@ -320,6 +321,7 @@ TEST(ServoFineAlignment, ConvergesOnATruthThatDiffersFromTheModel) {
     auto model = std::make_shared<servo::ChainModel>(cell, cell.fixture.targets[0], T_estimate, pose.joints);
     servo::FineAlignmentOptions options;
     options.max_joint_step_rad = 0.05;
+    options.tolerance_mm = 0.005;  // noiseless readings: converge well inside the shipped tolerance
     servo::FineAlignment fine(model, limits, options);
     Eigen::VectorXd q = pose.joints;
     servo::FineStatus s;
@@ -335,7 +337,7 @@ TEST(ServoFineAlignment, ConvergesOnATruthThatDiffersFromTheModel) {
     }
     EXPECT_EQ(s, servo::FineStatus::converged) << fine.message();
     EXPECT_LE(moves, 6);
-    EXPECT_LE(fine.error().cwiseAbs().maxCoeff(), 0.005);
+    EXPECT_LE(fine.error().cwiseAbs().maxCoeff(), options.tolerance_mm);
   }
 }
 

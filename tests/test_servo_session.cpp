@@ -75,8 +75,8 @@ TEST(ServoSession, AlignsPlannedPosesOnTheSimulatorAndTheDatasetValidates) {
     }
   EXPECT_EQ(summary.guard_refusals, 0);
   ASSERT_EQ(static_cast<int>(sink.records.size()), summary.aligned);
-  // Tolerance 5 um on noisy readings; the noiseless truth within PSD noise + repeatability of it.
-  for (double e : sink.true_error_mm) EXPECT_LT(e, 0.005 + 0.03);
+  // The tolerance on noisy readings; the noiseless truth within PSD noise + repeatability of it.
+  for (double e : sink.true_error_mm) EXPECT_LT(e, session.options().fine.tolerance_mm + 0.03);
   // The fixture estimate is within a few mm of the truth.
   EXPECT_LT((summary.T_base_fixture.translation() - world->truth().T_base_fixture.translation()).norm(), 5.0);
 

@@ -68,7 +68,10 @@ session:
   # The protocol of docs/PROTOCOLS.md: few line poses, many point-only (P)
   # poses with beams up to 0.6 rad off vertical from up to 400 mm away (the
   # spread of joints 1 and 2 over the poses is what determines delta_2, delta_3).
-  poses_per_target: {A: 4, B: 4, P: 24}
+  # 50 um centring (the fine servo's default) is enough: the solver uses the
+  # readings wherever they are, and it halves the session against 5 um,
+  # which buys 16 more P poses (docs/PROTOCOLS.md, "Default").
+  poses_per_target: {A: 4, B: 4, P: 40}
   cone_range_rad: [0.15, 0.6]
   distance_range_mm: [100, 400]
 seed: 1

@@ -79,7 +79,15 @@ enum class NullSpaceTask {
 };
 
 struct FineAlignmentOptions {
-  double tolerance_mm = 0.005;   ///< every reading coordinate within this of the centre
+  /// Every reading coordinate within this of the centre. The solver uses
+  /// the readings wherever they are, so centring need not be tight; it must
+  /// not be: each landing scatters the crossings by a few um (the joints'
+  /// repeatability), and a tolerance near that scatter keeps re-landing
+  /// until a lucky one, a selection the noise model does not know (closed-
+  /// loop sigma 1.4-2x too large at 5 um; 50 um, 0.5 % of a 10 mm PSD, is
+  /// well inside its linear centre and takes about a quarter of the moves;
+  /// docs/MONTECARLO.md).
+  double tolerance_mm = 0.05;
   /// Consecutive observations within tolerance to stop. An observation is
   /// expected to be an average of several reads (the session's), so one
   /// within tolerance is a reading within tolerance as measured.
