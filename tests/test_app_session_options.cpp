@@ -7,7 +7,9 @@
 #include <iterator>
 #include <string>
 
+#include "pointcal/app/session_options.hpp"
 #include "pointcal/app/simulation_job.hpp"
+#include "pointcal/drivers/cell_file.hpp"
 #include "pointcal/datasets/yaml_node.hpp"
 #include "pointcal/servo/fine_alignment.hpp"
 #include "pointcal/sim/scenario.hpp"
@@ -71,6 +73,30 @@ TEST(SessionOptions, FineToleranceFromTheScenarioOrServosDefault) {
       EXPECT_NE(std::string(e.what()).find("session.fine_tolerance_mm"), std::string::npos) << e.what();
     }
   }
+}
+
+// The shipped IRB 120 cell asks for the default scenario's protocol: `pointcal
+// run` must then plan exactly as `pointcal simulate` does.
+TEST(SessionOptions, TheCellFilePlansAsTheScenarioWithTheSameSessionKeys) {
+  const sim::Scenario s = sim::load_scenario(kScenario);
+  const drivers::CellConfig cell = drivers::load_cell_file(POINTCAL_SOURCE_DIR "/data/cells/irb120-egm.yaml");
+  const servo::SessionOptions a = app::session_options_from_scenario(s);
+  const servo::SessionOptions b = app::session_options_from_plan(cell.session, cell.noise);
+  EXPECT_EQ(a.plan.poses_per_target, b.plan.poses_per_target);
+  EXPECT_EQ(a.plan.distance_min_mm, b.plan.distance_min_mm);
+  EXPECT_EQ(a.plan.distance_max_mm, b.plan.distance_max_mm);
+  EXPECT_EQ(a.plan.cone_min_rad, b.plan.cone_min_rad);
+  EXPECT_EQ(a.plan.cone_max_rad, b.plan.cone_max_rad);
+  EXPECT_EQ(a.plan.roll_min_rad, b.plan.roll_min_rad);
+  EXPECT_EQ(a.fine.tolerance_mm, b.fine.tolerance_mm);
+  EXPECT_EQ(a.psd_agreement_mm, b.psd_agreement_mm);
+  EXPECT_TRUE(static_cast<bool>(b.planner));  // observability, as simulate
+  ASSERT_EQ(a.view_joints.size(), b.view_joints.size());
+  EXPECT_TRUE(a.view_joints[0].isApprox(b.view_joints[0]));
+  // and a planner that is not the default is honoured
+  drivers::CellConfig spread = cell;
+  spread.session.planner = "spread";
+  EXPECT_FALSE(static_cast<bool>(app::session_options_from_plan(spread.session, spread.noise).planner));
 }
 
 }  // namespace

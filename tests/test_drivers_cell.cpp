@@ -90,6 +90,12 @@ TEST(CellFile, BadDriversAreErrorsNamingTheKey) {
   expect_file_error(example_with("settle_s: 0.2", "settle_s: -1"), "drivers.robot.settle_s");
   expect_file_error(example_with("driver: psd-box", "driver: robot-tcp"), "drivers.laser.driver");
   expect_file_error(example_with("[[0.0331901, 0.0836024, 0.497384, 0.148173, 0.603374, -1.89326]]", "[[0.25, 0.35]]"), "session.view_joints");
+  // The session keys a scenario takes, read by the same reader.
+  expect_file_error(example_with("distance_range_mm: [100, 400]", "distance_range_mm: [400, 100]"), "session.distance_range_mm");
+  expect_file_error(example_with("cone_range_rad: [0.15, 0.6]", "cone_range_rad: [0.15, 1.6]"), "session.cone_range_rad");
+  expect_file_error(example_with("cone_range_rad: [0.15, 0.6]", "cone_range_rad: [0.15, 0.6]\n  fine_tolerance_mm: -1"),
+                    "session.fine_tolerance_mm");
+  expect_file_error(example_with("cone_range_rad: [0.15, 0.6]", "cone_range_rad: [0.15, 0.6]\n  planner: best"), "session.planner");
 }
 
 TEST(FolderCamera, ReplaysImagesInNameOrderAsGreyOfTheModelsSize) {

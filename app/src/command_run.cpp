@@ -16,6 +16,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "pointcal/app/command_registry.hpp"
+#include "pointcal/app/session_options.hpp"
 #include "pointcal/app/session_resume.hpp"
 #include "pointcal/datasets/contract_sections.hpp"
 #include "pointcal/datasets/dataset.hpp"
@@ -105,10 +106,8 @@ int full_run(const drivers::CellConfig& cell, const std::filesystem::path& out_d
   header.camera = cell.model.camera;
   header.fixture = cell.model.fixture;
   header.noise = cell.noise;
-  servo::SessionOptions options;
-  options.view_joints = cell.view_joints;
-  options.noise = cell.noise;
-  for (const auto& [target, count] : cell.poses_per_target) options.plan.poses_per_target[target] = count;
+  // Planned as `pointcal simulate` plans (the same session keys and planner).
+  servo::SessionOptions options = session_options_from_plan(cell.session, cell.noise);
   std::optional<CellDatasetSink> resumed;
   if (resume) {
     datasets::DatasetWriter writer = datasets::DatasetWriter::resume(out_dir);

@@ -9,6 +9,7 @@
 
 #include "pointcal/app/calibration_job.hpp"
 #include "pointcal/app/observability_planner.hpp"
+#include "pointcal/app/session_options.hpp"
 #include "pointcal/app/session_resume.hpp"
 #include "pointcal/datasets/atomic_file.hpp"
 #include "pointcal/datasets/dataset.hpp"
@@ -18,9 +19,6 @@
 
 namespace pointcal::app {
 namespace {
-
-// session.planner when the scenario does not say (docs/PROTOCOLS.md).
-const char* const kDefaultPlanner = "observability";
 
 // The servo's record sink on a durable dataset: images go to images/ before
 // the record or frame that names them (DatasetWriter requires that order).
@@ -91,41 +89,7 @@ datasets::Dataset dataset_header_of(const sim::Scenario& scenario) {
 }
 
 servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenario) {
-  servo::SessionOptions options;
-  options.view_joints = scenario.session.view_joints;
-  for (const auto& [target, count] : scenario.session.poses_per_target) options.plan.poses_per_target[target] = count;
-  options.plan.distance_min_mm = scenario.session.distance_range_mm.x();
-  options.plan.distance_max_mm = scenario.session.distance_range_mm.y();
-  options.plan.roll_min_rad = scenario.session.roll_range_rad.x();
-  options.plan.roll_max_rad = scenario.session.roll_range_rad.y();
-  options.noise = scenario.noise;
-  if (scenario.session.cone_range_rad) {
-    options.plan.cone_min_rad = scenario.session.cone_range_rad->x();
-    options.plan.cone_max_rad = scenario.session.cone_range_rad->y();
-  }
-  if (scenario.session.fine_tolerance_mm) options.fine.tolerance_mm = *scenario.session.fine_tolerance_mm;
-  const std::string planner = scenario.session.planner.empty() ? kDefaultPlanner : scenario.session.planner;
-  if (planner == "observability") {
-    const servo::PosePlanOptions plan = options.plan;
-    const servo::HardwareNoise noise = scenario.noise;
-    options.planner = [plan, noise](const servo::CellModel& model, const Eigen::Isometry3d& T_base_fixture,
-                                    const Eigen::VectorXd& q) {
-      // Candidates that cannot identify the offsets together (a singular
-      // information) leave nothing to rank: spread them and say so; the
-      // calibration then reports what the records can identify.
-      try {
-        return plan_poses_by_observability(model, T_base_fixture, q, plan, noise, default_job_solver_options());
-      } catch (const solver::SingularInformation& e) {
-        servo::PosePlan spread = servo::plan_poses(model, T_base_fixture, q, plan);
-        spread.messages.insert(spread.messages.begin(),
-                               std::string("observability planner: ") + e.what() + "; poses spread in joint space instead");
-        return spread;
-      }
-    };
-  }
-  // Two reads of one pose agree to ~3 sigma of their difference; a fault is far beyond.
-  options.psd_agreement_mm = std::max(options.psd_agreement_mm, 10.0 * scenario.noise.psd_mm);
-  return options;
+  return session_options_from_plan(scenario.session, scenario.noise);
 }
 
 SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::filesystem::path& out_dir,

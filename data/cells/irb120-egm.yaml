@@ -22,7 +22,10 @@ camera:
 noise: {joint_rad: 1.0e-5, psd_mm: 0.002}
 session:
   view_joints: [[0.0331901, 0.0836024, 0.497384, 0.148173, 0.603374, -1.89326]]   # camera sees the tags (as in the default scenario)
-  poses_per_target: {A: 12, B: 12, P: 8}
+  # The default scenario's protocol (docs/PROTOCOLS.md), for the same arm and fixture.
+  poses_per_target: {A: 4, B: 4, P: 40}
+  cone_range_rad: [0.15, 0.6]
+  distance_range_mm: [100, 400]
 drivers:
   robot:
     driver: egm                 # the controller's UDP device (UCdevice) sends to this computer's port

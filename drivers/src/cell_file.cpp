@@ -1,4 +1,5 @@
 #include "pointcal/drivers/cell_file.hpp"
+#include "pointcal/datasets/session_plan.hpp"
 
 #include "pointcal/datasets/contract_sections.hpp"
 #include "pointcal/datasets/file_error.hpp"
@@ -67,23 +68,7 @@ CellConfig load_cell_file(const std::filesystem::path& path) {
   } catch (const std::invalid_argument& e) {
     root.fail(std::string("the cell's model is unusable: ") + e.what());
   }
-  const int joints = cell.model.robot.joint_count();
-
-  const YamlNode session = root["session"];
-  for (const auto& v : session["view_joints"].elements()) {
-    const Eigen::VectorXd q = v.as_doubles(static_cast<std::size_t>(joints));
-    if (!cell.model.robot.within_limits(q)) v.fail("expected joint readings within the robot's limits");
-    cell.view_joints.push_back(q);
-  }
-  if (cell.view_joints.empty()) session["view_joints"].fail("expected at least one joint reading");
-  if (auto per = session.optional("poses_per_target")) {
-    for (const auto& [id, n] : per->entries()) {
-      if (cell.model.fixture.target_index(id) < 0) n.fail("expected a target id of the fixture, got '" + id + "'");
-      const int count = n.as_int();
-      if (count < 0) n.fail("expected a count >= 0");
-      cell.poses_per_target.emplace_back(id, count);
-    }
-  }
+  cell.session = datasets::read_session_plan(root["session"], cell.model.robot, cell.model.fixture, /*poses_required=*/false);
 
   const YamlNode drivers = root["drivers"];
   const YamlNode robot = drivers["robot"];

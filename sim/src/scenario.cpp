@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "pointcal/datasets/contract_sections.hpp"
+#include "pointcal/datasets/session_plan.hpp"
 
 namespace pointcal::sim {
 namespace {
@@ -13,12 +14,6 @@ double non_negative(const datasets::YamlNode& node) {
   const double v = node.as_double();
   if (v < 0) node.fail("a number >= 0");
   return v;
-}
-
-Eigen::Vector2d range(const datasets::YamlNode& node) {
-  const Eigen::Vector2d r = node.as_vector2();
-  if (!(r[0] <= r[1])) node.fail("[min, max] with min <= max");
-  return r;
 }
 
 template <typename F> void optional_key(const datasets::YamlNode& map, const std::string& key, F&& read) {
@@ -87,39 +82,7 @@ Scenario read_scenario(const datasets::YamlNode& root) {
     }
   }
 
-  const datasets::YamlNode session = root["session"];
-  for (const auto& q : session["view_joints"].elements()) {
-    const Eigen::VectorXd joints = q.as_doubles(static_cast<std::size_t>(n));
-    if (!s.robot.within_limits(joints)) q.fail("joint readings within the robot's limits");
-    s.session.view_joints.push_back(joints);
-  }
-  if (s.session.view_joints.empty()) session["view_joints"].fail("at least one joint reading");
-  for (const auto& [target, count] : session["poses_per_target"].entries()) {
-    if (s.fixture.target_index(target) < 0)
-      session["poses_per_target"][target].fail("a target id of the fixture (key '" + target + "')");
-    const int c = count.as_int();
-    if (c < 0) count.fail("a count >= 0");
-    s.session.poses_per_target.emplace_back(target, c);
-  }
-  optional_key(session, "distance_range_mm", [&](const auto& v) {
-    s.session.distance_range_mm = range(v);
-    if (!(s.session.distance_range_mm[0] > 0)) v.fail("distances > 0");
-  });
-  optional_key(session, "roll_range_rad", [&](const auto& v) { s.session.roll_range_rad = range(v); });
-  optional_key(session, "cone_range_rad", [&](const auto& v) {
-    s.session.cone_range_rad = range(v);
-    if (!((*s.session.cone_range_rad)[0] >= 0 && (*s.session.cone_range_rad)[1] < M_PI / 2))
-      v.fail("polar angles in [0, pi/2)");
-  });
-  optional_key(session, "fine_tolerance_mm", [&](const auto& v) {
-    const double t = v.as_double();
-    if (!(t > 0) || !std::isfinite(t)) v.fail("a tolerance > 0 in mm");
-    s.session.fine_tolerance_mm = t;
-  });
-  optional_key(session, "planner", [&](const auto& v) {
-    s.session.planner = v.as_string();
-    if (s.session.planner != "observability" && s.session.planner != "spread") v.fail("observability or spread");
-  });
+  s.session = datasets::read_session_plan(root["session"], s.robot, s.fixture, /*poses_required=*/true);
 
   {
     const datasets::YamlNode seed = root["seed"];

@@ -17,6 +17,7 @@
 #include "pointcal/drivers/egm_robot.hpp"
 #include "pointcal/drivers/psd_box.hpp"
 #include "pointcal/drivers/tcp_robot.hpp"
+#include "pointcal/datasets/session_plan.hpp"
 #include "pointcal/servo/cell_model.hpp"
 #include "pointcal/servo/devices.hpp"
 #include "pointcal/servo/record.hpp"
@@ -31,8 +32,7 @@ struct CellConfig {
   std::string file;                ///< where it was read from, for messages
   servo::CellModel model;          ///< nominal robot, laser mount, camera, fixture drawing
   servo::HardwareNoise noise;      ///< `noise:` (defaults when absent)
-  std::vector<Eigen::VectorXd> view_joints;                   ///< session.view_joints
-  std::vector<std::pair<std::string, int>> poses_per_target;  ///< session.poses_per_target, file order
+  datasets::SessionPlan session;   ///< `session:`, read as a scenario's (poses_per_target optional)
 
   RobotDriver robot_driver = RobotDriver::egm;
   EgmRobotOptions egm;

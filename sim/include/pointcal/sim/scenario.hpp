@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "pointcal/datasets/session_plan.hpp"
 #include "pointcal/datasets/yaml_node.hpp"
 #include "pointcal/kinematics/fixture.hpp"
 #include "pointcal/kinematics/laser_beam.hpp"
@@ -39,22 +40,9 @@ struct ScenarioTruth {
   std::vector<PsdTruth> psds;                            ///< the rest get drawn manufacturing errors
 };
 
-/// What the session is asked to do.
-struct SessionPlan {
-  std::vector<Eigen::VectorXd> view_joints;                 ///< readings from which the camera sees the fixture
-  std::vector<std::pair<std::string, int>> poses_per_target;  ///< in file order
-  Eigen::Vector2d distance_range_mm = Eigen::Vector2d(100.0, 250.0);  ///< laser origin to the first PSD
-  Eigen::Vector2d roll_range_rad = Eigen::Vector2d(-M_PI, M_PI);      ///< about the beam
-  /// session.planner: "observability" or "spread" (servo's farthest-point
-  /// spread); empty: the app's default (app/simulation_job.hpp).
-  std::string planner;
-  /// session.cone_range_rad: polar angles of one-PSD targets' beams about
-  /// the cone axis; absent: the planner's default (servo/pose_planner.hpp).
-  std::optional<Eigen::Vector2d> cone_range_rad;
-  /// session.fine_tolerance_mm: the fine servo stops when every chain
-  /// reading is within this of the centre; absent: servo/fine_alignment.hpp.
-  std::optional<double> fine_tolerance_mm;
-};
+/// What the session is asked to do (datasets/session_plan.hpp: the same
+/// reader as a cell file's).
+using SessionPlan = datasets::SessionPlan;
 
 struct Scenario {
   std::string file;                    ///< where it was read from, for messages
