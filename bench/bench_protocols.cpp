@@ -3,7 +3,7 @@
 // by the solver's linearised covariance (solver/observability.hpp) with the
 // calibration job's model and two stricter ones. Prints a Markdown table
 // (docs/PROTOCOLS.md). Not a timing benchmark: every figure is predicted,
-// and moves and robot time per pose are bench_servo's measured medians.
+// and moves and robot time per pose are from bench_servo's measured default session.
 // --levers: the job model's sigma over the planning space's levers (cone,
 // stand-off distance, counts, direction grid, IK branches, cone axis).
 #include <chrono>
@@ -23,10 +23,10 @@ using namespace pointcal;
 
 namespace {
 
-// bench_servo, default scenario, 5 um tolerance (docs/PERFORMANCE.md): 5
-// moves (median) and 69.3 s / 32 aligned poses of robot time per pose.
-constexpr double kMovesPerPose = 5.0;
-constexpr double kSecondsPerPose = 69.3 / 32.0;
+// bench_servo, default session at the 50 um fine tolerance (docs/PERFORMANCE.md):
+// 62 moves after the first sighting and 59.9 s of robot time for 48 aligned poses.
+constexpr double kMovesPerPose = 62.0 / 48.0;
+constexpr double kSecondsPerPose = 59.9 / 48.0;
 
 struct Protocol {
   std::string name;
@@ -149,7 +149,7 @@ int main(int argc, char** argv) {
       {"8 + 8 + 8 P", 8, 8, 8, false},
       {"16 + 16", 16, 16, 0, false},
       {"16 + 16 + 8 P", 16, 16, 8, false},
-      {"12 + 12 + 8 P (scenario)", 12, 12, 8, false},
+      {"12 + 12 + 8 P (first default)", 12, 12, 8, false},
       {"obs 8 + 8", 8, 8, 0, true},
       {"obs 8 + 8 + 8 P", 8, 8, 8, true},
       {"obs 12 + 12 + 8 P", 12, 12, 8, true},
@@ -158,6 +158,7 @@ int main(int argc, char** argv) {
       {"obs 8 + 8 + 16 P, cone 0.6", 8, 8, 16, true, 0.6},
       {"obs 4 + 4 + 24 P, cone 0.6", 4, 4, 24, true, 0.6},
       {"obs 4 + 4 + 32 P, cone 0.6", 4, 4, 32, true, 0.6},
+      {"obs 4 + 4 + 40 P, cone 0.6 (default)", 4, 4, 40, true, 0.6},
   };
 
   std::printf("Scenario %s; sigma in urad (1e-6 rad); '-' = gauge (not identifiable).\n\n", file.c_str());
