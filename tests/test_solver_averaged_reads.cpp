@@ -12,6 +12,7 @@
 #include <iostream>
 
 #include "aligned_poses.hpp"
+#include "solver_problems.hpp"
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/datasets/file_error.hpp"
 #include "pointcal/solver/calibration.hpp"
@@ -22,12 +23,7 @@ namespace {
 
 solver::CalibrationProblem problem_of(const test::TrueWorld& world, std::vector<servo::Record> records,
                                       const test::GeneratorNoise& noise) {
-  solver::CalibrationProblem problem;
-  problem.robot = world.robot;
-  problem.laser = test::default_laser();
-  problem.fixture = test::dual_psd_fixture();
-  problem.records = std::move(records);
-  problem.noise = servo::HardwareNoise{noise.joint_rad, noise.psd_mm};
+  solver::CalibrationProblem problem = test::nominal_problem(world, std::move(records), noise);
   problem.T_base_fixture_guess = world.T_base_fixture;
   return problem;
 }

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "aligned_poses.hpp"
+#include "solver_problems.hpp"
 #include "pointcal/solver/calibration.hpp"
 
 using namespace pointcal;
@@ -15,13 +16,7 @@ using pointcal::test::TrueWorld;
 namespace {
 solver::CalibrationProblem problem_of(const TrueWorld& world, std::vector<servo::Record> records,
                                       const test::GeneratorNoise& noise) {
-  solver::CalibrationProblem p;
-  p.robot = world.robot;
-  p.laser = test::default_laser();
-  p.fixture = test::dual_psd_fixture();
-  p.records = std::move(records);
-  p.noise = servo::HardwareNoise{noise.joint_rad, noise.psd_mm};
-  return p;
+  return test::nominal_problem(world, std::move(records), noise);
 }
 
 Eigen::Isometry3d off_by(const Eigen::Isometry3d& T, double mm, double rad) {
