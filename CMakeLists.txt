@@ -9,6 +9,14 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
 
+# ccache, where installed (scripts/install-deps.sh installs it): a second
+# build directory or worktree of the same tree recompiles only what differs.
+find_program(POINTCAL_CCACHE ccache)
+if(POINTCAL_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${POINTCAL_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${POINTCAL_CCACHE})
+endif()
+
 option(POINTCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(POINTCAL_BUILD_BENCH "Build the benchmarks in bench/" ON)
 if(POINTCAL_SANITIZE)

@@ -5,10 +5,12 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake pkg-config
+  build-essential cmake pkg-config ccache
   libeigen3-dev libceres-dev libopencv-dev libapriltag-dev libyaml-cpp-dev
   libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   liborocos-kdl-dev   # second, independent FK/Jacobian in tests and benchmarks
+  liburdfdom-dev libkdl-parser-dev   # robots from URDF; KDL built from the same URDF (tests)
+  python3-yaml        # tests: every file pointcal writes reads the same under PyYAML (YAML 1.1)
   visp-images-data    # real AprilTag photograph with reference corners (tests)
   protobuf-compiler libprotobuf-dev   # drivers: ABB EGM messages (egm.proto)
   chromium            # headless screenshot of the HTML report (tests)
