@@ -46,6 +46,8 @@ struct State {
   std::vector<double> offsets;                 // one block of 1 per joint
   std::array<double, 4> q_base_fixture{0, 0, 0, 1};  // x y z w
   std::array<double, 3> t_base_fixture{0, 0, 0};
+  std::array<double, 4> q_base_fixture_2{0, 0, 0, 1};  // SolverOptions::second_fixture_records
+  std::array<double, 3> t_base_fixture_2{0, 0, 0};
   std::vector<std::array<double, 4>> psd_deviation;  // per fixture PSD
   std::array<double, 4> laser_deviation{0, 0, 0, 0};
 
@@ -56,10 +58,19 @@ struct State {
     T.translation() = Eigen::Vector3d(t_base_fixture[0], t_base_fixture[1], t_base_fixture[2]);
     return T;
   }
+  Eigen::Isometry3d T_base_fixture_2() const {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::Quaterniond(q_base_fixture_2[3], q_base_fixture_2[0], q_base_fixture_2[1], q_base_fixture_2[2])
+                     .normalized().toRotationMatrix();
+    T.translation() = Eigen::Vector3d(t_base_fixture_2[0], t_base_fixture_2[1], t_base_fixture_2[2]);
+    return T;
+  }
   void set_T_base_fixture(const Eigen::Isometry3d& T) {
     const Eigen::Quaterniond q(T.linear());
     q_base_fixture = {q.x(), q.y(), q.z(), q.w()};
     t_base_fixture = {T.translation().x(), T.translation().y(), T.translation().z()};
+    q_base_fixture_2 = q_base_fixture;
+    t_base_fixture_2 = t_base_fixture;
   }
 };
 
@@ -103,8 +114,9 @@ class FullModel {
   std::vector<double*> blocks_of(std::size_t r, State& s) const {
     std::vector<double*> blocks;
     for (double& d : s.offsets) blocks.push_back(&d);
-    blocks.push_back(s.q_base_fixture.data());
-    blocks.push_back(s.t_base_fixture.data());
+    const bool second = options_.second_fixture_records.count(records_[r].record_id) > 0;
+    blocks.push_back(second ? s.q_base_fixture_2.data() : s.q_base_fixture.data());
+    blocks.push_back(second ? s.t_base_fixture_2.data() : s.t_base_fixture.data());
     for (int psd : records_[r].chain_psd) blocks.push_back(s.psd_deviation[static_cast<std::size_t>(psd)].data());
     blocks.push_back(s.laser_deviation.data());
     return blocks;
@@ -162,7 +174,8 @@ class FullModel {
       b.data_residuals += res.residual_count();
       b.data_blocks.push_back(p.AddResidualBlock(ChainResidual::Create(res), loss, blocks_of(r, s)));
     }
-    p.SetManifold(s.q_base_fixture.data(), new ceres::EigenQuaternionManifold);
+    for (double* q : {s.q_base_fixture.data(), s.q_base_fixture_2.data()})
+      if (p.HasParameterBlock(q)) p.SetManifold(q, new ceres::EigenQuaternionManifold);
     const int n = robot_->joint_count();
     for (int i = 0; i < n; ++i) {
       double* d = &s.offsets[static_cast<std::size_t>(i)];
@@ -178,21 +191,8 @@ class FullModel {
       b.labels.push_back("delta_" + std::to_string(i + 1));
       b.prior_sigma.push_back(std::nullopt);
     }
-    if (f.fixture) {
-      b.free_blocks.push_back(s.q_base_fixture.data());
-      for (const char* axis : {"x", "y", "z"}) {
-        b.labels.push_back(std::string("T_base_fixture.rot_") + axis + "_rad");
-        b.prior_sigma.push_back(std::nullopt);
-      }
-      b.free_blocks.push_back(s.t_base_fixture.data());
-      for (const char* axis : {"x", "y", "z"}) {
-        b.labels.push_back(std::string("T_base_fixture.") + axis + "_mm");
-        b.prior_sigma.push_back(std::nullopt);
-      }
-    } else {
-      p.SetParameterBlockConstant(s.q_base_fixture.data());
-      p.SetParameterBlockConstant(s.t_base_fixture.data());
-    }
+    add_fixture_pose(b, s.q_base_fixture.data(), s.t_base_fixture.data(), "T_base_fixture", f.fixture);
+    add_fixture_pose(b, s.q_base_fixture_2.data(), s.t_base_fixture_2.data(), "T_base_fixture_2", f.fixture);
     for (std::size_t k = 0; k < problem_.fixture.psds.size(); ++k) {
       double* d = s.psd_deviation[k].data();
       if (!p.HasParameterBlock(d)) continue;  // no record uses this PSD
@@ -225,6 +225,27 @@ class FullModel {
       p.SetParameterBlockConstant(s.laser_deviation.data());
     }
     return b;
+  }
+
+  /// Frees (or holds) one fixture pose, if any record uses it.
+  static void add_fixture_pose(Built& b, double* q, double* t, const std::string& name, bool free) {
+    ceres::Problem& p = *b.problem;
+    if (!p.HasParameterBlock(q)) return;
+    if (!free) {
+      p.SetParameterBlockConstant(q);
+      p.SetParameterBlockConstant(t);
+      return;
+    }
+    b.free_blocks.push_back(q);
+    for (const char* axis : {"x", "y", "z"}) {
+      b.labels.push_back(name + ".rot_" + axis + "_rad");
+      b.prior_sigma.push_back(std::nullopt);
+    }
+    b.free_blocks.push_back(t);
+    for (const char* axis : {"x", "y", "z"}) {
+      b.labels.push_back(name + "." + axis + "_mm");
+      b.prior_sigma.push_back(std::nullopt);
+    }
   }
 
   ceres::Solver::Summary solve(Built& b) const {
@@ -287,6 +308,11 @@ struct Svd {
 };
 
 Svd analyse(const Eigen::MatrixXd& J) {
+  if (J.size() == 0) {  // the residuals could not be evaluated at this state: nothing to analyse
+    Svd none;
+    none.condition = std::numeric_limits<double>::infinity();
+    return none;
+  }
   Eigen::VectorXd scale = J.colwise().norm().transpose();
   for (Eigen::Index c = 0; c < scale.size(); ++c)
     if (!(scale[c] > 0)) scale[c] = 1.0;  // a parameter nothing depends on: its column stays zero
@@ -565,6 +591,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   // Estimates.
   for (int i = 0; i < n; ++i) result.offsets_rad[i] = state.offsets[static_cast<std::size_t>(i)];
   result.T_base_fixture = state.T_base_fixture();
+  if (!options.second_fixture_records.empty()) result.T_base_fixture_2 = state.T_base_fixture_2();
   for (int j : options.fixed_joints) result.identifiability[j] = "held fixed by the user at 0";
   if (options.offset_bound_rad) {
     for (int i = 0; i < n; ++i)
@@ -623,7 +650,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   {
     std::size_t col = 0;
     for (double* block : built.free_blocks) {
-      if (block == state.q_base_fixture.data()) {
+      if (block == state.q_base_fixture.data() || block == state.q_base_fixture_2.data()) {
         col += 3;  // a rotation's value is its tangent at the estimate: 0
         continue;
       }

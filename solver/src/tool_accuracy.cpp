@@ -5,10 +5,40 @@
 #include <random>
 #include <stdexcept>
 
+#include <Eigen/SVD>
+
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/kinematics/jacobian.hpp"
 
 namespace pointcal::solver {
+namespace {
+
+// The errors left after the best rigid transform (Kabsch) takes the
+// calibrated model's tool points onto the true ones: what re-teaching the
+// work object (the base frame) absorbs, joint 1's offset among it.
+std::vector<double> registered_errors(const std::vector<ToolAccuracySample>& samples,
+                                      const std::vector<Eigen::Vector3d>& true_points) {
+  Eigen::Vector3d mean_cal = Eigen::Vector3d::Zero(), mean_true = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    mean_cal += samples[k].tool_point_base_mm;
+    mean_true += true_points[k];
+  }
+  mean_cal /= static_cast<double>(samples.size());
+  mean_true /= static_cast<double>(samples.size());
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  for (std::size_t k = 0; k < samples.size(); ++k)
+    H += (samples[k].tool_point_base_mm - mean_cal) * (true_points[k] - mean_true).transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  D(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() > 0 ? 1.0 : -1.0;
+  const Eigen::Matrix3d R = svd.matrixV() * D * svd.matrixU().transpose();
+  std::vector<double> errors;
+  for (std::size_t k = 0; k < samples.size(); ++k)
+    errors.push_back((R * (samples[k].tool_point_base_mm - mean_cal) + mean_true - true_points[k]).norm());
+  return errors;
+}
+
+}  // namespace
 
 DistanceStats distance_stats(std::vector<double> distances_mm) {
   DistanceStats stats;
@@ -71,6 +101,7 @@ ToolAccuracy tool_accuracy(const kinematics::RobotModel& robot, const Calibratio
   std::uniform_real_distribution<double> unit(-0.5, 0.5);
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
   std::vector<double> sigma, uncal, cal, ident;
+  std::vector<Eigen::Vector3d> true_points;
   auto tool_point = [&](const Eigen::VectorXd& q, const Eigen::VectorXd& delta) {
     return Eigen::Vector3d(kinematics::flange_pose(robot, q, delta) * options.tool_point_flange_mm);
   };
@@ -101,6 +132,7 @@ ToolAccuracy tool_accuracy(const kinematics::RobotModel& robot, const Calibratio
       uncal.push_back(*sample.uncalibrated_error_mm);
       cal.push_back(*sample.calibrated_error_mm);
       ident.push_back(*sample.identified_error_mm);
+      true_points.push_back(p_true);
     }
     out.samples.push_back(std::move(sample));
   }
@@ -109,6 +141,7 @@ ToolAccuracy tool_accuracy(const kinematics::RobotModel& robot, const Calibratio
     out.uncalibrated = distance_stats(uncal);
     out.calibrated = distance_stats(cal);
     out.identified = distance_stats(ident);
+    out.registered = distance_stats(registered_errors(out.samples, true_points));
   }
   return out;
 }

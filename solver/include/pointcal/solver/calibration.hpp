@@ -8,6 +8,7 @@
 /// this interface are 0-based; names in messages are 1-based (delta_1 ...).
 
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -48,6 +49,10 @@ struct SolverOptions {
   double weak_tolerance = 1e-4;     ///< relative singular value below which it is reported as weak
   double correlation_threshold = 0.9;
   bool analyse = true;              ///< SVD, gauges and covariance (off: estimate only, for benchmarks)
+  /// Records (by id) that see a second, independent fixture pose: the model
+  /// of a fixture knocked during the session, which the verdict's diagnosis
+  /// tries (labels T_base_fixture_2.*). Empty: one pose for every record.
+  std::set<int> second_fixture_records;
 };
 
 /// One free scalar parameter at the solution.
@@ -95,6 +100,8 @@ struct CalibrationResult {
   std::vector<std::string> identifiability;  ///< per joint: why (not) identifiable
   std::vector<std::string> gauges;           ///< offsets held fixed because the SVD found them null
   Eigen::Isometry3d T_base_fixture = Eigen::Isometry3d::Identity();
+  /// The second fixture pose, when SolverOptions::second_fixture_records asked for one.
+  std::optional<Eigen::Isometry3d> T_base_fixture_2;
   std::vector<NamedParameter> parameters;  ///< every free parameter in label order
   double residual_rms_mm = 0.0;            ///< raw PSD residuals, RMS over coordinates
   std::vector<RecordResidual> records;

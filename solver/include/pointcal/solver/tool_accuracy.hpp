@@ -49,6 +49,10 @@ struct ToolAccuracy {
   std::optional<DistanceStats> uncalibrated;  ///< only with the truth
   std::optional<DistanceStats> calibrated;
   std::optional<DistanceStats> identified;
+  /// As calibrated, after the best rigid registration of the base frame (what
+  /// re-teaching the work object absorbs, joint 1's offset among it): the
+  /// accuracy the cell gets in its taught user frames. Only with the truth.
+  std::optional<DistanceStats> registered;
   std::string unidentified_joints;            ///< e.g. "1": what `identified` took from the truth
 };
 

@@ -1,0 +1,238 @@
+// The verdict (issue 15) against cells the tests build from a truth they
+// hold: the chi-square tail against closed forms; clean cells (errors inside
+// their declared tolerances) accepted at the documented rate; and each kind
+// of cell that is not as the file says either rejected with a diagnosis that
+// names the cause, or (a single bad record) the record named and set aside
+// and the offsets within 3 sigma of the truth. No accepted result is more
+// than 4 sigma from the truth.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <string>
+
+#include "aligned_poses.hpp"
+#include "solver_problems.hpp"
+#include "pointcal/solver/chi_square.hpp"
+#include "pointcal/solver/verdict.hpp"
+
+using namespace pointcal;
+using test::TrueWorld;
+
+namespace {
+
+// The job's model: every deviation with a tolerance estimated with it as prior.
+solver::SolverOptions job_options() {
+  solver::SolverOptions o;
+  o.free_psd_geometry = true;
+  o.free_laser_mount = true;
+  return o;
+}
+
+const test::GeneratorNoise kNoise{1e-5, 0.002, 0.0};
+
+std::vector<test::PoseSpec> protocol(const TrueWorld& world, unsigned seed) {
+  return test::random_pose_specs(world.fixture, {6, 6, 24}, seed);
+}
+
+// A fixture estimate as the camera gives one: a few mm and mrad off the truth.
+Eigen::Isometry3d vision_estimate(const Eigen::Isometry3d& T) {
+  Eigen::Isometry3d out = T;
+  out.translation() += Eigen::Vector3d(1.5, -1.0, 0.8);
+  out.linear() = Eigen::AngleAxisd(0.008, Eigen::Vector3d(0.3, -0.5, 1).normalized()).toRotationMatrix() * T.linear();
+  return out;
+}
+
+solver::CheckedCalibration solve(const TrueWorld& world, std::vector<servo::Record> records,
+                                 const kinematics::Fixture& drawing = test::dual_psd_fixture(),
+                                 const kinematics::LaserBeam& laser = test::default_laser()) {
+  solver::CalibrationProblem p = test::nominal_problem(world, std::move(records), kNoise);
+  p.fixture = drawing;
+  p.laser = laser;
+  p.T_base_fixture_guess = vision_estimate(world.T_base_fixture);
+  return solver::calibrate_with_verdict(p, job_options());
+}
+
+std::string all_text(const solver::Verdict& v) {
+  std::string s = v.rejection;
+  for (const auto& d : v.diagnosis) s += "\n" + d;
+  for (const auto& o : v.outliers) s += "\nrecord " + std::to_string(o.record_id) + ": " + o.reason;
+  for (const auto& h : v.hypotheses)
+    s += "\ntried " + h.cause + ": chi2/dof " + std::to_string(h.reduced_chi2) + (h.explains ? " explains" : "");
+  for (const auto& n : v.notes) s += "\n" + n;
+  return s;
+}
+
+// Every identifiable offset within `k` sigma of the truth (joints 2..N-1).
+void expect_within(const solver::CalibrationResult& r, const TrueWorld& world, double k) {
+  for (int i = 0; i < world.robot.joint_count(); ++i) {
+    if (!r.identifiable[i] || !r.offsets_sigma_rad[i]) continue;
+    const double z = (r.offsets_rad[i] - world.delta_rad[i]) / *r.offsets_sigma_rad[i];
+    EXPECT_LT(std::abs(z), k) << "delta_" << i + 1 << ": " << z << " sigma from the truth";
+  }
+}
+
+// An accepted result is never more than 4 sigma from the truth.
+void expect_honest(const solver::CheckedCalibration& c, const TrueWorld& world) {
+  if (c.verdict.accepted) expect_within(c.result, world, 4.0);
+}
+
+Eigen::Isometry3d psd_error(double mm, double rad) {
+  Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
+  D.translation() = Eigen::Vector3d(mm, 0.3 * mm, 0);
+  D.linear() = Eigen::AngleAxisd(rad, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  return D;
+}
+
+}  // namespace
+
+TEST(ChiSquare, UpperTailMatchesClosedForms) {
+  for (double x : {0.01, 0.5, 1.0, 3.0, 10.0, 40.0, 200.0}) {
+    EXPECT_NEAR(solver::chi_square_upper_tail(x, 2), std::exp(-x / 2), 1e-13 * std::max(1.0, std::exp(-x / 2)) + 1e-300);
+    EXPECT_NEAR(solver::chi_square_upper_tail(x, 1) / std::erfc(std::sqrt(x / 2)), 1.0, 1e-10) << x;
+    EXPECT_NEAR(solver::chi_square_upper_tail(x, 4) / (std::exp(-x / 2) * (1 + x / 2)), 1.0, 1e-10) << x;
+  }
+  // Large dof: the mean has a tail near one half, +5 sd about 3e-7 (normal limit, skewed).
+  EXPECT_NEAR(solver::chi_square_upper_tail(1000, 1000), 0.494, 0.002);
+  EXPECT_GT(solver::chi_square_upper_tail(1000 + 5 * std::sqrt(2000.0), 1000), 2e-7);
+  EXPECT_LT(solver::chi_square_upper_tail(1000 + 5 * std::sqrt(2000.0), 1000), 3e-6);
+  EXPECT_THROW(solver::chi_square_upper_tail(-1, 3), std::invalid_argument);
+  EXPECT_THROW(solver::chi_square_upper_tail(1, 0), std::invalid_argument);
+}
+
+// 200 cells with PSD and laser errors drawn inside their declared tolerances:
+// the family-wise levels (fit 1e-4, records 1e-3) allow about 0.1 % of
+// rejections; 2 of 200 would already be far out.
+TEST(SolverVerdict, CleanCellsInsideTheirTolerancesAreAccepted) {
+  int rejected = 0, with_outliers = 0;
+  for (unsigned seed = 1; seed <= 200; ++seed) {
+    TrueWorld world = test::default_world(seed);
+    world.fixture = test::perturbed_fixture(world.fixture, 1000 + seed);
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> unit(0, 1);
+    world.laser.origin_flange_mm += 0.5 * Eigen::Vector3d(unit(rng), unit(rng), 0);
+    world.laser.direction_flange = (world.laser.direction_flange + 0.005 * Eigen::Vector3d(unit(rng), unit(rng), 0)).normalized();
+    const auto specs = test::random_pose_specs(world.fixture, {4, 4, 16}, seed);
+    const auto c = solve(world, test::aligned_records(world, specs, kNoise, seed));
+    if (!c.verdict.accepted) ++rejected;
+    if (!c.verdict.outliers.empty()) ++with_outliers;
+    if (!c.verdict.accepted) std::printf("seed %u rejected: %s\n", seed, all_text(c.verdict).c_str());
+    expect_honest(c, world);
+  }
+  EXPECT_LE(rejected, 1);
+  EXPECT_LE(with_outliers, 2);
+}
+
+TEST(SolverVerdict, PsdOffItsDrawingWithNoToleranceIsRejectedAndNamed) {
+  TrueWorld world = test::default_world(21);
+  world.fixture.psds[0].T_fixture_psd = world.fixture.psds[0].T_fixture_psd * psd_error(0.35, 0.0105);
+  kinematics::Fixture drawing = test::dual_psd_fixture();
+  for (auto& psd : drawing.psds) psd.tolerance.reset();  // "no tolerance declared"
+  const auto c = solve(world, test::aligned_records(world, protocol(world, 21), kNoise, 21), drawing);
+  EXPECT_FALSE(c.verdict.accepted);
+  ASSERT_FALSE(c.verdict.diagnosis.empty());
+  EXPECT_NE(c.verdict.diagnosis.front().find("PSD1 is not as drawn"), std::string::npos) << all_text(c.verdict);
+  EXPECT_NE(c.verdict.diagnosis.front().find("no tolerance"), std::string::npos) << all_text(c.verdict);
+}
+
+TEST(SolverVerdict, PsdOffBeyondItsToleranceIsRejectedAndNamed) {
+  TrueWorld world = test::default_world(22);
+  world.fixture.psds[1].T_fixture_psd = world.fixture.psds[1].T_fixture_psd * psd_error(0.8, 0.03);
+  const auto c = solve(world, test::aligned_records(world, protocol(world, 22), kNoise, 22));
+  expect_honest(c, world);
+  EXPECT_FALSE(c.verdict.accepted) << "accepted with a PSD 8 tolerances off: " << all_text(c.verdict);
+  ASSERT_FALSE(c.verdict.diagnosis.empty());
+  // A shift of PSD2 along the fixture is nearly one of PSD1 the other way (with the fixture pose):
+  // PSD2 must be among the explanations, first or "also consistent".
+  EXPECT_NE(all_text(c.verdict).find("PSD2 is not as drawn"), std::string::npos) << all_text(c.verdict);
+}
+
+TEST(SolverVerdict, LaserMountOffBeyondItsToleranceIsRejectedAndNamed) {
+  TrueWorld world = test::default_world(23);
+  world.laser.origin_flange_mm += Eigen::Vector3d(2.0, -1.5, 0);  // 5 tolerances of 0.5 mm
+  world.laser.direction_flange = Eigen::Vector3d(0.02, 0.015, 1).normalized();  // 5 of 5 mrad
+  const auto c = solve(world, test::aligned_records(world, protocol(world, 23), kNoise, 23));
+  expect_honest(c, world);
+  EXPECT_FALSE(c.verdict.accepted);
+  ASSERT_FALSE(c.verdict.diagnosis.empty());
+  EXPECT_NE(c.verdict.diagnosis.front().find("laser mount"), std::string::npos) << all_text(c.verdict);
+}
+
+TEST(SolverVerdict, LinkLengthErrorsAreRejectedAsTheArmsGeometry) {
+  TrueWorld world = test::default_world(24);
+  const kinematics::RobotModel nominal = world.robot;
+  world.robot.joints[1].a_mm += 1.0;  // the true arm; the file keeps the nominal one
+  world.robot.joints[3].d_mm -= 0.8;
+  auto records = test::aligned_records(world, protocol(world, 24), kNoise, 24);
+  TrueWorld told = world;
+  told.robot = nominal;
+  const auto c = solve(told, records);
+  expect_honest(c, world);
+  EXPECT_FALSE(c.verdict.accepted);
+  EXPECT_NE(all_text(c.verdict).find("geometry"), std::string::npos) << all_text(c.verdict);
+}
+
+TEST(SolverVerdict, AJointReadingGlitchIsSetAsideAndNamed) {
+  const TrueWorld world = test::default_world(25);
+  auto records = test::aligned_records(world, protocol(world, 25), kNoise, 25);
+  records[17].joints[2] += 4e-3;
+  const auto c = solve(world, records);
+  ASSERT_TRUE(c.verdict.accepted) << all_text(c.verdict);
+  ASSERT_EQ(c.verdict.outliers.size(), 1u) << all_text(c.verdict);
+  EXPECT_EQ(c.verdict.outliers[0].record_id, 17);
+  expect_within(c.result, world, 3.0);
+}
+
+TEST(SolverVerdict, ARecordUnderTheWrongTargetIsSetAsideAndTheRightOneNamed) {
+  const TrueWorld world = test::default_world(26);
+  auto records = test::aligned_records(world, protocol(world, 26), kNoise, 26);
+  ASSERT_EQ(records[2].target, "A");
+  records[2].target = "B";
+  const auto c = solve(world, records);
+  ASSERT_TRUE(c.verdict.accepted) << all_text(c.verdict);
+  ASSERT_EQ(c.verdict.outliers.size(), 1u) << all_text(c.verdict);
+  EXPECT_EQ(c.verdict.outliers[0].record_id, 2);
+  EXPECT_NE(c.verdict.outliers[0].reason.find("fits target A"), std::string::npos) << all_text(c.verdict);
+  expect_within(c.result, world, 3.0);
+}
+
+TEST(SolverVerdict, SwappedPsdReadingsAreSetAsideAndNamed) {
+  const TrueWorld world = test::default_world(27);
+  // Landings scattered about the aligned pose (as the fine servo's 50 um stop
+  // leaves them), so that the two readings of a record differ.
+  test::GeneratorNoise landed = kNoise;
+  landed.landing_rad = 1e-4;
+  auto records = test::aligned_records(world, protocol(world, 27), landed, 27);
+  auto& psd = records[8].psd;  // a B record: both PSDs lit
+  ASSERT_EQ(psd.size(), 2u);
+  ASSERT_GT((Eigen::Vector2d(psd["PSD1"].x_mm, psd["PSD1"].y_mm) - Eigen::Vector2d(psd["PSD2"].x_mm, psd["PSD2"].y_mm)).norm(), 0.02);
+  std::swap(psd["PSD1"], psd["PSD2"]);
+  const auto c = solve(world, records);
+  expect_honest(c, world);
+  ASSERT_TRUE(c.verdict.accepted) << all_text(c.verdict);
+  ASSERT_EQ(c.verdict.outliers.size(), 1u) << all_text(c.verdict);
+  EXPECT_EQ(c.verdict.outliers[0].record_id, 8);
+  EXPECT_NE(c.verdict.outliers[0].reason.find("swapped"), std::string::npos) << all_text(c.verdict);
+  expect_within(c.result, world, 3.0);
+}
+
+TEST(SolverVerdict, AFixtureKnockedMidSessionIsRejectedWithTheStep) {
+  const TrueWorld world = test::default_world(28);
+  const auto specs = protocol(world, 28);
+  const std::size_t half = specs.size() / 2;
+  auto before = test::aligned_records(world, {specs.begin(), specs.begin() + half}, kNoise, 28);
+  TrueWorld knocked = world;
+  knocked.T_base_fixture.translation() += Eigen::Vector3d(0.3, -0.25, 0.1);
+  auto after = test::aligned_records(knocked, {specs.begin() + half, specs.end()}, kNoise, 29);
+  for (auto& r : after) {
+    r.id += static_cast<int>(half);
+    before.push_back(r);
+  }
+  const auto c = solve(world, before);
+  expect_honest(c, world);
+  EXPECT_FALSE(c.verdict.accepted);
+  ASSERT_FALSE(c.verdict.diagnosis.empty());
+  const std::string expected = "between record " + std::to_string(half - 1) + " and record " + std::to_string(half);
+  EXPECT_NE(c.verdict.diagnosis.front().find(expected), std::string::npos) << all_text(c.verdict);
+}
