@@ -76,7 +76,25 @@ TEST(ToolAccuracy, Joint1OffsetErrorIsTheChordOfTheBaseRotation) {
     EXPECT_NEAR(*sample.calibrated_error_mm, chord, 1e-9);  // the data could not tell joint 1
     EXPECT_NEAR(*sample.identified_error_mm, 0.0, 1e-9);    // with joint 1 from the truth nothing is left
   }
+  // A rotation of the whole workspace about the base axis: re-teaching the
+  // work object (a rigid registration of the base frame) absorbs all of it.
+  ASSERT_TRUE(accuracy.registered);
+  EXPECT_GT(accuracy.calibrated->mean_mm, 0.5);
+  EXPECT_LT(accuracy.registered->max_mm, 1e-9);
   EXPECT_GT(accuracy.uncalibrated->max_mm, accuracy.uncalibrated->p95_mm - 1e-12);
+}
+
+TEST(ToolAccuracy, RegistrationDoesNotAbsorbAnOffsetOfAnInnerJoint) {
+  // delta_2 bends the arm: no rigid motion of the base frame undoes it, so
+  // the registered error stays of the order of the calibrated one.
+  const auto robot = test::irb120();
+  Eigen::VectorXd truth = Eigen::VectorXd::Zero(6);
+  truth[1] = 2e-3;
+  const std::vector<std::optional<double>> sigma(6, 1e-5);
+  const auto accuracy = solver::tool_accuracy(robot, result_with(Eigen::VectorXd::Zero(6), sigma,
+                                                                 Eigen::MatrixXd::Identity(6, 6)), truth);
+  ASSERT_TRUE(accuracy.registered && accuracy.calibrated);
+  EXPECT_GT(accuracy.registered->mean_mm, 0.1 * accuracy.calibrated->mean_mm);
 }
 
 TEST(ToolAccuracy, DistanceStatsByHand) {

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <string>
 
@@ -73,8 +74,11 @@ void expect_within(const solver::CalibrationResult& r, const TrueWorld& world, d
   }
 }
 
-// An accepted result is never more than 4 sigma from the truth.
+// An accepted result is never more than 4 sigma from the truth. With
+// POINTCAL_PRINT_VERDICTS set, each verdict is printed (for the docs' table).
 void expect_honest(const solver::CheckedCalibration& c, const TrueWorld& world) {
+  if (std::getenv("POINTCAL_PRINT_VERDICTS"))
+    std::printf("%s: %s\n", c.verdict.accepted ? "accepted" : "rejected", all_text(c.verdict).c_str());
   if (c.verdict.accepted) expect_within(c.result, world, 4.0);
 }
 
@@ -130,6 +134,7 @@ TEST(SolverVerdict, PsdOffItsDrawingWithNoToleranceIsRejectedAndNamed) {
   kinematics::Fixture drawing = test::dual_psd_fixture();
   for (auto& psd : drawing.psds) psd.tolerance.reset();  // "no tolerance declared"
   const auto c = solve(world, test::aligned_records(world, protocol(world, 21), kNoise, 21), drawing);
+  expect_honest(c, world);
   EXPECT_FALSE(c.verdict.accepted);
   ASSERT_FALSE(c.verdict.diagnosis.empty());
   EXPECT_NE(c.verdict.diagnosis.front().find("PSD1 is not as drawn"), std::string::npos) << all_text(c.verdict);
@@ -178,6 +183,7 @@ TEST(SolverVerdict, AJointReadingGlitchIsSetAsideAndNamed) {
   auto records = test::aligned_records(world, protocol(world, 25), kNoise, 25);
   records[17].joints[2] += 4e-3;
   const auto c = solve(world, records);
+  expect_honest(c, world);
   ASSERT_TRUE(c.verdict.accepted) << all_text(c.verdict);
   ASSERT_EQ(c.verdict.outliers.size(), 1u) << all_text(c.verdict);
   EXPECT_EQ(c.verdict.outliers[0].record_id, 17);
@@ -190,6 +196,7 @@ TEST(SolverVerdict, ARecordUnderTheWrongTargetIsSetAsideAndTheRightOneNamed) {
   ASSERT_EQ(records[2].target, "A");
   records[2].target = "B";
   const auto c = solve(world, records);
+  expect_honest(c, world);
   ASSERT_TRUE(c.verdict.accepted) << all_text(c.verdict);
   ASSERT_EQ(c.verdict.outliers.size(), 1u) << all_text(c.verdict);
   EXPECT_EQ(c.verdict.outliers[0].record_id, 2);

@@ -55,7 +55,8 @@ YAML::Node yaml_of(const std::vector<std::string>& list) {
   return node;
 }
 
-datasets::ResultFile result_file_of(const solver::CalibrationResult& r, const std::optional<VisionSummary>& vision) {
+datasets::ResultFile result_file_of(const solver::CalibrationResult& r, const solver::Verdict& verdict,
+                                    const std::optional<VisionSummary>& vision) {
   datasets::ResultFile f;
   f.joint_offsets_rad = r.offsets_rad;
   f.joint_offsets_sigma_rad = r.offsets_sigma_rad;
@@ -64,6 +65,11 @@ datasets::ResultFile result_file_of(const solver::CalibrationResult& r, const st
   f.residual_rms_mm = r.residual_rms_mm;
   f.records_used = r.records_used;
   f.method = r.method;
+  f.status = verdict.accepted ? "accepted" : "rejected";
+  if (!verdict.accepted) f.rejection = verdict.rejection;
+  for (const solver::SetAside& o : verdict.outliers) f.outliers.push_back({o.record_id, o.reason});
+  f.extra["diagnosis"] = yaml_of(verdict.diagnosis);
+  f.extra["fit_p_value"] = verdict.p_value;
   // Optional keys beyond the contract's, for people and tools that want more.
   f.extra["identifiability"] = yaml_of(r.identifiability);
   f.extra["gauges"] = yaml_of(r.gauges);
@@ -106,6 +112,31 @@ cv::Mat read_frame_image(const datasets::Dataset& dataset, const std::filesystem
                                   std::to_string(camera.width_px) + " x " + std::to_string(camera.height_px) + " px");
   }
   return read.image;
+}
+
+// The solve and its verdict. The paper baseline has no noise model of its
+// own: its result stands or falls with the full model's verdict on the same
+// records (a dataset the full model rejects is no better for the baseline).
+void solve_and_judge(CalibrationJob& job, const CalibrationJobOptions& options) {
+  solver::CheckedCalibration checked = solver::calibrate_with_verdict(job.problem, options.solver, options.verdict);
+  job.verdict = std::move(checked.verdict);
+  if (options.method == "paper") {
+    job.result = solver::calibrate_paper(job.problem, options.paper);
+    job.verdict.notes.push_back("the paper method has no noise model: the verdict is the full model's on the same records");
+  } else {
+    job.result = std::move(checked.result);
+  }
+}
+
+// The problem without the records the verdict set aside.
+solver::CalibrationProblem records_used(const CalibrationJob& job) {
+  solver::CalibrationProblem used = job.problem;
+  used.records.clear();
+  for (const servo::Record& r : job.problem.records)
+    if (std::none_of(job.verdict.outliers.begin(), job.verdict.outliers.end(),
+                     [&](const solver::SetAside& o) { return o.record_id == r.id; }))
+      used.records.push_back(r);
+  return used;
 }
 
 }  // namespace
@@ -204,8 +235,7 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
     if (job.vision->T_base_fixture) job.problem.T_base_fixture_guess = job.vision->T_base_fixture;
   }
 
-  job.result = options.method == "paper" ? solver::calibrate_paper(job.problem, options.paper)
-                                         : solver::calibrate(job.problem, options.solver);
+  solve_and_judge(job, options);
   if (!job.result.converged) {
     throw std::runtime_error(dataset_dir.string() + ": the " + options.method + " calibration did not converge: " +
                              job.result.status);
@@ -225,17 +255,18 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
   if (options.tool_accuracy && options.method == "full") {
     job.accuracy = solver::tool_accuracy(job.dataset.robot, job.result, truth);
   }
-  if (options.folds >= 2 && options.method == "full" &&
-      static_cast<int>(job.problem.records.size()) >= 4 * options.folds) {
+  const solver::CalibrationProblem used = records_used(job);
+  if (options.folds >= 2 && options.method == "full" && static_cast<int>(used.records.size()) >= 4 * options.folds) {
     solver::SolverOptions fold_options = options.solver;
     fold_options.analyse = true;  // gauges must be found in every fold as in the full solve
-    job.validation = solver::cross_validate(job.problem, fold_options, options.folds, job.result.residual_rms_mm);
+    job.validation = solver::cross_validate(used, fold_options, options.folds, job.result.residual_rms_mm);
   }
 
   ReportInputs inputs;
   inputs.dataset_dir = dataset_dir;
   inputs.dataset = &job.dataset;
   inputs.result = &job.result;
+  inputs.verdict = &job.verdict;
   inputs.accuracy = job.accuracy;
   inputs.validation = job.validation;
   inputs.vision = job.vision;
@@ -250,7 +281,7 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
   const std::vector<std::pair<std::filesystem::path, std::string>> outputs = {
       {job.report_html_path, report_html(inputs)},
       {job.report_markdown_path, report_markdown(inputs)},
-      {job.result_path, datasets::result_to_yaml(result_file_of(job.result, job.vision))}};
+      {job.result_path, datasets::result_to_yaml(result_file_of(job.result, job.verdict, job.vision))}};
   job.summary = terminal_summary(inputs);
   std::error_code error;
   const bool out_dir_existed = std::filesystem::exists(out_dir, error);

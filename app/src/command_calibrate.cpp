@@ -85,6 +85,11 @@ int run(const CalibrateArgs& args) {
   }
   std::cout << "wrote " << job.result_path.string() << ", " << job.report_html_path.string() << ", "
             << job.report_markdown_path.string() << "\n";
+  if (!job.accepted()) {
+    std::cerr << "pointcal calibrate: REJECTED: " << job.verdict.rejection << " (see " << job.report_html_path.string()
+              << ")\n";
+    return kExitRejected;
+  }
   return 0;
 }
 

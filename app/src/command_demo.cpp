@@ -50,6 +50,10 @@ int run_demo(const std::filesystem::path& out) {
               job.report_markdown_path.string().c_str(), job.result_path.string().c_str());
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf("pointcal demo: done in %.1f s of wall time\n", wall);
+  if (!job.accepted()) {
+    std::fprintf(stderr, "pointcal demo: the calibration was rejected: %s\n", job.verdict.rejection.c_str());
+    return kExitRejected;
+  }
   return 0;
 }
 

@@ -1,4 +1,5 @@
 #include "pointcal/app/monte_carlo.hpp"
+#include "pointcal/solver/verdict.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -362,7 +363,11 @@ TrialResult run_trial(const sim::Scenario& scenario, const MonteCarloOptions& op
     job.solver = options.solver;
     solver::CalibrationProblem problem = problem_from_dataset(dataset, job);
     problem.T_base_fixture_guess = start;
-    const solver::CalibrationResult result = solver::calibrate(problem, options.solver);
+    const solver::CheckedCalibration checked = solver::calibrate_with_verdict(problem, options.solver);
+    const solver::CalibrationResult& result = checked.result;
+    r.accepted = checked.verdict.accepted;
+    r.set_aside = static_cast<int>(checked.verdict.outliers.size());
+    r.rejection = checked.verdict.rejection;
     r.offsets_rad = result.offsets_rad;
     r.sigma_rad = result.offsets_sigma_rad;
     r.identifiable = result.identifiable;
@@ -409,6 +414,7 @@ MonteCarloSummary run_monte_carlo(const sim::Scenario& scenario, const MonteCarl
   for (const TrialResult& r : summary.trials) {
     if (!r.solved) continue;
     ++summary.solved;
+    if (r.accepted) ++summary.accepted;
     for (int j = 0; j < n; ++j) {
       const auto k = static_cast<std::size_t>(j);
       if (!r.identifiable[k] || !r.sigma_rad[k]) continue;
@@ -440,6 +446,7 @@ std::string monte_carlo_yaml(const MonteCarloSummary& summary) {
   out << YAML::Key << "records_from" << YAML::Value << (summary.options.session ? "session" : "truth");
   out << YAML::Key << "trials" << YAML::Value << static_cast<int>(summary.trials.size());
   out << YAML::Key << "solved" << YAML::Value << summary.solved;
+  out << YAML::Key << "accepted" << YAML::Value << summary.accepted;
   out << YAML::Key << "joints" << YAML::Value << YAML::BeginSeq;
   for (const JointStatistics& j : summary.joints) {
     out << YAML::BeginMap;
@@ -466,6 +473,13 @@ std::string monte_carlo_yaml(const MonteCarloSummary& summary) {
           << r.seed << YAML::Key << "why" << YAML::Value << r.failure << YAML::EndMap;
     }
   out << YAML::EndSeq;
+  out << YAML::Key << "rejected" << YAML::Value << YAML::BeginSeq;
+  for (const TrialResult& r : summary.trials)
+    if (r.solved && !r.accepted) {
+      out << YAML::BeginMap << YAML::Key << "trial" << YAML::Value << r.trial + 1 << YAML::Key << "seed" << YAML::Value
+          << r.seed << YAML::Key << "why" << YAML::Value << r.rejection << YAML::EndMap;
+    }
+  out << YAML::EndSeq;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }
@@ -478,7 +492,7 @@ std::string monte_carlo_html(const MonteCarloSummary& summary) {
        ".note{color:#666}</style></head><body>\n";
   h << "<h1>Monte Carlo check of the reported uncertainty</h1>\n<p class=\"note\">Scenario "
     << html_escape(summary.scenario) << " &middot; " << summary.trials.size() << " trials, " << summary.solved
-    << " solved &middot; seed " << summary.options.seed << " &middot; records "
+    << " solved, " << summary.accepted << " accepted &middot; seed " << summary.options.seed << " &middot; records "
     << (summary.options.session ? "from the closed-loop session" : "aligned on the simulator's truth") << "</p>\n";
   h << "<p>Per joint, over the trials in which it was identified: error / reported &sigma; should have mean 0 and "
        "standard deviation 1, and the truth should lie in the reported 95&nbsp;% interval in 95&nbsp;% of the "

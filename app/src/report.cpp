@@ -1,4 +1,5 @@
 #include "pointcal/app/report.hpp"
+#include "report_verdict.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -121,6 +122,7 @@ std::string report_html(const ReportInputs& in) {
     << " &middot; method <b>" << html_escape(r.method) << "</b> &middot; "
     << (r.converged ? "<span class=\"ok\">converged</span>" : "<span class=\"bad\">NOT converged</span>")
     << " after " << r.iterations << " iterations</p>\n";
+  h << verdict_html(in.verdict);
 
   // --- Offsets
   h << "<h2>Offsets</h2>\n<p>Add these to the controller's zero (true angle = reading + offset). "
@@ -302,6 +304,7 @@ std::string report_html(const ReportInputs& in) {
     stats_row("calibrated error vs true robot", a.calibrated);
     if (!a.unidentified_joints.empty())
       stats_row(("calibrated, joint " + a.unidentified_joints + " from the truth").c_str(), a.identified);
+    stats_row("calibrated, after re-teaching the work object (what the cell gets in its user frames)", a.registered);
     h << "</table>\n"
       << svg_histogram(sig, 20, {.title = "Predicted tool-point sigma over the workspace", .x_label = "um",
                                  .y_label = "configurations"});
@@ -362,6 +365,7 @@ std::string terminal_summary(const ReportInputs& in) {
   const auto rows = offset_rows(in);
   const bool simulated = true_offsets(in).has_value();
   std::ostringstream s;
+  s << verdict_terminal(in.verdict);
   s << "method " << r.method << ", " << (r.converged ? "converged" : "NOT converged") << " after " << r.iterations
     << " iterations; " << r.records_used << " records; residual RMS " << fmt("%.3f", r.residual_rms_mm * kUm)
     << " um; chi2/dof " << fmt("%.3f", r.reduced_chi2) << "\n";
@@ -398,6 +402,9 @@ std::string terminal_summary(const ReportInputs& in) {
     if (in.accuracy->identified && !in.accuracy->unidentified_joints.empty())
       s << ", with joint " << in.accuracy->unidentified_joints << " known " << fmt("%.4f", in.accuracy->identified->mean_mm)
         << "/" << fmt("%.4f", in.accuracy->identified->p95_mm) << "/" << fmt("%.4f", in.accuracy->identified->max_mm);
+    if (in.accuracy->registered)
+      s << "; after re-teaching the work object (what the cell gets) " << fmt("%.4f", in.accuracy->registered->mean_mm)
+        << "/" << fmt("%.4f", in.accuracy->registered->p95_mm) << "/" << fmt("%.4f", in.accuracy->registered->max_mm);
     s << "\n";
   }
   return s.str();
@@ -412,7 +419,7 @@ std::string report_markdown(const ReportInputs& in) {
   std::ostringstream m;
   m << "# Joint zero-offset calibration: " << d.robot.name << "\n\nDataset `" << in.dataset_dir.string() << "`, method **"
     << r.method << "**, " << (r.converged ? "converged" : "**not converged**") << " after " << r.iterations
-    << " iterations.\n\n## Offsets\n\n| joint | offset [mrad] | σ [mrad] | offset [deg] | σ [deg] | identifiable |";
+    << " iterations.\n\n" << verdict_markdown(in.verdict) << "## Offsets\n\n| joint | offset [mrad] | σ [mrad] | offset [deg] | σ [deg] | identifiable |";
   if (simulated) m << " truth [mrad] | error/σ |";
   m << "\n|---|---|---|---|---|---|" << (simulated ? "---|---|" : "") << "\n";
   for (const auto& row : rows) {
@@ -463,6 +470,7 @@ std::string report_markdown(const ReportInputs& in) {
     row("uncalibrated vs true", a.uncalibrated);
     row("calibrated vs true", a.calibrated);
     if (!a.unidentified_joints.empty()) row("calibrated, joint " + a.unidentified_joints + " from the truth", a.identified);
+    row("calibrated, after re-teaching the work object (what the cell gets in its user frames)", a.registered);
   }
   m << "\n## Dataset\n\n- robot: " << d.robot.name << " (" << d.robot.joint_count() << " joints)\n- fixture: " << d.fixture.name
     << "\n- records: " << d.records.size() << "\n- frames: " << d.frames.size() << "\n";

@@ -18,7 +18,7 @@ constexpr int kVersion = 1;
 const std::set<std::string>& contract_keys() {
   static const std::set<std::string> keys{"format",         "version",        "joint_offsets", "joint_offsets_sigma",
                                           "identifiable",   "T_base_fixture", "residual_rms",  "records_used",
-                                          "method"};
+                                          "method",         "status",         "rejection",     "outliers"};
   return keys;
 }
 
@@ -50,6 +50,13 @@ void validate(const ResultFile& result, const std::string& file) {
   }
   if (result.records_used < 0) throw FileError(file, "records_used", "expected a count >= 0");
   if (result.method.empty()) throw FileError(file, "method", "expected a non-empty method name");
+  if (result.status != "accepted" && result.status != "rejected")
+    throw FileError(file, "status", "expected accepted or rejected, got '" + result.status + "'");
+  if ((result.status == "rejected") != (result.rejection.has_value() && !result.rejection->empty()))
+    throw FileError(file, "rejection", "a rejected result says why in rejection; an accepted one has none");
+  for (std::size_t i = 0; i < result.outliers.size(); ++i)
+    if (result.outliers[i].reason.empty())
+      throw FileError(file, "outliers[" + std::to_string(i) + "].reason", "expected why the record was set aside");
   for (const auto& [key, value] : result.extra) {
     if (key.empty() || contract_keys().count(key)) {
       throw FileError(file, key, "an extra key must be non-empty and not one of the contract's keys");
@@ -84,6 +91,17 @@ std::string to_yaml(const ResultFile& result, const std::string& file) {
   out << YAML::Key << "records_used" << YAML::Value << result.records_used;
   out << YAML::Key << "method" << YAML::Value;
   emit_string(out, result.method);
+  out << YAML::Key << "status" << YAML::Value << result.status;
+  out << YAML::Key << "rejection" << YAML::Value;
+  if (result.rejection) emit_string(out, *result.rejection);
+  else out << YAML::Null;
+  out << YAML::Key << "outliers" << YAML::Value << YAML::BeginSeq;
+  for (const SetAsideRecord& o : result.outliers) {
+    out << YAML::BeginMap << YAML::Key << "id" << YAML::Value << o.id << YAML::Key << "reason" << YAML::Value;
+    emit_string(out, o.reason);
+    out << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
   for (const auto& [key, value] : result.extra) {
     out << YAML::Key;
     emit_string(out, key);
@@ -92,6 +110,22 @@ std::string to_yaml(const ResultFile& result, const std::string& file) {
   out << YAML::EndMap;
   if (!out.good()) throw std::logic_error("result emitter: " + out.GetLastError());
   return std::string(out.c_str()) + "\n";
+}
+
+// The 1.1 keys: optional on reading (version-1 files written before verdicts lack them).
+void read_verdict_keys(const YamlNode& root, ResultFile& result) {
+  if (const auto status = root.optional("status")) {
+    result.status = status->as_string();
+    if (result.status != "accepted" && result.status != "rejected")
+      status->fail("expected accepted or rejected, got '" + result.status + "'");
+  }
+  if (const auto rejection = root.optional("rejection"); rejection && !rejection->is_null())
+    result.rejection = rejection->as_string();
+  if (result.status == "rejected" && !result.rejection) root["rejection"].fail("a rejected result must say why");
+  if (const auto outliers = root.optional("outliers"); outliers && !outliers->is_null()) {
+    if (!outliers->is_sequence()) outliers->fail("expected a list of {id, reason}");
+    for (const YamlNode& o : outliers->elements()) result.outliers.push_back({o["id"].as_int(), o["reason"].as_string()});
+  }
 }
 
 }  // namespace
@@ -144,6 +178,7 @@ ResultFile read_result_file(const std::filesystem::path& path) {
   const YamlNode method = root["method"];
   result.method = method.as_string();
   if (result.method.empty()) method.fail("expected a non-empty method name");
+  read_verdict_keys(root, result);
   for (const auto& [key, value] : root.entries()) {
     if (contract_keys().count(key)) continue;
     result.extra.emplace(key, YAML::Clone(value.node()));

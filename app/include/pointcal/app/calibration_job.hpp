@@ -11,6 +11,7 @@
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/solver/calibration.hpp"
 #include "pointcal/solver/paper_method.hpp"
+#include "pointcal/solver/verdict.hpp"
 
 namespace pointcal::app {
 
@@ -20,10 +21,15 @@ namespace pointcal::app {
 /// biases the offsets by tens of sigma.
 solver::SolverOptions default_job_solver_options();
 
+/// The exit status of a command whose calibration was rejected (CONTRACT.md
+/// §6, 1.1): result.yaml and the report are written, but nothing may apply it.
+inline constexpr int kExitRejected = 3;
+
 struct CalibrationJobOptions {
   std::string method = "full";             ///< "full" or "paper"
   solver::SolverOptions solver = default_job_solver_options();  ///< the full model's options
   solver::PaperOptions paper;              ///< the baseline's options
+  solver::VerdictOptions verdict;          ///< the levels of the fit and outlier tests
   std::optional<double> joint_noise_rad;   ///< overrides the dataset's noise block
   std::optional<double> psd_noise_mm;      ///< overrides the dataset's noise block
   int folds = 5;                           ///< k-fold validation; 0 turns it off
@@ -39,6 +45,8 @@ struct CalibrationJob {
   datasets::Dataset dataset;
   solver::CalibrationProblem problem;
   solver::CalibrationResult result;
+  solver::Verdict verdict;  ///< accepted or rejected, outliers, diagnosis (for the paper method: the full model's)
+  bool accepted() const { return verdict.accepted; }
   std::optional<solver::ToolAccuracy> accuracy;
   std::optional<solver::CrossValidation> validation;
   std::optional<VisionSummary> vision;
@@ -62,8 +70,11 @@ solver::CalibrationProblem problem_from_dataset(const datasets::Dataset& dataset
 VisionSummary fixture_from_frames(const datasets::Dataset& dataset, const std::filesystem::path& dataset_dir,
                                   const std::optional<Eigen::Isometry3d>& T_flange_camera = std::nullopt);
 
-/// Reads `dataset_dir`, solves, and writes out_dir/result.yaml, report.html
-/// and report.md (atomically). Throws with one clear message when the
+/// Reads `dataset_dir`, solves, judges the fit (solver::calibrate_with_verdict:
+/// records that do not belong set aside, a fit the noise model cannot
+/// explain rejected with a diagnosis), and writes out_dir/result.yaml,
+/// report.html and report.md (atomically); a rejected result is written too,
+/// with status: rejected, and `job.accepted()` false. Throws with one clear message when the
 /// dataset is bad (no records, or records that identify no offset at all),
 /// `out_dir` cannot be written, or the solve does not converge; nothing is
 /// written then.

@@ -86,6 +86,9 @@ struct TrialResult {
   std::vector<std::optional<double>> sigma_rad;
   std::vector<bool> identifiable;
   double reduced_chi2 = 0.0;
+  bool accepted = false;               ///< the verdict (docs/VERDICT.md): a clean trial is rejected ~1e-4 of the time
+  int set_aside = 0;                   ///< records the verdict set aside
+  std::string rejection;               ///< why, when rejected
 };
 
 /// The statistics of one joint over the trials in which it was identified.
@@ -111,6 +114,7 @@ struct MonteCarloSummary {
   MonteCarloOptions options;
   std::vector<TrialResult> trials;     ///< in trial order
   int solved = 0;
+  int accepted = 0;                    ///< solved trials the verdict accepted (the statistics cover every solved one)
   std::vector<JointStatistics> joints;
 };
 

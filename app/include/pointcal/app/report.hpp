@@ -12,6 +12,7 @@
 #include "pointcal/solver/calibration.hpp"
 #include "pointcal/solver/cross_validation.hpp"
 #include "pointcal/solver/tool_accuracy.hpp"
+#include "pointcal/solver/verdict.hpp"
 
 namespace pointcal::app {
 
@@ -26,6 +27,7 @@ struct ReportInputs {
   std::filesystem::path dataset_dir;
   const datasets::Dataset* dataset = nullptr;          ///< required
   const solver::CalibrationResult* result = nullptr;   ///< required
+  const solver::Verdict* verdict = nullptr;            ///< the verdict on the result; the report opens with it
   std::optional<solver::ToolAccuracy> accuracy;
   std::optional<solver::CrossValidation> validation;
   std::optional<VisionSummary> vision;
