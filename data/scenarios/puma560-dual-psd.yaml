@@ -60,8 +60,12 @@ truth:
   laser: {origin: [0.7, 40.6, 30.0], direction: [0.009999095122835224, -0.008999185610551701, 0.9999095122835223]}
   # The real hand-eye: about 1 mm and 0.9 deg off the nominal.
   T_flange_camera: {translation: [0.8, -44.4, 25.5], quat_wxyz: [0.9812261042965627, -0.1927824747014389, -0.005396797991453917, 0.0010603143023820243]}
-  # truth.psds absent: each PSD gets a drawn manufacturing error (sim.psd_centre_error_mm, sim.psd_tilt_error_rad).
+  # truth.psds absent: the PSDs are as drawn, except for the manufacturing error
+  # that sim: below asks for.
 session:
   view_joints: [[-0.20608819, -0.82448977, 3.5688615, 0.72551239, 0.61196777, 2.2904907]]
   poses_per_target: {A: 12, B: 12, P: 8}
 seed: 1
+# Each PSD's real electrical centre and normal: a drawn manufacturing error
+# (uniform up to 0.1 mm and 0.5 deg), inside the fixture's declared tolerance.
+sim: {psd_centre_error_mm: 0.1, psd_tilt_error_rad: 0.008726646259971648}

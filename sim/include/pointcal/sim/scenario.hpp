@@ -55,8 +55,11 @@ struct Scenario {
   SessionPlan session;
   std::uint64_t seed = 1;
   WorldOptions world;                  ///< sim: settings (noise fields mirror `noise:`)
-  double psd_centre_error_mm = 0.1;    ///< sim.psd_centre_error_mm: max drawn centre offset
-  double psd_tilt_error_rad = 0.5 * M_PI / 180.0;  ///< sim.psd_tilt_error_rad: max drawn tilt
+  /// sim.psd_centre_error_mm and sim.psd_tilt_error_rad: the largest drawn
+  /// manufacturing error of each PSD not in truth.psds. 0 unless the scenario
+  /// asks (CONTRACT.md §8: the world is what the scenario says).
+  double psd_centre_error_mm = 0.0;
+  double psd_tilt_error_rad = 0.0;
 };
 
 /// Reads and validates a scenario file; errors are datasets::FileError
