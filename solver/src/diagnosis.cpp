@@ -171,11 +171,25 @@ Tried try_moved(const CalibrationProblem& problem, const SolverOptions& options,
   SolverOptions o = quick(options);
   for (std::size_t j = split; j < problem.records.size(); ++j) o.second_fixture_records.insert(problem.records[j].id);
   const CalibrationResult r = calibrate(p, o);
+  // The size of the move where the data see it: the centres of the PSDs the
+  // later records light (the second pose's rotation about a PSD that only
+  // point records see is not determined, so the pose difference itself is not).
   std::string size;
   if (r.T_base_fixture_2) {
-    const Eigen::Isometry3d moved = r.T_base_fixture.inverse() * *r.T_base_fixture_2;
-    size = " by about " + format_number(moved.translation().norm(), 2) + " mm and " +
-           format_number(1e3 * Eigen::AngleAxisd(moved.linear()).angle(), 2) + " mrad";
+    double largest = 0;
+    std::string which;
+    for (std::size_t j = split; j < problem.records.size(); ++j)
+      for (const auto& [id, reading] : problem.records[j].psd) {
+        const int k = problem.fixture.psd_index(id);
+        if (k < 0) continue;
+        const Eigen::Vector3d c = problem.fixture.psds[static_cast<std::size_t>(k)].T_fixture_psd.translation();
+        const double d = (*r.T_base_fixture_2 * c - r.T_base_fixture * c).norm();
+        if (d > largest) {
+          largest = d;
+          which = id;
+        }
+      }
+    if (!which.empty()) size = " (" + which + "'s centre by about " + format_number(largest, 2) + " mm)";
   }
   const std::string finding = "the residuals step between record " + std::to_string(problem.records[split - 1].id) +
                               " and record " + std::to_string(problem.records[split].id) +
@@ -232,8 +246,11 @@ void write_diagnosis(std::vector<Tried>& tried, const CalibrationProblem& proble
   const auto trend = reach_trend(problem, fit);
   if (!tried.empty() && tried.front().hypothesis.explains) {
     v.diagnosis.push_back("most likely " + tried.front().hypothesis.finding);
+    // Others that explain the data about as well (an Akaike difference below
+    // 10: beyond it a model has essentially no support against the best).
     for (std::size_t k = 1; k < tried.size() && tried[k].hypothesis.explains; ++k)
-      v.diagnosis.push_back("also consistent with the data: " + tried[k].hypothesis.finding);
+      if (tried[k].score - tried.front().score < 10.0)
+        v.diagnosis.push_back("also consistent with the data: " + tried[k].hypothesis.finding);
     return;
   }
   std::string line = "no single PSD, the laser mount, or a fixture moved at one point explains the misfit";
