@@ -7,7 +7,7 @@ FUZZ_SECONDS ?= 600
 FUZZ_CMAKE_FLAGS ?=
 JOBS ?= 2
 CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=RelWithDebInfo
-# The second test pass of make test (make sanitize alone): the unit tests under AddressSanitizer (with
+# The sanitizer pass (make sanitize; CI runs it after make test): the unit tests under AddressSanitizer (with
 # LeakSanitizer) and UndefinedBehaviorSanitizer, in their own build
 # directory. Debug keeps assertions (Eigen's bounds checks among them); -O1
 # without -g keeps compile time and disk down, and the reports still name
@@ -46,10 +46,10 @@ sanitize: deps $(SAN_BUILD)/CMakeCache.txt
 	cmake --build $(SAN_BUILD) -j$(JOBS)
 	cd $(SAN_BUILD) && $(SAN_ENV) ctest --output-on-failure -j$(JOBS) -LE no_sanitizer
 
-# Every test, then the unit tests again under ASan and UBSan.
+# Every test, in build/ (one build). The sanitizer pass is `make sanitize`,
+# which CI (.ci/run) runs after this.
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
-	$(MAKE) --no-print-directory sanitize
 
 bench: build
 	@for b in $(BUILD)/bench/bench_*; do echo "== $$b"; $$b; done
