@@ -1,5 +1,5 @@
 ## The Octave peer (bench/peers/README.md): the full formulation and the
-## seed paper's baseline written from DESIGN.md and the solver headers'
+## seed paper's baseline written from docs/ARCHITECTURE.md and the solver headers'
 ## documented model, solved with lsqnonlin from octave-optim (the open
 ## counterpart of the original system's solver; finite-difference Jacobians,
 ## given by complex steps). Reads a problem written by `peers_pointcal
@@ -98,7 +98,7 @@ function c = cell_of (p)
   ## Records: each chain up to its last lit PSD; none lit: skipped.
   recs = p.records;
   if (! iscell (recs)), recs = num2cell (recs); endif
-  q = []; target_of = []; chains = {}; lits = {}; reads = {};
+  q = []; target_of = []; chains = {}; lits = {}; reads = {}; counts_of = {};
   for r = 1:numel (recs)
     rec = recs{r};
     t = find (strcmp (c.target_ids, rec.target));
@@ -107,23 +107,34 @@ function c = cell_of (p)
     ps = rec.psd; if (! iscell (ps)), ps = num2cell (ps); endif
     read_ids = cellfun (@(s) s.id, ps, "UniformOutput", false);
     lit = false (1, numel (chain_ids)); xy = zeros (numel (chain_ids), 2); chain = zeros (1, numel (chain_ids));
+    n_reads = ones (1, numel (chain_ids));
     for k = 1:numel (chain_ids)
       chain(k) = find (strcmp (c.psd_ids, chain_ids{k}));
       m = find (strcmp (read_ids, chain_ids{k}));
-      if (! isempty (m)), lit(k) = true; xy(k, :) = [ps{m}.x, ps{m}.y]; endif
+      if (! isempty (m))
+        lit(k) = true; xy(k, :) = [ps{m}.x, ps{m}.y];
+        ## Device reads averaged into the reading: variance psd_mm^2 / reads (CONTRACT.md section 5).
+        if (isfield (ps{m}, "reads")), n_reads(k) = ps{m}.reads; endif
+        if (! (n_reads(k) >= 1 && n_reads(k) == fix (n_reads(k))))
+          error ("record %d: reads of %s must be an integer >= 1", rec.id, chain_ids{k});
+        endif
+      endif
     endfor
     last = find (lit, 1, "last");
     if (isempty (last)), continue; endif
     q(end+1, :) = rec.joints(:)';
     target_of(end+1) = t;
     chains{end+1} = chain(1:last); lits{end+1} = lit(1:last); reads{end+1} = xy(1:last, :);
+    counts_of{end+1} = n_reads(1:last);
   endfor
   c.R = rows (q); c.q = q; c.target_of = target_of;
   c.K = max (cellfun (@numel, chains));
   c.chain = zeros (c.R, c.K); c.lit = false (c.R, c.K); c.reading = zeros (c.R, c.K, 2);
+  c.reads = ones (c.R, 2 * c.K);  # per raw residual column (x, y of each chain PSD)
   for i = 1:c.R
     L = numel (chains{i});
     c.chain(i, 1:L) = chains{i}; c.lit(i, 1:L) = lits{i}; c.reading(i, 1:L, :) = reshape (reads{i}, [1 L 2]);
+    c.reads(i, 1:2*L) = reshape ([counts_of{i}; counts_of{i}], 1, []);
   endfor
   ## Whitening groups: records with the same count of lit readings; columns
   ## index the record's row of the R x 2K raw residual, chain order, x then y.
@@ -231,7 +242,8 @@ function out = crossings (c, theta, Rf, tf, psd_dev, laser_dev)  # predicted min
 endfunction
 
 function W = weights (c, delta, Rf, tf, psd_dev, laser_dev)
-  ## W per record with W' W = (s_psd^2 I + s_q^2 J_q J_q')^-1, J_q by central differences.
+  ## W per record with W' W = (s_psd^2 / N + s_q^2 J_q J_q')^-1 (N: diagonal of each
+  ## reading's reads), J_q by central differences.
   theta = c.q + delta;
   s_psd2 = c.noise.psd_mm^2; s_q2 = c.noise.joint_rad^2;
   h = 1e-6;
@@ -250,7 +262,7 @@ function W = weights (c, delta, Rf, tf, psd_dev, laser_dev)
     for i = 1:numel (rows_g)
       Jr = squeeze (J(rows_g(i), cols(i, :), :));
       if (L == 1), Jr = Jr(:)'; endif
-      C = s_psd2 * eye (L) + s_q2 * (Jr * Jr');
+      C = diag (s_psd2 ./ c.reads(rows_g(i), cols(i, :))) + s_q2 * (Jr * Jr');
       Wg(i, :, :) = inv (chol (C, "lower"));  # W = L^-1: W' W = C^-1
     endfor
     W{g} = Wg;

@@ -4,7 +4,7 @@
 // pointcal's own solutions in the same shape. Only data goes out (the
 // nominal cell, the records, the noise, the starting fixture poses and the
 // gauge choice); the peers implement the formulation themselves from
-// DESIGN.md and the solver headers' documented model.
+// docs/ARCHITECTURE.md and the solver headers' documented model.
 #include <cmath>
 #include <optional>
 #include <sstream>
@@ -80,7 +80,9 @@ inline std::string ints(const std::vector<int>& v) {
 
 }  // namespace json
 
-/// The problem as JSON. `starts` are the fixture poses to start from (the
+/// The problem as JSON. Each PSD reading carries `reads`, the device reads
+/// averaged into it (CONTRACT.md §5): its 1-sigma is psd_mm / sqrt(reads).
+/// `starts` are the fixture poses to start from (the
 /// solver's guess, else its closed-form candidates), tried in order.
 inline std::string problem_json(const solver::CalibrationProblem& p, const std::vector<Eigen::Isometry3d>& starts,
                                 const PeerSettings& s) {
@@ -121,7 +123,7 @@ inline std::string problem_json(const solver::CalibrationProblem& p, const std::
     bool first = true;
     for (const auto& [id, reading] : rec.psd) {
       o << (first ? "" : ", ") << "{\"id\": " << json::string(id) << ", \"x\": " << json::number(reading.x_mm)
-        << ", \"y\": " << json::number(reading.y_mm) << "}";
+        << ", \"y\": " << json::number(reading.y_mm) << ", \"reads\": " << reading.reads << "}";
       first = false;
     }
     o << "]}";

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """The scipy peer (bench/peers/README.md): the full formulation and the
-seed paper's baseline written from DESIGN.md and the solver headers'
+seed paper's baseline written from docs/ARCHITECTURE.md and the solver headers'
 documented model, solved with scipy.optimize.least_squares (finite-difference
 Jacobians, as a user would call it). Reads a problem written by
 `peers_pointcal solve`, writes its solutions and solve times (CPU time, median of N) as JSON.
@@ -74,7 +74,7 @@ class Cell:
         kept = []
         for r in records:
             chain = self.targets[r["target"]]
-            read = {p["id"]: (p["x"], p["y"]) for p in r["psd"]}
+            read = {p["id"]: (p["x"], p["y"], p.get("reads", 1)) for p in r["psd"]}
             lit = [self.psd_ids[c] in read for c in chain]
             if not any(lit):
                 continue
@@ -87,12 +87,19 @@ class Cell:
         self.chain = -np.ones((self.R, self.K), int)
         self.lit = np.zeros((self.R, self.K), bool)
         self.reading = np.zeros((self.R, self.K, 2))
+        # Device reads averaged into each reading, per residual column (x, y):
+        # that reading's variance is psd_mm^2 / reads (CONTRACT.md section 5).
+        self.reads = np.ones((self.R, 2 * self.K))
         for i, (r, chain, lit, read) in enumerate(kept):
             for k, c in enumerate(chain):
                 self.chain[i, k] = c
                 self.lit[i, k] = lit[k]
                 if lit[k]:
-                    self.reading[i, k] = read[self.psd_ids[c]]
+                    x, y, reads = read[self.psd_ids[c]]
+                    if not (isinstance(reads, int) and reads >= 1):
+                        raise ValueError(f"record {r['id']}: reads of {self.psd_ids[c]} must be an integer >= 1, got {reads}")
+                    self.reading[i, k] = (x, y)
+                    self.reads[i, 2 * k:2 * k + 2] = reads
         # Whitening groups: records with the same count of lit readings.
         self.groups = {}
         for i in range(self.R):
@@ -185,7 +192,8 @@ class Cell:
         return out.reshape(self.R, 2 * self.K)
 
     def update_weights(self, delta, Rf, tf, psd_dev, laser_dev):
-        """W per record with W^T W = (s_psd^2 I + s_q^2 J_q J_q^T)^-1, J_q by central differences."""
+        """W per record with W^T W = (s_psd^2 / N + s_q^2 J_q J_q^T)^-1 (N: diagonal of each
+        reading's reads), J_q by central differences."""
         theta = self.q + delta
         s_psd2, s_q2 = self.noise["psd_mm"] ** 2, self.noise["joint_rad"] ** 2
         h = 1e-6
@@ -199,7 +207,8 @@ class Cell:
         self.W = {}
         for L, (rows, cols) in self.groups.items():
             Jg = J[rows[:, None], cols]  # (G, L, n)
-            C = s_psd2 * np.eye(L) + s_q2 * Jg @ np.swapaxes(Jg, 1, 2)
+            variance = s_psd2 / self.reads[rows[:, None], cols]  # (G, L)
+            C = variance[:, :, None] * np.eye(L) + s_q2 * Jg @ np.swapaxes(Jg, 1, 2)
             self.W[L] = np.linalg.inv(np.linalg.cholesky(C))  # W = L^-1: W^T W = C^-1
 
     def whitened(self, x, R_ref, fixture_only=False):

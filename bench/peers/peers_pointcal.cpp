@@ -9,6 +9,11 @@
 //     (parsing is timed separately); CPU time, the median of N solves.
 //   peers_pointcal subset DATASET_DIR OUT_DIR N
 //     writes N of the dataset's records, evenly spaced (frames dropped), as a new dataset.
+//   peers_pointcal with-reads DATASET_DIR OUT_DIR
+//     the same dataset with `psd.<id>.reads` set on every reading (1, 2, 4,
+//     8 or 16 by record and PSD, as the session's 4-16 reads vary): the
+//     sigma/sqrt(reads) weighting then differs between readings, so a peer
+//     that ignores reads disagrees (the ctest peers.sample_agreement).
 #include <algorithm>
 #include <ctime>
 #include <filesystem>
@@ -125,9 +130,23 @@ int subset(const std::filesystem::path& in, const std::filesystem::path& out, in
   return 0;
 }
 
+int with_reads(const std::filesystem::path& in, const std::filesystem::path& out) {
+  datasets::Dataset dataset = datasets::read_dataset(in);
+  static const int counts[5] = {1, 2, 4, 8, 16};
+  for (std::size_t r = 0; r < dataset.records.size(); ++r) {
+    std::size_t k = 0;
+    for (auto& [id, reading] : dataset.records[r].psd) reading.reads = counts[(r * 3 + k++) % 5];
+    dataset.records[r].images.clear();
+  }
+  dataset.frames.clear();
+  datasets::write_dataset(out, dataset);
+  return 0;
+}
+
 int usage() {
   std::cerr << "usage: peers_pointcal solve DATASET_DIR --problem FILE --result FILE [--repeat N]\n"
-               "       peers_pointcal subset DATASET_DIR OUT_DIR N\n";
+               "       peers_pointcal subset DATASET_DIR OUT_DIR N\n"
+               "       peers_pointcal with-reads DATASET_DIR OUT_DIR\n";
   return 2;
 }
 
@@ -137,6 +156,7 @@ int main(int argc, char** argv) {
   try {
     const std::vector<std::string> args(argv + 1, argv + argc);
     if (args.size() == 4 && args[0] == "subset") return subset(args[1], args[2], std::stoi(args[3]));
+    if (args.size() == 3 && args[0] == "with-reads") return with_reads(args[1], args[2]);
     if (args.size() < 2 || args[0] != "solve") return usage();
     std::filesystem::path problem, result;
     int repeat = 5;

@@ -8,8 +8,9 @@
 #
 # Datasets: the sample datasets/samples/irb120-dual-psd, and 8, 32 and 128
 # records taken evenly from one `pointcal simulate` session of the default
-# scenario with more poses (seed 7). --quick: the sample only, one repeat of
-# each peer (the ctest). Exit status 77 when octave-cli with optim or
+# scenario with more poses (seed 7), whose readings carry `reads`; the sample
+# also once with `reads` added (peers_pointcal with-reads). --quick: the two
+# samples only, one repeat of each peer (the ctest). Exit status 77 when octave-cli with optim or
 # /usr/bin/python3 with scipy is missing, 1 when a comparison fails.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -48,6 +49,11 @@ done
 mkdir -p "$out"
 
 datasets=("sample=$root/datasets/samples/irb120-dual-psd")
+# The sample again with psd.<id>.reads on every reading (1-16, varied): the
+# sigma/sqrt(reads) weighting must be the peers' model too.
+rm -rf "$out/sample-reads-data"
+"$tool" with-reads "$root/datasets/samples/irb120-dual-psd" "$out/sample-reads-data"
+datasets+=("sample-reads=$out/sample-reads-data")
 if [ "$quick" = 0 ]; then
   # One session with enough aligned poses for 128 records, then even subsets.
   session="$out/sim-seed7"
