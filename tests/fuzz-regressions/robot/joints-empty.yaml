@@ -1,0 +1,2 @@
+# expect: error: robot.joints: expected a non-empty list of joints
+robot: {convention: dh, joints: []}
