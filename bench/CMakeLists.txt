@@ -7,7 +7,8 @@ file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cp
 foreach(source ${bench_sources})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE ${libraries} benchmark::benchmark)
+  # pointcal_test_support: the cell and aligned-pose generator the tests use too (tests/support/).
+  target_link_libraries(${name} PRIVATE ${libraries} benchmark::benchmark pointcal_test_support)
   target_compile_definitions(${name} PRIVATE POINTCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(orocos_kdl_FOUND)
     target_link_libraries(${name} PRIVATE ${orocos_kdl_LIBRARIES})

@@ -7,7 +7,7 @@
 #include <random>
 #include <vector>
 
-#include "../tests/test_robots.hpp"
+#include "test_robots.hpp"
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/kinematics/inverse_kinematics.hpp"
 #include "pointcal/kinematics/jacobian.hpp"
@@ -22,7 +22,7 @@
 #include <kdl/chainjnttojacsolver.hpp>
 #include <kdl/jntarray.hpp>
 
-#include "../tests/kdl_chain.hpp"
+#include "kdl_chain.hpp"
 #endif
 
 using namespace pointcal::kinematics;

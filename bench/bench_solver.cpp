@@ -3,7 +3,7 @@
 // since every parameter is global (its cost grows linearly with the records).
 #include <benchmark/benchmark.h>
 
-#include "../tests/aligned_poses.hpp"
+#include "aligned_poses.hpp"
 #include "pointcal/solver/calibration.hpp"
 #include "pointcal/solver/paper_method.hpp"
 

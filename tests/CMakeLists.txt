@@ -11,11 +11,21 @@ set(no_sanitizer_tests
   # resumed, compared with an uninterrupted run: 15 min wall under ASan (2 shared cores)
   # (SimulateResume.KilledWithSigkill... alone ~10 min, near its 600 s timeout)
   test_app_resume)
+# tests/support/: the default cell built in code, the aligned-pose generator,
+# the robots and the KDL chain, for the tests and the benchmarks alike.
+add_library(pointcal_test_support INTERFACE)
+target_include_directories(pointcal_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(pointcal_test_support INTERFACE pointcal::kinematics pointcal::servo)
+# pointcal_test_programs: what ctest runs (every test executable, the
+# pointcal binary, and bench/peers' peers_pointcal), without the benchmarks:
+# `make test` builds only this.
+add_custom_target(pointcal_test_programs)
 foreach(source ${test_sources})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
+  add_dependencies(pointcal_test_programs ${name})
   # Ceres explicitly: the auto-diff tests include ceres/jet.h whatever the libraries link.
-  target_link_libraries(${name} PRIVATE ${libraries} Ceres::ceres GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${libraries} Ceres::ceres GTest::gtest GTest::gtest_main pointcal_test_support)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     POINTCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

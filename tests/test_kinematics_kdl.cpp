@@ -1,5 +1,5 @@
 // Forward kinematics and the geometric Jacobian against orocos KDL, whose
-// chain is built from KDL's own DH and Craig frames (tests/kdl_chain.hpp).
+// chain is built from KDL's own DH and Craig frames (tests/support/kdl_chain.hpp).
 #include <gtest/gtest.h>
 
 #include <random>

@@ -10,7 +10,7 @@
 #include "pointcal/servo/cell_refinement.hpp"
 #include "pointcal/servo/fine_alignment.hpp"
 #include "pointcal/servo/pose_planner.hpp"
-#include "test_servo_cell.hpp"
+#include "cell_builder.hpp"
 
 namespace {
 

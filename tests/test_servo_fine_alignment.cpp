@@ -14,7 +14,7 @@
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/servo/fine_alignment.hpp"
 #include "pointcal/servo/pose_planner.hpp"
-#include "test_servo_cell.hpp"
+#include "cell_builder.hpp"
 
 namespace {
 

@@ -13,7 +13,7 @@
 #include "pointcal/kinematics/target_geometry.hpp"
 #include "pointcal/servo/pose_planner.hpp"
 #include "pointcal/vision/camera_geometry.hpp"
-#include "test_servo_cell.hpp"
+#include "cell_builder.hpp"
 
 namespace {
 

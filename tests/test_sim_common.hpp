@@ -1,41 +1,16 @@
 #pragma once
-// Shared pieces of the sim tests: the default dual-PSD drawing and a wrist
-// camera, built in code so the tests do not depend on the YAML readers.
+// Shared pieces of the sim tests: a wrist camera and its view of the
+// fixture, built in code so the tests do not depend on the YAML readers (the
+// fixture itself: support/cell_builder.hpp).
 #include <cmath>
 
 #include <Eigen/Geometry>
 
+#include "cell_builder.hpp"
 #include "pointcal/kinematics/fixture.hpp"
 #include "pointcal/vision/camera_model.hpp"
 
 namespace pointcal::test {
-
-/// data/fixtures/dual-psd.yaml: PSD1 at x = -40 tilted +45° about y, PSD2 at +40 tilted -45°, 4 tags.
-inline kinematics::Fixture dual_psd_fixture() {
-  kinematics::Fixture f;
-  f.name = "dual-PSD V fixture";
-  const double s = M_PI / 4;
-  for (int k = 0; k < 2; ++k) {
-    kinematics::Psd p;
-    p.id = k == 0 ? "PSD1" : "PSD2";
-    p.T_fixture_psd = Eigen::Isometry3d::Identity();
-    p.T_fixture_psd.translation() = Eigen::Vector3d(k == 0 ? -40 : 40, 0, 20);
-    p.T_fixture_psd.linear() = Eigen::AngleAxisd(k == 0 ? s : -s, Eigen::Vector3d::UnitY()).toRotationMatrix();
-    p.active_size_mm = Eigen::Vector2d(10, 10);
-    p.reflectance = 0.3;
-    f.psds.push_back(p);
-  }
-  const double xy[4][2] = {{-80, -50}, {80, -50}, {80, 50}, {-80, 50}};
-  for (int id = 0; id < 4; ++id) {
-    kinematics::FixtureTag t;
-    t.id = id;
-    t.size_mm = 24;
-    t.T_fixture_tag.translation() = Eigen::Vector3d(xy[id][0], xy[id][1], 0);
-    f.tags.push_back(t);
-  }
-  f.targets = {{"A", {"PSD1", "PSD2"}}, {"B", {"PSD2", "PSD1"}}, {"P", {"PSD1"}}};
-  return f;
-}
 
 /// A 1280 x 1024 camera with noticeable plumb-bob distortion.
 inline vision::CameraModel wrist_camera() {

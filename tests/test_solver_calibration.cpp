@@ -1,4 +1,4 @@
-// The full model against the generator's ground truth (tests/aligned_poses.hpp):
+// The full model against the generator's ground truth (tests/support/aligned_poses.hpp):
 // recovery within 3 sigma, delta_1 found to be a gauge, convergence from a
 // poor start, bounds and the robust loss.
 #include <gtest/gtest.h>

@@ -1,5 +1,5 @@
 #pragma once
-// Test support: aligned records generated directly from a TRUE world (true
+// Test and benchmark support (tests/support/): aligned records generated directly from a TRUE world (true
 // joint offsets, true fixture pose, true PSD geometry, true laser mount),
 // independent of the solver. For each pose the true flange pose is the closed
 // form of target_geometry (true laser on the true ideal line), the true joint
@@ -26,46 +26,10 @@
 #include "pointcal/kinematics/target_geometry.hpp"
 #include "pointcal/kinematics/transform.hpp"
 #include "pointcal/servo/record.hpp"
+#include "cell_builder.hpp"
 #include "test_robots.hpp"
 
 namespace pointcal::test {
-
-/// data/fixtures/dual-psd.yaml built in code (without tags).
-inline kinematics::Fixture dual_psd_fixture() {
-  kinematics::Fixture f;
-  f.name = "dual-PSD V fixture";
-  const double tilt = M_PI / 4;
-  kinematics::Psd p1, p2;
-  p1.id = "PSD1";
-  p1.T_fixture_psd = kinematics::make_isometry(Eigen::Vector3d(-40, 0, 20),
-                                               Eigen::Quaterniond(Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitY())));
-  p2.id = "PSD2";
-  p2.T_fixture_psd = kinematics::make_isometry(Eigen::Vector3d(40, 0, 20),
-                                               Eigen::Quaterniond(Eigen::AngleAxisd(-tilt, Eigen::Vector3d::UnitY())));
-  for (auto* p : {&p1, &p2}) {
-    p->reflectance = 0.3;
-    p->tolerance = kinematics::MountTolerance{0.1, 0.005};
-  }
-  f.psds = {p1, p2};
-  f.targets = {{"A", {"PSD1", "PSD2"}}, {"B", {"PSD2", "PSD1"}}, {"P", {"PSD1"}}};
-  return f;
-}
-
-/// The default laser: origin (0, 40, 30) mm in the flange, along flange z.
-inline kinematics::LaserBeam default_laser() {
-  kinematics::LaserBeam laser;
-  laser.origin_flange_mm = Eigen::Vector3d(0, 40, 30);
-  laser.direction_flange = Eigen::Vector3d::UnitZ();
-  laser.tolerance = kinematics::MountTolerance{0.5, 0.005};
-  return laser;
-}
-
-/// The fixture in front of the IRB 120, z up, slightly yawed and tilted.
-inline Eigen::Isometry3d default_T_base_fixture() {
-  const Eigen::Quaterniond q = Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitZ()) *
-                               Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitX());
-  return kinematics::make_isometry(Eigen::Vector3d(380, 10, 150), q);
-}
 
 /// What the simulator would hide from the pipeline.
 struct TrueWorld {
