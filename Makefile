@@ -6,7 +6,13 @@ FUZZ_BUILD ?= build-fuzz
 FUZZ_SECONDS ?= 600
 FUZZ_CMAKE_FLAGS ?=
 JOBS ?= 2
-CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=RelWithDebInfo
+# RelWithDebInfo's -O2 with -g1 instead of -g: line tables and function
+# names (backtraces, perf, sanitizers) without the full debug info, which is
+# about 30 % of a test file's compile time and most of its link; the code is
+# the same (-g never changes code generation). For full debug info:
+# make CMAKE_FLAGS=-DCMAKE_BUILD_TYPE=RelWithDebInfo (in a fresh BUILD).
+CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" \
+               "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG"
 # The sanitizer pass (make sanitize; CI runs it after make test): the unit tests under AddressSanitizer (with
 # LeakSanitizer) and UndefinedBehaviorSanitizer, in their own build
 # directory. Debug keeps assertions (Eigen's bounds checks among them); -O1
@@ -46,9 +52,11 @@ sanitize: deps $(SAN_BUILD)/CMakeCache.txt
 	cmake --build $(SAN_BUILD) -j$(JOBS)
 	cd $(SAN_BUILD) && $(SAN_ENV) ctest --output-on-failure -j$(JOBS) -LE no_sanitizer
 
-# Every test, in build/ (one build). The sanitizer pass is `make sanitize`,
-# which CI (.ci/run) runs after this.
-test: build
+# Every test, in build/: builds what ctest runs (the test executables,
+# pointcal, peers_pointcal; not the benchmarks) and runs it. The sanitizer
+# pass is `make sanitize`, which CI (.ci/run) runs after this.
+test: configure
+	cmake --build $(BUILD) -j$(JOBS) --target pointcal_test_programs
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
 
 bench: build
