@@ -11,6 +11,7 @@
 #include "pointcal/datasets/atomic_file.hpp"
 #include "pointcal/datasets/file_error.hpp"
 #include "pointcal/datasets/result_file.hpp"
+#include "pointcal/datasets/yaml_scalars.hpp"
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/solver/cross_validation.hpp"
 #include "pointcal/solver/tool_accuracy.hpp"
@@ -51,7 +52,7 @@ Eigen::Isometry3d mean_pose(const std::vector<Eigen::Isometry3d>& poses) {
 
 YAML::Node yaml_of(const std::vector<std::string>& list) {
   YAML::Node node(YAML::NodeType::Sequence);
-  for (const auto& s : list) node.push_back(s);
+  for (const auto& s : list) node.push_back(datasets::yaml_string_node(s));
   return node;
 }
 
@@ -68,15 +69,15 @@ datasets::ResultFile result_file_of(const solver::CalibrationResult& r, const st
   f.extra["identifiability"] = yaml_of(r.identifiability);
   f.extra["gauges"] = yaml_of(r.gauges);
   f.extra["warnings"] = yaml_of(r.warnings);
-  if (std::isfinite(r.reduced_chi2)) f.extra["reduced_chi2"] = r.reduced_chi2;
-  if (std::isfinite(r.condition_number)) f.extra["condition_number"] = r.condition_number;
+  if (std::isfinite(r.reduced_chi2)) f.extra["reduced_chi2"] = datasets::yaml_double_node(r.reduced_chi2);
+  if (std::isfinite(r.condition_number)) f.extra["condition_number"] = datasets::yaml_double_node(r.condition_number);
   f.extra["iterations"] = r.iterations;
   YAML::Node correlations(YAML::NodeType::Sequence);
   for (const auto& c : r.strong_correlations) {
     YAML::Node entry;
-    entry["first"] = c.first;
-    entry["second"] = c.second;
-    entry["rho"] = c.rho;
+    entry["first"] = datasets::yaml_string_node(c.first);
+    entry["second"] = datasets::yaml_string_node(c.second);
+    entry["rho"] = datasets::yaml_double_node(c.rho);
     correlations.push_back(entry);
   }
   f.extra["strong_correlations"] = correlations;

@@ -98,7 +98,8 @@ const RegisterCommand registration{"detect", 40, [](CLI::App& app) {
     else
       out << YAML::Null;
     // Beyond the contract's keys: how far the pose can be trusted.
-    out << YAML::Key << "pose_status" << YAML::Value << vision::to_string(pose.status);
+    out << YAML::Key << "pose_status" << YAML::Value;
+    datasets::emit_string(out, vision::to_string(pose.status));
     if (have_pose) {
       out << YAML::Key << "reprojection_rms_px" << YAML::Value;
       datasets::emit_double(out, pose.reprojection_rms_px);
@@ -111,8 +112,12 @@ const RegisterCommand registration{"detect", 40, [](CLI::App& app) {
     if (!pose.tags_rejected.empty()) {
       out << YAML::Key << "tags_rejected" << YAML::Value << YAML::BeginSeq;
       for (const auto& r : pose.tags_rejected)
+      {
         out << YAML::Flow << YAML::BeginMap << YAML::Key << "id" << YAML::Value << r.id << YAML::Key << "reason"
-            << YAML::Value << r.reason << YAML::EndMap;
+            << YAML::Value;
+        datasets::emit_string(out, r.reason);
+        out << YAML::EndMap;
+      }
       out << YAML::EndSeq;
     }
     out << YAML::Key << "laser_spot" << YAML::Value;

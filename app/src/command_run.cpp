@@ -55,26 +55,34 @@ int dry_run(const drivers::CellConfig& cell) {
   drivers::CellDevices d = drivers::open_cell(cell);
   YAML::Emitter out;
   out << YAML::BeginMap;
-  out << YAML::Key << "cell" << YAML::Value << cell.file;
+  out << YAML::Key << "cell" << YAML::Value;
+  datasets::emit_string(out, cell.file);
   out << YAML::Key << "robot" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "joints" << YAML::Value << YAML::Flow;
   datasets::emit_doubles(out, d.arm->read_joints());
   if (auto* egm = dynamic_cast<drivers::EgmRobot*>(d.arm.get())) {
     const drivers::EgmControllerState s = egm->state();
     out << YAML::Key << "driver" << YAML::Value << "egm";
-    out << YAML::Key << "motors" << YAML::Value << drivers::egm::to_string(s.motors);
-    out << YAML::Key << "egm_state" << YAML::Value << drivers::egm::to_string(s.mci);
-    out << YAML::Key << "rapid" << YAML::Value << drivers::egm::to_string(s.rapid);
+    out << YAML::Key << "motors" << YAML::Value;
+    datasets::emit_string(out, drivers::egm::to_string(s.motors));
+    out << YAML::Key << "egm_state" << YAML::Value;
+    datasets::emit_string(out, drivers::egm::to_string(s.mci));
+    out << YAML::Key << "rapid" << YAML::Value;
+    datasets::emit_string(out, drivers::egm::to_string(s.rapid));
   } else if (auto* tcp = dynamic_cast<drivers::TcpRobot*>(d.arm.get())) {
     const drivers::TcpRobotState s = tcp->state();
     out << YAML::Key << "driver" << YAML::Value << "tcp";
-    out << YAML::Key << "server" << YAML::Value << tcp->server_name();
-    out << YAML::Key << "state" << YAML::Value << (s.word + (s.detail.empty() ? "" : " " + s.detail));
+    out << YAML::Key << "server" << YAML::Value;
+    datasets::emit_string(out, tcp->server_name());
+    out << YAML::Key << "state" << YAML::Value;
+    datasets::emit_string(out, s.word + (s.detail.empty() ? "" : " " + s.detail));
   }
   out << YAML::EndMap;
   out << YAML::Key << "psds" << YAML::Value << YAML::BeginMap;
   for (const auto& [id, reading] : d.psds->read()) {
-    out << YAML::Key << id << YAML::Value;
+    out << YAML::Key;
+    datasets::emit_string(out, id);
+    out << YAML::Value;
     if (reading) {
       out << YAML::Flow << YAML::BeginMap << YAML::Key << "x" << YAML::Value;
       datasets::emit_double(out, reading->x_mm);
@@ -91,8 +99,11 @@ int dry_run(const drivers::CellConfig& cell) {
   const cv::Mat frame = d.camera->grab();
   out << YAML::Key << "camera" << YAML::Value << YAML::Flow << YAML::BeginMap;
   out << YAML::Key << "width" << YAML::Value << frame.cols << YAML::Key << "height" << YAML::Value << frame.rows;
-  out << YAML::Key << "mean_grey" << YAML::Value << cv::mean(frame)[0] << YAML::EndMap;
-  out << YAML::Key << "laser" << YAML::Value << (d.laser->is_on() ? "on" : "off");
+  out << YAML::Key << "mean_grey" << YAML::Value;
+  datasets::emit_double(out, cv::mean(frame)[0]);
+  out << YAML::EndMap;
+  out << YAML::Key << "laser" << YAML::Value;
+  datasets::emit_string(out, d.laser->is_on() ? "on" : "off");
   out << YAML::Key << "moved" << YAML::Value << false;
   out << YAML::EndMap;
   std::cout << out.c_str() << "\n";

@@ -17,6 +17,7 @@
 #include "pointcal/app/calibration_job.hpp"
 #include "pointcal/app/simulation_job.hpp"
 #include "pointcal/app/svg_chart.hpp"
+#include "pointcal/datasets/contract_sections.hpp"
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/kinematics/beam_optics.hpp"
 #include "pointcal/kinematics/forward_kinematics.hpp"
@@ -431,11 +432,16 @@ MonteCarloSummary run_monte_carlo(const sim::Scenario& scenario, const MonteCarl
 
 std::string monte_carlo_yaml(const MonteCarloSummary& summary) {
   YAML::Emitter out;
-  out.SetDoublePrecision(9);
+  out.SetNullFormat(YAML::LowerNull);
+  auto key_double = [&out](const char* key, double value) {
+    out << YAML::Key << key << YAML::Value;
+    datasets::emit_double(out, value);
+  };
   out << YAML::BeginMap;
   out << YAML::Key << "format" << YAML::Value << "pointcal-montecarlo";
   out << YAML::Key << "version" << YAML::Value << 1;
-  out << YAML::Key << "scenario" << YAML::Value << summary.scenario;
+  out << YAML::Key << "scenario" << YAML::Value;
+  datasets::emit_string(out, summary.scenario);
   out << YAML::Key << "seed" << YAML::Value << summary.options.seed;
   out << YAML::Key << "records_from" << YAML::Value << (summary.options.session ? "session" : "truth");
   out << YAML::Key << "trials" << YAML::Value << static_cast<int>(summary.trials.size());
@@ -447,26 +453,32 @@ std::string monte_carlo_yaml(const MonteCarloSummary& summary) {
     out << YAML::Key << "identifiable" << YAML::Value << j.identifiable;
     out << YAML::Key << "trials_identified" << YAML::Value << j.trials_identified;
     if (j.trials_identified > 0) {
-      out << YAML::Key << "error_over_sigma_mean" << YAML::Value << j.error_over_sigma_mean;
-      out << YAML::Key << "error_over_sigma_std" << YAML::Value << j.error_over_sigma_std;
-      out << YAML::Key << "coverage_95" << YAML::Value << j.coverage_95;
-      out << YAML::Key << "rms_error_rad" << YAML::Value << j.rms_error_rad;
-      out << YAML::Key << "rms_sigma_rad" << YAML::Value << j.rms_sigma_rad;
+      key_double("error_over_sigma_mean", j.error_over_sigma_mean);
+      key_double("error_over_sigma_std", j.error_over_sigma_std);
+      key_double("coverage_95", j.coverage_95);
+      key_double("rms_error_rad", j.rms_error_rad);
+      key_double("rms_sigma_rad", j.rms_sigma_rad);
     } else {
-      for (const char* key : {"error_over_sigma_mean", "error_over_sigma_std", "coverage_95", "rms_error_rad"})
+      for (const char* key :
+           {"error_over_sigma_mean", "error_over_sigma_std", "coverage_95", "rms_error_rad", "rms_sigma_rad"})
         out << YAML::Key << key << YAML::Value << YAML::Null;
     }
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;
-  out << YAML::Key << "failures" << YAML::Value << YAML::BeginSeq;
+  out << YAML::Key << "failures" << YAML::Value;
+  if (summary.solved == static_cast<int>(summary.trials.size())) out << YAML::Flow;  // "failures: []"
+  out << YAML::BeginSeq;
   for (const TrialResult& r : summary.trials)
     if (!r.solved) {
       out << YAML::BeginMap << YAML::Key << "trial" << YAML::Value << r.trial + 1 << YAML::Key << "seed" << YAML::Value
-          << r.seed << YAML::Key << "why" << YAML::Value << r.failure << YAML::EndMap;
+          << r.seed << YAML::Key << "why" << YAML::Value;
+      datasets::emit_string(out, r.failure);
+      out << YAML::EndMap;
     }
   out << YAML::EndSeq;
   out << YAML::EndMap;
+  if (!out.good()) throw std::logic_error("montecarlo emitter: " + out.GetLastError());
   return std::string(out.c_str()) + "\n";
 }
 

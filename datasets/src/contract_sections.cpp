@@ -3,11 +3,12 @@
 #include <charconv>
 #include <cmath>
 #include <map>
-#include <set>
 #include <stdexcept>
 #include <string>
 
+#include "pointcal/datasets/camera_forms.hpp"
 #include "pointcal/datasets/file_error.hpp"
+#include "pointcal/datasets/yaml_scalars.hpp"
 
 namespace pointcal::datasets {
 namespace {
@@ -129,6 +130,8 @@ kinematics::LaserBeam read_laser(const YamlNode& node) {
 }
 
 vision::CameraModel read_camera(const YamlNode& node) {
+  // Contract 1.1: intrinsics in ROS / OpenCV keys, or in a file of another tool (camera_forms.hpp).
+  if (auto other = read_camera_other_form(node)) return *other;
   vision::CameraModel camera;
   for (auto [key, target] : {std::pair{"width", &camera.width_px}, std::pair{"height", &camera.height_px}}) {
     const YamlNode child = node[key];
@@ -239,17 +242,12 @@ servo::HardwareNoise read_noise(const YamlNode& node) {
   return noise;
 }
 
-void emit_double(YAML::Emitter& out, double value) {
-  if (!std::isfinite(value)) throw std::invalid_argument("refusing to write a non-finite number");
-  // Shortest decimal that reads back to the same double (std::to_chars).
-  out << format_number(value);
-}
+void emit_double(YAML::Emitter& out, double value) { out << yaml_double(value); }
 
 void emit_string(YAML::Emitter& out, const std::string& value) {
-  // yaml-cpp quotes what cannot be a plain scalar; these would be plain but
-  // read back as null.
-  static const std::set<std::string> null_like{"", "~", "null", "Null", "NULL"};
-  if (null_like.count(value)) {
+  // yaml-cpp quotes what cannot be a plain scalar at all; these would be
+  // plain but read back as null, a boolean or a number by one reader or another.
+  if (yaml_string_needs_quotes(value)) {
     out << YAML::DoubleQuoted << value;
   } else {
     out << value;

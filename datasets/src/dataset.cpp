@@ -239,7 +239,9 @@ void emit_frame(YAML::Emitter& out, const servo::CameraFrame& frame) {
   emit_string(out, frame.image);
   out << YAML::Key << "joints" << YAML::Value;
   emit_doubles(out, frame.joints);
-  out << YAML::Key << "laser" << YAML::Value << (frame.laser_on ? "on" : "off");
+  // Quoted ("on"): YAML 1.1 readers would take a plain on/off for a boolean.
+  out << YAML::Key << "laser" << YAML::Value;
+  emit_string(out, frame.laser_on ? "on" : "off");
   out << YAML::EndMap;
 }
 

@@ -8,6 +8,7 @@
 #include "pointcal/datasets/contract_sections.hpp"
 #include "pointcal/datasets/file_error.hpp"
 #include "pointcal/datasets/yaml_node.hpp"
+#include "pointcal/datasets/yaml_scalars.hpp"
 
 namespace pointcal::datasets {
 namespace {
@@ -60,6 +61,7 @@ void validate(const ResultFile& result, const std::string& file) {
 std::string to_yaml(const ResultFile& result, const std::string& file) {
   validate(result, file);
   YAML::Emitter out;
+  out.SetNullFormat(YAML::LowerNull);  // the contract writes `null`
   out << YAML::BeginMap;
   out << YAML::Key << "format" << YAML::Value << kFormat;
   out << YAML::Key << "version" << YAML::Value << kVersion;
@@ -87,7 +89,8 @@ std::string to_yaml(const ResultFile& result, const std::string& file) {
   for (const auto& [key, value] : result.extra) {
     out << YAML::Key;
     emit_string(out, key);
-    out << YAML::Value << value;
+    out << YAML::Value;
+    emit_node(out, value);
   }
   out << YAML::EndMap;
   if (!out.good()) throw std::logic_error("result emitter: " + out.GetLastError());

@@ -1,5 +1,6 @@
 #include "pointcal/datasets/section_files.hpp"
 
+#include "pointcal/datasets/camera_forms.hpp"
 #include "pointcal/datasets/contract_sections.hpp"
 #include "pointcal/datasets/yaml_node.hpp"
 
@@ -10,7 +11,7 @@ kinematics::RobotModel load_robot_file(const std::filesystem::path& path) {
 }
 
 vision::CameraModel load_camera_file(const std::filesystem::path& path) {
-  return read_camera(YamlNode::load_file(path)["camera"]);
+  return load_camera_any_form(path);  // a `camera:` section, or an OpenCV / ROS calibration file
 }
 
 kinematics::Fixture load_fixture_file(const std::filesystem::path& path) {

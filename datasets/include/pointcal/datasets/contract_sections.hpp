@@ -29,7 +29,8 @@ kinematics::RobotModel read_robot(const YamlNode& node);
 /// tolerance optional {position_mm, angle_rad}, both >= 0.
 kinematics::LaserBeam read_laser(const YamlNode& node);
 /// §3. width, height > 0; fx, fy > 0; distortion optional (zeros), 5 values;
-/// T_flange_camera optional (identity).
+/// T_flange_camera optional (identity). Also the forms of camera_forms.hpp
+/// (ROS / OpenCV keys inline, or `file:` naming another tool's file).
 vision::CameraModel read_camera(const YamlNode& node);
 /// §4. PSD ids unique, tag ids unique, family tag36h11, target ids unique,
 /// every chain non-empty and naming declared PSDs; tags optional.
@@ -37,9 +38,9 @@ kinematics::Fixture read_fixture(const YamlNode& node);
 /// §5 `noise:` {joint_rad, psd_mm}, both finite and >= 0.
 servo::HardwareNoise read_noise(const YamlNode& node);
 
-/// Emit a double in its shortest round-trip decimal form; non-finite -> std::invalid_argument.
+/// Emit a double as yaml_double() writes it (yaml_scalars.hpp); non-finite -> std::invalid_argument.
 void emit_double(YAML::Emitter& out, double value);
-/// Emit a string, quoted only when a plain scalar would read back differently.
+/// Emit a string, quoted only when a plain scalar would read back differently (yaml_string_needs_quotes).
 void emit_string(YAML::Emitter& out, const std::string& value);
 /// Emit a flow sequence of doubles.
 void emit_doubles(YAML::Emitter& out, const Eigen::VectorXd& values);
