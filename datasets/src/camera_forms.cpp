@@ -156,6 +156,10 @@ vision::CameraModel read_camera_file_reference(const YamlNode& section, const Ya
   const std::filesystem::path given(file_node.as_string());
   const std::filesystem::path path =
       given.is_absolute() ? given : std::filesystem::path(section.file()).parent_path() / given;
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(path, error))
+    file_node.fail("expected a camera file, but '" + path.string() + "' " +
+                   (std::filesystem::exists(path, error) ? "is not a regular file" : "does not exist"));
   DepthGuard guard(file_node);
   vision::CameraModel camera;
   try {
