@@ -7,6 +7,17 @@
 namespace pointcal::vision {
 namespace {
 
+// OpenCV's message without its "OpenCV(x.y) file:line: error: (-212:Parsing error)" prefix and newline.
+std::string message_of(const cv::Exception& e) {
+  std::string text = e.msg;
+  const auto code = text.find(") ", text.find("error: ("));
+  if (text.find("error: (") != std::string::npos && code != std::string::npos) text = text.substr(code + 2);
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  for (char& c : text)
+    if (c == '\n') c = ' ';
+  return text.empty() ? e.err : text;
+}
+
 std::string first_bytes(const std::filesystem::path& path, std::size_t n) {
   std::ifstream in(path, std::ios::binary);
   std::string text(n, '\0');
@@ -43,7 +54,7 @@ bool read_matrix(const cv::FileStorage& fs, const char* key, std::vector<double>
   try {
     node >> matrix;
   } catch (const cv::Exception& e) {
-    out.problem = "expected an opencv-matrix {rows, cols, dt, data}: " + e.err;
+    out.problem = "expected an opencv-matrix {rows, cols, dt, data}: " + message_of(e);
     return false;
   }
   if (matrix.empty()) {
@@ -82,7 +93,7 @@ OpenCvCalibrationFile read_opencv_calibration_file(const std::filesystem::path& 
       return out;
     }
   } catch (const cv::Exception& e) {
-    out.problem = "not a readable OpenCV FileStorage document: " + e.err;
+    out.problem = "not a readable OpenCV FileStorage document: " + message_of(e);
     return out;
   }
   if (!read_int(fs, "image_width", out.image_width_px, out) || !read_int(fs, "image_height", out.image_height_px, out))
