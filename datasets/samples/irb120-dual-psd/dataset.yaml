@@ -23,7 +23,7 @@ camera:
   fy: 1100
   cx: 639.5
   cy: 511.5
-  distortion: [-0.08, 0.05, 2e-04, -3e-04, 0]
+  distortion: [-0.08, 0.05, 2.0e-04, -3.0e-04, 0]
   T_flange_camera: {translation: [0, -45, 25], quat_wxyz: [0.9800665778412416, -0.19866933079506122, 0, 0]}
 fixture:
   name: dual-PSD V fixture
@@ -47,7 +47,7 @@ fixture:
     - {id: A, chain: [PSD1, PSD2]}
     - {id: B, chain: [PSD2, PSD1]}
     - {id: P, chain: [PSD1]}
-noise: {joint_rad: 1e-05, psd_mm: 0.002}
+noise: {joint_rad: 1.0e-05, psd_mm: 0.002}
 records:
   - id: 0
     target: P
