@@ -70,7 +70,7 @@ datasets::ResultFile result_file_of(const solver::CalibrationResult& r, const so
   if (!verdict.accepted) f.rejection = verdict.rejection;
   for (const solver::SetAside& o : verdict.outliers) f.outliers.push_back({o.record_id, o.reason});
   f.extra["diagnosis"] = yaml_of(verdict.diagnosis);
-  f.extra["fit_p_value"] = verdict.p_value;
+  f.extra["fit_p_value"] = datasets::yaml_double_node(verdict.p_value);
   // Optional keys beyond the contract's, for people and tools that want more.
   f.extra["identifiability"] = yaml_of(r.identifiability);
   f.extra["gauges"] = yaml_of(r.gauges);

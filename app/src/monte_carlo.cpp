@@ -488,7 +488,9 @@ std::string monte_carlo_yaml(const MonteCarloSummary& summary) {
   for (const TrialResult& r : summary.trials)
     if (r.solved && !r.accepted) {
       out << YAML::BeginMap << YAML::Key << "trial" << YAML::Value << r.trial + 1 << YAML::Key << "seed" << YAML::Value
-          << r.seed << YAML::Key << "why" << YAML::Value << r.rejection << YAML::EndMap;
+          << r.seed << YAML::Key << "why" << YAML::Value;
+      datasets::emit_string(out, r.rejection);
+      out << YAML::EndMap;
     }
   out << YAML::EndSeq;
   out << YAML::EndMap;
