@@ -115,6 +115,19 @@ kinematics::RobotModel read_robot(const YamlNode& node) {
   return robot;
 }
 
+double read_laser_colour(const YamlNode& node) {
+  static const std::map<std::string, double> named = {{"red", 650.0},   {"orange", 605.0}, {"yellow", 589.0},
+                                                      {"green", 532.0}, {"blue", 450.0},   {"violet", 405.0}};
+  const std::string text = node.as_string();
+  if (const auto it = named.find(text); it != named.end()) return it->second;
+  double nm = 0.0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), nm);
+  if (error != std::errc() || end != text.data() + text.size() || !(nm >= 380.0 && nm <= 780.0))
+    node.fail("expected a wavelength in nm from 380 to 780 or one of red, orange, yellow, green, blue, violet, got '" +
+              text + "'");
+  return nm;
+}
+
 kinematics::LaserBeam read_laser(const YamlNode& node) {
   kinematics::LaserBeam laser;
   laser.origin_flange_mm = node["origin"].as_vector3();
@@ -125,6 +138,7 @@ kinematics::LaserBeam read_laser(const YamlNode& node) {
     direction.fail("expected a unit vector (norm within 1e-6 of 1), got norm " + format_number(norm));
   }
   if (auto tolerance = node.optional("tolerance")) laser.tolerance = read_tolerance(*tolerance);
+  if (auto colour = node.optional("colour")) laser.wavelength_nm = read_laser_colour(*colour);
   return laser;
 }
 
@@ -308,6 +322,7 @@ void emit(YAML::Emitter& out, const kinematics::LaserBeam& laser) {
     out << YAML::Key << "tolerance" << YAML::Value;
     emit_tolerance(out, *laser.tolerance);
   }
+  if (laser.wavelength_nm) emit_key_double(out, "colour", *laser.wavelength_nm);
   out << YAML::EndMap;
 }
 

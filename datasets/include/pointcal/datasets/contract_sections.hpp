@@ -28,6 +28,10 @@ kinematics::RobotModel read_robot(const YamlNode& node);
 /// §3. direction must be a unit vector within 1e-6 (kept as written);
 /// tolerance optional {position_mm, angle_rad}, both >= 0.
 kinematics::LaserBeam read_laser(const YamlNode& node);
+/// The laser's `colour` (docs/COLOUR.md): a wavelength in nm from 380 to 780,
+/// or red (650), orange (605), yellow (589), green (532), blue (450) or
+/// violet (405); anything else is a FileError naming the node. Returns nm.
+double read_laser_colour(const YamlNode& node);
 /// §3. width, height > 0; fx, fy > 0; distortion optional (zeros), 5 values;
 /// T_flange_camera optional (identity).
 vision::CameraModel read_camera(const YamlNode& node);

@@ -19,6 +19,13 @@ struct LaserBeam {
   Eigen::Vector3d origin_flange_mm = Eigen::Vector3d::Zero();
   Eigen::Vector3d direction_flange = Eigen::Vector3d::UnitZ();
   std::optional<MountTolerance> tolerance;  ///< absent: the mount is taken as exact
+  /// The light's wavelength, nm (CONTRACT.md §3 key `colour`: a number of nm
+  /// or a named colour). Absent: red, kDefaultLaserWavelengthNm. Only the
+  /// vision of colour frames uses it (vision/laser_spot.hpp).
+  std::optional<double> wavelength_nm;
 };
+
+/// A laser pointer's colour when the laser section names none: red, 650 nm.
+inline constexpr double kDefaultLaserWavelengthNm = 650.0;
 
 }  // namespace pointcal::kinematics
