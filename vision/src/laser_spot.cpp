@@ -1,23 +1,37 @@
 #include "pointcal/vision/laser_spot.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <sstream>
 #include <stdexcept>
 
 #include <ceres/ceres.h>
 #include <opencv2/imgproc.hpp>
 
+#include "laser_spot_search.hpp"
+
 namespace pointcal::vision {
 
 namespace {
 
-void check_grey(const cv::Mat& image, const char* what) {
+void check_image(const cv::Mat& image, const char* what) {
   if (image.empty()) throw std::invalid_argument(std::string("laser spot: ") + what + " image is empty");
-  if (image.type() != CV_8UC1)
-    throw std::invalid_argument(std::string("laser spot: ") + what + " image must be 8-bit, one channel");
+  if (image.type() != CV_8UC1 && image.type() != CV_8UC3)
+    throw std::invalid_argument(std::string("laser spot: ") + what +
+                                " image must be 8-bit, one channel (grey) or three (BGR)");
 }
+
+std::string fmt(double value) {
+  std::ostringstream out;
+  out.precision(3);
+  out << value;
+  return out.str();
+}
+
+LaserSpotResult none(std::string reason) { return {std::nullopt, std::move(reason)}; }
 
 /// Residual of one pixel against a circular Gaussian plus a constant.
 struct GaussianSpotError {
@@ -35,123 +49,184 @@ struct GaussianSpotError {
   double u, v, value;
 };
 
-/// Signed contrast of one pixel, for the Gaussian fit (which needs the
-/// noise below the background too, not the clipped 8-bit contrast).
-using SignedContrast = std::function<double(int row, int col)>;
+/// Refines the centroid `spot` by a Gaussian fit over the window's unclipped
+/// pixels; false when the fit is unusable.
+bool gaussian_refine(LaserSpotDetection& spot, const cv::Point& p, int rw, const cv::Mat& saturation_source,
+                     double saturation_level, const detail::SignedContrast& signed_at, bool clipped_start = false) {
+  // A clipped spot is wider and higher than its plateau: start from both
+  // (colour); the grey path starts as it always did.
+  const double sigma0 = clipped_start ? std::max(1.0, std::sqrt(spot.area_px / M_PI)) : 1.0;
+  const double amplitude0 = clipped_start ? 4.0 * spot.peak_contrast_grey : spot.peak_contrast_grey;
+  double params[5] = {spot.pixel_px.x(), spot.pixel_px.y(), amplitude0, std::log(sigma0), 0.0};
+  ceres::Problem problem;
+  int used = 0;
+  for (int r = p.y - rw; r <= p.y + rw; ++r)
+    for (int c = p.x - rw; c <= p.x + rw; ++c) {
+      if (saturation_source.at<std::uint8_t>(r, c) >= saturation_level) continue;  // clipped: not Gaussian
+      problem.AddResidualBlock(GaussianSpotError::Create(c, r, signed_at(r, c)), nullptr, params);
+      ++used;
+    }
+  if (used < 8) return false;
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = 50;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  const Eigen::Vector2d fitted(params[0], params[1]);
+  if (!summary.IsSolutionUsable() || !fitted.allFinite() || (fitted - spot.pixel_px).norm() > rw) return false;
+  spot.pixel_px = fitted;
+  return true;
+}
 
-/// Finds and centres the spot in a contrast image (8-bit, the positive part
-/// of the contrast: every threshold and the centroid's weights are positive,
-/// so clipping at 0 changes nothing they see). `raw` is the image whose
-/// saturation is checked.
-std::optional<LaserSpotDetection> spot_from_contrast(const cv::Mat& contrast, const cv::Mat& raw,
-                                                     const SignedContrast& signed_at, const LaserSpotOptions& o) {
-  // Candidates: connected regions above half the detection threshold, all
-  // inside the bounding box of the mask; searching and labelling only that
-  // box gives the same regions and peaks as the whole image at a fraction of
-  // the cost (one spot: a few dozen pixels instead of a megapixel).
-  const cv::Mat full_mask = contrast >= 0.5 * o.min_contrast_grey;
-  const cv::Rect roi = cv::boundingRect(full_mask);
-  if (roi.empty()) return std::nullopt;
-  const cv::Mat mask = full_mask(roi);
-  const cv::Mat c8 = contrast(roi);
+/// The candidates of a contrast image: connected regions above half the
+/// threshold, with each one's peak (roi coordinates) and bounding box.
+struct Candidates {
+  cv::Rect roi;
+  cv::Mat labels, stats, centroids;
+  std::vector<double> peaks;
+  std::vector<cv::Point> peak_at;
+  int count() const { return static_cast<int>(peaks.size()); }
+  cv::Rect box(int i) const {
+    return {stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP), stats.at<int>(i, cv::CC_STAT_WIDTH),
+            stats.at<int>(i, cv::CC_STAT_HEIGHT)};
+  }
+};
+
+// Every candidate lies inside the bounding box of the mask; searching and
+// labelling only that box gives the same regions and peaks as the whole
+// image at a fraction of the cost (one spot: a few dozen pixels instead of a
+// megapixel).
+Candidates find_candidates(const cv::Mat& contrast, double min_contrast) {
+  Candidates k;
+  const cv::Mat full_mask = contrast >= 0.5 * min_contrast;
+  k.roi = cv::boundingRect(full_mask);
+  if (k.roi.empty()) return k;
+  const cv::Mat c8 = contrast(k.roi);
   double peak = 0;
   cv::minMaxLoc(c8, nullptr, &peak);
-  if (peak < o.min_contrast_grey) return std::nullopt;
-  cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
-  // Each region's peak, searched in its bounding box only (roi coordinates).
-  std::vector<double> peaks(n, 0.0);
-  std::vector<cv::Point> peak_at(n);
+  if (peak < min_contrast) return k;
+  const int n = cv::connectedComponentsWithStats(full_mask(k.roi), k.labels, k.stats, k.centroids, 8, CV_32S);
+  k.peaks.assign(n, 0.0);
+  k.peak_at.assign(n, cv::Point());
   for (int i = 1; i < n; ++i) {
-    const cv::Rect box(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
-                       stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
+    const cv::Rect box = k.box(i);
     cv::Point at;
-    cv::minMaxLoc(c8(box), nullptr, &peaks[i], nullptr, &at, labels(box) == i);
-    peak_at[i] = at + box.tl();
+    cv::minMaxLoc(c8(box), nullptr, &k.peaks[i], nullptr, &at, k.labels(box) == i);
+    k.peak_at[i] = at + box.tl();
   }
+  return k;
+}
+
+}  // namespace
+
+namespace detail {
+
+LaserSpotResult spot_from_contrast(const cv::Mat& contrast, const cv::Mat& saturation_source, double saturation_level,
+                                   const SignedContrast& signed_at, const LaserSpotOptions& o,
+                                   const ContrastSearch& search) {
+  const Candidates k = find_candidates(contrast, search.min_contrast);
   int best = -1;
-  for (int i = 1; i < n; ++i)
-    if (peaks[i] >= o.min_contrast_grey && (best < 0 || peaks[i] > peaks[best])) best = i;
-  if (best < 0) return std::nullopt;
-  for (int i = 1; i < n; ++i)
-    if (i != best && peaks[i] >= o.min_contrast_grey && peaks[i] >= o.rival_fraction * peaks[best])
-      return std::nullopt;  // two spots (or a spot and a glint): refuse to guess
+  for (int i = 1; i < k.count(); ++i)
+    if (k.peaks[i] >= search.min_contrast && (best < 0 || k.peaks[i] > k.peaks[best])) best = i;
+  if (best < 0)
+    return none("no spot: no blob's " + search.what + " stands " + fmt(search.min_contrast) + " above its background");
+  for (int i = 1; i < k.count(); ++i)
+    if (i != best && k.peaks[i] >= search.min_contrast && k.peaks[i] >= o.rival_fraction * k.peaks[best])
+      return none("ambiguous: two spot-like blobs of " + search.what + " (peaks " + fmt(k.peaks[best]) + " and " +
+                  fmt(k.peaks[i]) + ")");  // two spots (or a spot and a glint): refuse to guess
 
   LaserSpotDetection spot;
-  spot.peak_contrast_grey = peaks[best];
-  const int x0 = stats.at<int>(best, cv::CC_STAT_LEFT), y0 = stats.at<int>(best, cv::CC_STAT_TOP);
-  const int bw = stats.at<int>(best, cv::CC_STAT_WIDTH), bh = stats.at<int>(best, cv::CC_STAT_HEIGHT);
-  for (int r = y0; r < y0 + bh; ++r)
-    for (int c = x0; c < x0 + bw; ++c)
-      if (labels.at<int>(r, c) == best && c8.at<std::uint8_t>(r, c) >= 0.5 * peaks[best]) ++spot.area_px;
-  if (spot.area_px < o.min_area_px || spot.area_px > o.max_area_px) return std::nullopt;
+  spot.peak_contrast_grey = k.peaks[best];
+  const cv::Rect box = k.box(best);
+  const cv::Mat c8 = contrast(k.roi);
+  for (int r = box.y; r < box.y + box.height; ++r)
+    for (int c = box.x; c < box.x + box.width; ++c)
+      if (k.labels.at<int>(r, c) == best && c8.at<std::uint8_t>(r, c) >= 0.5 * k.peaks[best]) ++spot.area_px;
+  if (spot.area_px < o.min_area_px || spot.area_px > o.max_area_px)
+    return none("not a spot: the strongest blob covers " + std::to_string(spot.area_px) +
+                " px at half its peak, outside " + std::to_string(o.min_area_px) + ".." + std::to_string(o.max_area_px));
 
-  // From here on, whole-image coordinates.
-  const cv::Point p = peak_at[best] + roi.tl();
-  const int rw = o.window_radius_px;
+  // From here on, whole-image coordinates. The window is centred on the
+  // peak; a blob-sized window on the blob's box instead (the peak of a
+  // filled over-exposed core may lie anywhere on its plateau).
+  cv::Point p = k.peak_at[best] + k.roi.tl();
+  int rw = o.window_radius_px;
+  if (search.window_fits_blob) {
+    p = k.roi.tl() + cv::Point(box.x + box.width / 2, box.y + box.height / 2);
+    rw = std::max(rw, std::max(box.width, box.height) / 2 + 3);
+  }
   if (p.x - rw < 0 || p.y - rw < 0 || p.x + rw >= contrast.cols || p.y + rw >= contrast.rows)
-    return std::nullopt;  // a spot cut by the image border has a biased centre
+    return none("the spot at (" + std::to_string(p.x) + ", " + std::to_string(p.y) +
+                ") is cut by the image border");  // its centre would be biased
   for (int r = p.y - rw; r <= p.y + rw; ++r)
     for (int c = p.x - rw; c <= p.x + rw; ++c)
-      if (raw.at<std::uint8_t>(r, c) >= o.saturation_grey) ++spot.saturated_px;
-  if (spot.saturated_px > o.max_saturated_px) return std::nullopt;
+      if (saturation_source.at<std::uint8_t>(r, c) >= saturation_level) ++spot.saturated_px;
+  if (spot.saturated_px > search.max_saturated_px)
+    return none("over-exposed: " + std::to_string(spot.saturated_px) + " saturated pixels at the spot (at most " +
+                std::to_string(search.max_saturated_px) + ")");
 
   // Weights above a tenth of the peak: keeps the noise floor out of the
   // centroid without biasing a symmetric spot.
-  const double floor = 0.1 * peaks[best];
+  const double floor = 0.1 * k.peaks[best];
   double sw = 0, su = 0, sv = 0;
   for (int r = p.y - rw; r <= p.y + rw; ++r)
     for (int c = p.x - rw; c <= p.x + rw; ++c) {
       const double w = std::max(0.0, contrast.at<std::uint8_t>(r, c) - floor);
       sw += w, su += w * c, sv += w * r;
     }
-  if (!(sw > 0)) return std::nullopt;
+  if (!(sw > 0)) return none("no spot: the centre window holds no contrast");
   spot.pixel_px = Eigen::Vector2d(su / sw, sv / sw);
-
-  if (o.method == SpotCentreMethod::gaussian_fit) {
-    double params[5] = {spot.pixel_px.x(), spot.pixel_px.y(), peaks[best], std::log(1.0), 0.0};
-    ceres::Problem problem;
-    int used = 0;
-    for (int r = p.y - rw; r <= p.y + rw; ++r)
-      for (int c = p.x - rw; c <= p.x + rw; ++c) {
-        if (raw.at<std::uint8_t>(r, c) >= o.saturation_grey) continue;  // clipped: not Gaussian
-        problem.AddResidualBlock(GaussianSpotError::Create(c, r, signed_at(r, c)), nullptr, params);
-        ++used;
-      }
-    if (used < 8) return std::nullopt;
-    ceres::Solver::Options options;
-    options.linear_solver_type = ceres::DENSE_QR;
-    options.max_num_iterations = 50;
-    ceres::Solver::Summary summary;
-    ceres::Solve(options, &problem, &summary);
-    const Eigen::Vector2d fitted(params[0], params[1]);
-    if (!summary.IsSolutionUsable() || !fitted.allFinite() || (fitted - spot.pixel_px).norm() > rw)
-      return std::nullopt;
-    spot.pixel_px = fitted;
-  }
-  return spot;
+  if (o.method == SpotCentreMethod::gaussian_fit &&
+      !gaussian_refine(spot, p, rw, saturation_source, saturation_level, signed_at, search.fit_when_clipped))
+    return none("the Gaussian fit of the spot failed");
+  if (o.method != SpotCentreMethod::gaussian_fit && search.fit_when_clipped && spot.saturated_px > 0)
+    gaussian_refine(spot, p, rw, saturation_source, saturation_level, signed_at, true);
+  return {spot, ""};
 }
 
-}  // namespace
+}  // namespace detail
 
-std::optional<LaserSpotDetection> find_laser_spot(const cv::Mat& laser_on, const cv::Mat& laser_off,
-                                                  const LaserSpotOptions& options) {
-  check_grey(laser_on, "laser-on");
-  check_grey(laser_off, "laser-off");
+LaserChannel laser_channel(double wavelength_nm) {
+  if (!std::isfinite(wavelength_nm) || wavelength_nm <= 0)
+    throw std::invalid_argument("laser spot: the laser's wavelength must be a positive number of nm");
+  if (wavelength_nm < 490.0) return LaserChannel::blue;
+  if (wavelength_nm < 575.0) return LaserChannel::green;
+  return LaserChannel::red;
+}
+
+const char* to_string(LaserChannel channel) {
+  switch (channel) {
+    case LaserChannel::blue: return "blue";
+    case LaserChannel::green: return "green";
+    case LaserChannel::red: return "red";
+  }
+  return "?";
+}
+
+LaserSpotResult locate_laser_spot(const cv::Mat& laser_on, const cv::Mat& laser_off, const LaserSpotOptions& options) {
+  check_image(laser_on, "laser-on");
+  check_image(laser_off, "laser-off");
   if (laser_on.size() != laser_off.size())
     throw std::invalid_argument("laser spot: laser-on and laser-off images differ in size");
+  if (laser_on.type() != laser_off.type())
+    throw std::invalid_argument("laser spot: one of the laser-on and laser-off images is grey, the other colour");
+  if (laser_on.channels() == 3) return detail::locate_colour_pair(laser_on, laser_off, options);
   // 8-bit saturating difference: the negative part is noise and never counts.
   cv::Mat contrast;
   cv::subtract(laser_on, laser_off, contrast);
   const auto signed_at = [&](int r, int c) {
     return double(laser_on.at<std::uint8_t>(r, c)) - double(laser_off.at<std::uint8_t>(r, c));
   };
-  return spot_from_contrast(contrast, laser_on, signed_at, options);
+  detail::ContrastSearch search;
+  search.min_contrast = options.min_contrast_grey;
+  search.max_saturated_px = options.max_saturated_px;
+  return detail::spot_from_contrast(contrast, laser_on, options.saturation_grey, signed_at, options, search);
 }
 
-std::optional<LaserSpotDetection> find_laser_spot_single(const cv::Mat& image, const std::vector<TagDetection>& tags,
-                                                         const LaserSpotOptions& options) {
-  check_grey(image, "input");
+LaserSpotResult locate_laser_spot_single(const cv::Mat& image, const std::vector<TagDetection>& tags,
+                                         const LaserSpotOptions& options) {
+  check_image(image, "input");
+  if (image.channels() == 3) return detail::locate_colour_single(image, options);
   if (options.background_radius_px < 1) throw std::invalid_argument("laser spot: background_radius_px must be >= 1");
   // Background: the grey opening (removes anything smaller than the square),
   // then dilated by the same square so that thin bright structure the opening
@@ -179,7 +254,20 @@ std::optional<LaserSpotDetection> find_laser_spot_single(const cv::Mat& image, c
                ? 0.0
                : double(image.at<std::uint8_t>(r, c)) - double(background.at<std::uint8_t>(r, c));
   };
-  return spot_from_contrast(contrast, image, signed_at, options);
+  detail::ContrastSearch search;
+  search.min_contrast = options.min_contrast_grey;
+  search.max_saturated_px = options.max_saturated_px;
+  return detail::spot_from_contrast(contrast, image, options.saturation_grey, signed_at, options, search);
+}
+
+std::optional<LaserSpotDetection> find_laser_spot(const cv::Mat& laser_on, const cv::Mat& laser_off,
+                                                  const LaserSpotOptions& options) {
+  return locate_laser_spot(laser_on, laser_off, options).spot;
+}
+
+std::optional<LaserSpotDetection> find_laser_spot_single(const cv::Mat& image, const std::vector<TagDetection>& tags,
+                                                         const LaserSpotOptions& options) {
+  return locate_laser_spot_single(image, tags, options).spot;
 }
 
 }  // namespace pointcal::vision
