@@ -145,13 +145,56 @@ void check_options(const RenderOptions& o) {
   }
   if (!(o.spot_sigma_mm > 0) || !std::isfinite(o.spot_sigma_mm)) bad("spot_sigma_mm must be > 0");
   if (!o.lighting_gradient.allFinite()) bad("lighting_gradient must be finite");
+  for (const auto& l : o.lamps)
+    if (!l.centre_px.allFinite() || !(l.radius_px > 0) || !std::isfinite(l.radius_px) || !std::isfinite(l.grey) ||
+        !std::isfinite(l.glow_grey) || l.grey < 0 || l.glow_grey < 0)
+      bad("a lamp needs a finite centre, radius > 0 and levels >= 0");
+  for (const auto& g : o.glints)
+    if (!g.centre_px.allFinite() || !(g.sigma_px > 0) || !std::isfinite(g.sigma_px) || !std::isfinite(g.peak_grey) ||
+        g.peak_grey < 0)
+      bad("a glint needs a finite centre, sigma > 0 and a level >= 0");
+  if (o.colour)
+    for (double v : {o.colour->plate_rgb.x(), o.colour->plate_rgb.y(), o.colour->plate_rgb.z(), o.colour->laser_rgb.x(),
+                     o.colour->laser_rgb.y(), o.colour->laser_rgb.z()})
+      if (!std::isfinite(v) || v < 0) bad("colour factors must be finite and >= 0");
   if (o.plate_bounds_mm) {
     const Eigen::Vector4d& b = *o.plate_bounds_mm;
     if (!b.allFinite() || !(b[0] < b[1]) || !(b[2] < b[3])) bad("plate_bounds_mm must be finite with min < max");
   }
 }
 
+/// Lamps and glints: neutral light added in image space.
+void add_image_lights(cv::Mat& image, const RenderOptions& o) {
+  auto add_near = [&](const Eigen::Vector2d& centre, double reach, auto&& level) {
+    const int c0 = std::max(0, static_cast<int>(std::floor(centre.x() - reach)));
+    const int c1 = std::min(image.cols - 1, static_cast<int>(std::ceil(centre.x() + reach)));
+    const int r0 = std::max(0, static_cast<int>(std::floor(centre.y() - reach)));
+    const int r1 = std::min(image.rows - 1, static_cast<int>(std::ceil(centre.y() + reach)));
+    for (int r = r0; r <= r1; ++r)
+      for (int c = c0; c <= c1; ++c) image.at<double>(r, c) += level(std::hypot(c - centre.x(), r - centre.y()));
+  };
+  for (const auto& l : o.lamps)
+    add_near(l.centre_px, 4 * l.radius_px, [&](double d) {
+      const double cover = std::clamp(l.radius_px - d + 0.5, 0.0, 1.0);  // anti-aliased rim
+      return cover * l.grey + l.glow_grey * std::exp(-0.5 * d * d / (l.radius_px * l.radius_px));
+    });
+  for (const auto& g : o.glints)
+    add_near(g.centre_px, 5 * g.sigma_px,
+             [&](double d) { return g.peak_grey * std::exp(-0.5 * d * d / (g.sigma_px * g.sigma_px)); });
+}
+
 }  // namespace
+
+Eigen::Vector3d laser_sensor_rgb(double wavelength_nm) {
+  if (!std::isfinite(wavelength_nm) || wavelength_nm <= 0)
+    throw std::invalid_argument("laser_sensor_rgb: the wavelength must be a positive number of nm");
+  auto curve = [&](double centre, double sigma) {
+    const double d = (wavelength_nm - centre) / sigma;
+    return 0.02 + std::exp(-0.5 * d * d);
+  };
+  const Eigen::Vector3d rgb(curve(600, 40), curve(535, 40), curve(455, 30));
+  return rgb / rgb.maxCoeff();
+}
 
 std::vector<std::uint8_t> tag36h11_cells(int tag_id, int& total_width, int& black_width) {
   apriltag_family_t* family = tag36h11_family();
@@ -228,6 +271,26 @@ cv::Mat CameraRenderer::render(const Eigen::Isometry3d& T_camera_fixture, const 
                                const std::vector<LaserSpot>& spots, const RenderOptions& options,
                                std::uint64_t seed) const {
   check_options(options);
+  if (!options.colour) return render_grey(T_camera_fixture, fixture, spots, options, seed);
+  // Colour: one grey rendering per channel (R, G, B) with that channel's
+  // plate albedo and spot level, merged into OpenCV's BGR order.
+  std::vector<cv::Mat> bgr(3);
+  for (int k = 0; k < 3; ++k) {
+    RenderOptions channel = options;
+    channel.colour.reset();
+    channel.plate_albedo *= options.colour->plate_rgb[k];
+    channel.spot_peak_grey *= options.colour->laser_rgb[k];
+    const std::uint64_t channel_seed = seed ^ (0x9e3779b97f4a7c15ULL * static_cast<std::uint64_t>(k + 1));
+    bgr[static_cast<std::size_t>(2 - k)] = render_grey(T_camera_fixture, fixture, spots, channel, channel_seed);
+  }
+  cv::Mat out;
+  cv::merge(bgr, out);
+  return out;
+}
+
+cv::Mat CameraRenderer::render_grey(const Eigen::Isometry3d& T_camera_fixture, const kinematics::Fixture& fixture,
+                                    const std::vector<LaserSpot>& spots, const RenderOptions& options,
+                                    std::uint64_t seed) const {
   if (!T_camera_fixture.matrix().allFinite()) throw std::invalid_argument("render: non-finite T_camera_fixture");
   const RenderOptions& o = options;
 
@@ -386,6 +449,7 @@ cv::Mat CameraRenderer::render(const Eigen::Isometry3d& T_camera_fixture, const 
         v = (1 - cover) * v + cover * occ.grey;
       }
   }
+  add_image_lights(image, o);
   if (o.blur_sigma_px > 0) cv::GaussianBlur(image, image, cv::Size(0, 0), o.blur_sigma_px, 0, cv::BORDER_REPLICATE);
   if (o.noise_grey > 0) {
     std::mt19937_64 rng(seed);

@@ -38,6 +38,40 @@ struct ImageOccluder {
   double grey = 30.0;  ///< its grey level, 0..255
 };
 
+/// A lamp in view (a ceiling light, a window): a disc in image coordinates
+/// of `grey` (over 255: over-exposed) with a Gaussian glow of sigma =
+/// radius_px, added to the scene before blur and noise; neutral (white) in
+/// colour frames.
+struct ImageLamp {
+  Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();
+  double radius_px = 10.0;
+  double grey = 600.0;
+  double glow_grey = 60.0;
+};
+
+/// A specular glint: a neutral Gaussian highlight added before blur and noise.
+struct ImageGlint {
+  Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();
+  double sigma_px = 1.5;
+  double peak_grey = 300.0;
+};
+
+/// Colour output: each channel is rendered as a grey frame with the plate's
+/// albedo and the spot's level scaled by that channel's factor (tags, PSDs
+/// and the background stay neutral), each with its own noise.
+struct ColourOptions {
+  Eigen::Vector3d plate_rgb = Eigen::Vector3d::Ones();  ///< plate_albedo factors, R, G, B
+  /// The spot's level per channel as a fraction of spot_peak_grey, R, G, B:
+  /// laser_sensor_rgb of the laser's wavelength (default: 650 nm, to 3 digits).
+  Eigen::Vector3d laser_rgb = Eigen::Vector3d(1.0, 0.075, 0.042);
+};
+
+/// A colour camera's relative response (R, G, B; largest 1) to light of one
+/// wavelength: Gaussian filter curves centred on 600, 535 and 455 nm (sigma
+/// 40, 40 and 30 nm), plus 2 % leakage into every channel. 650 nm gives
+/// about (1, 0.08, 0.04).
+Eigen::Vector3d laser_sensor_rgb(double wavelength_nm);
+
 /// How the scene looks. Albedos are fractions of `exposure_grey`, the grey
 /// level of a white surface facing the camera under the reference light.
 struct RenderOptions {
@@ -66,6 +100,10 @@ struct RenderOptions {
   double spot_peak_grey = 180.0;   ///< added grey at the centre of a spot of intensity 1
 
   std::vector<ImageOccluder> occluders;
+  std::vector<ImageLamp> lamps;
+  std::vector<ImageGlint> glints;
+  /// Absent: a grey frame (CV_8UC1); set: a colour frame (CV_8UC3, BGR).
+  std::optional<ColourOptions> colour;
   double blur_sigma_px = 0.5;      ///< Gaussian defocus; 0 = none
   double noise_grey = 1.0;         ///< 1-sigma sensor noise in grey levels; 0 = none
   int supersampling = 8;           ///< n x n samples in edge and spot pixels (n >= 1)
@@ -88,7 +126,8 @@ class CameraRenderer {
   /// focal length, or non-finite parameters.
   explicit CameraRenderer(const vision::CameraModel& camera);
 
-  /// Renders the CV_8UC1 image (camera.height_px x camera.width_px) of
+  /// Renders the CV_8UC1 image (CV_8UC3, BGR, with options.colour) of size
+  /// (camera.height_px x camera.width_px) of
   /// `fixture` at `T_camera_fixture` (maps fixture coordinates, mm, into the
   /// camera's optical frame). `spots` empty = laser off (the same scene
   /// without spots). Throws std::invalid_argument for a tag whose family is
@@ -103,6 +142,9 @@ class CameraRenderer {
   const vision::CameraModel& camera() const { return camera_; }
 
  private:
+  cv::Mat render_grey(const Eigen::Isometry3d& T_camera_fixture, const kinematics::Fixture& fixture,
+                      const std::vector<LaserSpot>& spots, const RenderOptions& options, std::uint64_t seed) const;
+
   vision::CameraModel camera_;
   int grid_w_ = 0, grid_h_ = 0;       // pixel-corner grid: (width + 1) x (height + 1)
   std::vector<Eigen::Vector2d> xy_;   // normalised undistorted coordinates at each corner
