@@ -593,6 +593,8 @@ class Run {
 
 Session::Session(CellModel model, SessionOptions options) : model_(std::move(model)), options_(std::move(options)) {
   model_.validate();
+  // Colour frames: the spot is searched in the chroma of the laser's own colour.
+  if (model_.laser.wavelength_nm) options_.spot.laser_wavelength_nm = *model_.laser.wavelength_nm;
   if (options_.view_joints.empty() && !options_.initial_T_base_fixture)
     throw std::invalid_argument("session: no view_joints and no initial fixture estimate");
   for (std::size_t i = 0; i < options_.view_joints.size(); ++i)

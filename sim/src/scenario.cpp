@@ -42,6 +42,36 @@ void read_image_options(const datasets::YamlNode& n, RenderOptions& r) {
     if (!(b[0] < b[1]) || !(b[2] < b[3])) v.fail("[x_min, x_max, y_min, y_max] with min < max");
     r.plate_bounds_mm = Eigen::Vector4d(b[0], b[1], b[2], b[3]);
   });
+  optional_key(n, "colour", [&](const auto& v) {
+    if (v.as_bool() && !r.colour) r.colour = ColourOptions{};
+  });
+  optional_key(n, "plate_rgb", [&](const auto& v) {
+    const Eigen::Vector3d rgb = v.as_vector3();
+    if (!(rgb.minCoeff() >= 0 && rgb.maxCoeff() <= 1)) v.fail("[r, g, b] factors of plate_albedo, each in [0, 1]");
+    if (!r.colour) r.colour = ColourOptions{};
+    r.colour->plate_rgb = rgb;
+  });
+  optional_key(n, "lamps", [&](const auto& list) {
+    for (const auto& l : list.elements()) {
+      ImageLamp lamp;
+      lamp.centre_px = l["centre_px"].as_vector2();
+      lamp.radius_px = l["radius_px"].as_double();
+      if (!(lamp.radius_px > 0)) l["radius_px"].fail("a radius > 0");
+      if (auto g = l.optional("grey")) lamp.grey = non_negative(*g);
+      if (auto g = l.optional("glow_grey")) lamp.glow_grey = non_negative(*g);
+      r.lamps.push_back(lamp);
+    }
+  });
+  optional_key(n, "glints", [&](const auto& list) {
+    for (const auto& g : list.elements()) {
+      ImageGlint glint;
+      glint.centre_px = g["centre_px"].as_vector2();
+      glint.sigma_px = g["sigma_px"].as_double();
+      if (!(glint.sigma_px > 0)) g["sigma_px"].fail("a sigma > 0");
+      if (auto p = g.optional("peak_grey")) glint.peak_grey = non_negative(*p);
+      r.glints.push_back(glint);
+    }
+  });
   optional_key(n, "occluders", [&](const auto& list) {
     for (const auto& o : list.elements()) {
       ImageOccluder occ;
@@ -115,6 +145,11 @@ Scenario read_scenario(const datasets::YamlNode& root) {
     optional_key(*sim, "psd_tilt_error_rad", [&](const auto& v) { s.psd_tilt_error_rad = non_negative(v); });
     optional_key(*sim, "image", [&](const auto& v) { read_image_options(v, w.render); });
     optional_key(*sim, "per_pose_streams", [&](const auto& v) { w.per_pose_streams = v.as_bool(); });
+  }
+  if (s.world.render.colour) {
+    // The spot's colour is the real laser's (truth.laser, else the nominal one).
+    const auto& laser = s.truth.laser.value_or(s.laser);
+    s.world.render.colour->laser_rgb = laser_sensor_rgb(laser.wavelength_nm.value_or(kinematics::kDefaultLaserWavelengthNm));
   }
   if (auto faults = root.optional("faults")) {
     FaultRates& f = s.world.faults;

@@ -76,6 +76,8 @@ struct SessionOptions {
   ArmGuardOptions guard;
   CoarseOptions coarse;
   FineAlignmentOptions fine;
+  /// The spot search; on colour frames its laser_wavelength_nm is the cell
+  /// model's laser colour when the laser section names one.
   vision::LaserSpotOptions spot;
   /// After each aligned pose, refine the model (fixture pose, laser mount,
   /// PSDs, joint offsets, with priors) from the aligned beams and steer the
