@@ -7,6 +7,11 @@
 // configuration measured before the speed work, the baseline for the ratios.
 // Counters give the accuracy against the renderer's ground truth (corner RMS
 // px, pose mm / deg, spot px).
+// Colour (docs/COLOUR.md): the same four views rendered as colour frames (a
+// mid-grey anodised plate, a red spot over-exposed to a white core, two lamps
+// and three glints); BM_*Colour against the grey BM_* of the same run:
+// BM_DetectPoseSpotColour/20/1 vs BM_DetectPoseSpot/20/1 (the whole frame),
+// BM_SpotPairColour vs BM_SpotPair, BM_SpotSingleColour vs BM_SpotSingleGrey.
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -75,6 +80,28 @@ const Scene& scene() {
   return s;
 }
 
+/// The same views as colour frames (CV_8UC3, BGR).
+const Scene& colour_scene() {
+  static const Scene s = [] {
+    Scene out = scene();
+    const sim::CameraRenderer renderer(out.camera);
+    sim::RenderOptions options;
+    options.colour = sim::ColourOptions{};
+    options.colour->plate_rgb = Eigen::Vector3d(0.5, 0.5, 0.54);
+    options.colour->laser_rgb = sim::laser_sensor_rgb(650.0);
+    options.spot_peak_grey = 400.0;
+    options.lamps = {{{70, 60}, 18, 900, 60}, {{1215, 965}, 10, 700, 60}};
+    options.glints = {{{300, 880}, 1.5, 350}, {{1010, 140}, 2.0, 250}, {{640, 990}, 1.2, 400}};
+    for (std::size_t i = 0; i < out.frames.size(); ++i) {
+      Frame& f = out.frames[i];
+      f.on = renderer.render(f.T_camera_fixture, out.fixture, {{f.spot_fixture_mm, 1.0}}, options, 300 + i);
+      f.off = renderer.render(f.T_camera_fixture, out.fixture, {}, options, 400 + i);
+    }
+    return out;
+  }();
+  return s;
+}
+
 std::array<Eigen::Vector3d, 4> tag_corners(const kinematics::Fixture& fixture, int id) {
   for (const auto& t : fixture.tags)
     if (t.id == id) return t.corners_fixture_mm();
@@ -98,8 +125,8 @@ struct Accuracy {
   }
 };
 
-void BM_DetectPoseSpot(benchmark::State& state) {
-  const Scene& s = scene();
+/// Tags, pose and the spot of the on/off pair per frame; `colour` frames or grey.
+void detect_pose_spot(benchmark::State& state, const Scene& s) {
   vision::TagDetectorOptions options;
   options.nthreads = 1;
   options.quad_decimate = static_cast<float>(state.range(0)) / 10.0f;
@@ -113,6 +140,7 @@ void BM_DetectPoseSpot(benchmark::State& state) {
     const auto pose = vision::estimate_fixture_pose(s.camera, s.fixture, tags);
     const auto spot = vision::find_laser_spot(f.on, f.off);
     benchmark::DoNotOptimize(spot);
+    benchmark::DoNotOptimize(pose);
     if (i <= s.frames.size()) {  // accuracy once per frame
       for (const auto& tag : tags) {
         const auto corners = tag_corners(s.fixture, tag.id);
@@ -130,6 +158,10 @@ void BM_DetectPoseSpot(benchmark::State& state) {
   }
   accuracy.report(state);
 }
+
+void BM_DetectPoseSpot(benchmark::State& state) { detect_pose_spot(state, scene()); }
+void BM_DetectPoseSpotColour(benchmark::State& state) { detect_pose_spot(state, colour_scene()); }
+BENCHMARK(BM_DetectPoseSpotColour)->Args({20, 1})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DetectPoseSpot)
     ->Args({15, 0})
     ->Args({10, 0})
@@ -162,6 +194,39 @@ void BM_SpotPair(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(vision::find_laser_spot(s.frames[0].on, s.frames[0].off));
 }
 BENCHMARK(BM_SpotPair)->Unit(benchmark::kMillisecond);
+
+void BM_SpotPairColour(benchmark::State& state) {
+  const Scene& s = colour_scene();  // frame 0, as BM_SpotPair
+  for (auto _ : state) benchmark::DoNotOptimize(vision::locate_laser_spot(s.frames[0].on, s.frames[0].off));
+}
+BENCHMARK(BM_SpotPairColour)->Unit(benchmark::kMillisecond);
+
+/// One frame, no pair: grey (tags masked) or colour (chroma above the plate's).
+void spot_single(benchmark::State& state, const Scene& s) {
+  vision::TagDetector detector(s.fixture);
+  std::vector<std::vector<vision::TagDetection>> tags;
+  for (const auto& f : s.frames) tags.push_back(detector.detect(f.on));
+  std::size_t i = 0;
+  double error_px = 0;
+  int found = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ % s.frames.size();
+    const auto spot = vision::locate_laser_spot_single(s.frames[k].on, tags[k]);
+    benchmark::DoNotOptimize(spot);
+    if (i <= s.frames.size() && spot.spot) {
+      error_px += (spot.spot->pixel_px -
+                   *vision::project_fixture_point(s.camera, s.frames[k].T_camera_fixture, s.frames[k].spot_fixture_mm))
+                      .norm();
+      ++found;
+    }
+  }
+  state.counters["spots_found"] = found;
+  state.counters["spot_err_px"] = found ? error_px / found : NAN;
+}
+void BM_SpotSingleGrey(benchmark::State& state) { spot_single(state, scene()); }
+void BM_SpotSingleColour(benchmark::State& state) { spot_single(state, colour_scene()); }
+BENCHMARK(BM_SpotSingleGrey)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SpotSingleColour)->Unit(benchmark::kMillisecond);
 
 /// OpenCV's aruco on the same frames. Its corners go clockwise from the
 /// marker's top-left as aruco draws it (rotated 180° from AprilTag's upright,

@@ -49,15 +49,59 @@ struct GaussianSpotError {
   double u, v, value;
 };
 
+/// All the window's unclipped pixels against one circular Gaussian plus a
+/// constant, as one residual block (the colour path's fit: a block per
+/// pixel costs more in problem building than in solving).
+struct GaussianWindowError {
+  struct Sample {
+    double u, v, value;
+  };
+  explicit GaussianWindowError(std::vector<Sample> samples) : samples(std::move(samples)) {}
+  template <typename T> bool operator()(const T* p, T* residual) const {
+    const T s = exp(p[3]);
+    const T inv_two_s2 = T(1) / (T(2) * s * s);
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const T du = T(samples[i].u) - p[0], dv = T(samples[i].v) - p[1];
+      residual[i] = p[2] * exp(-(du * du + dv * dv) * inv_two_s2) + p[4] - T(samples[i].value);
+    }
+    return true;
+  }
+  std::vector<Sample> samples;
+};
+
+/// The colour path's refinement of a clipped spot: the Gaussian fit over the
+/// window's unclipped pixels, started wide and high (the plateau hides the
+/// peak). False when the fit is unusable.
+bool gaussian_refine_clipped(LaserSpotDetection& spot, const cv::Point& p, int rw, const cv::Mat& saturation_source,
+                             double saturation_level, const detail::SignedContrast& signed_at) {
+  std::vector<GaussianWindowError::Sample> samples;
+  for (int r = p.y - rw; r <= p.y + rw; ++r)
+    for (int c = p.x - rw; c <= p.x + rw; ++c)
+      if (saturation_source.at<std::uint8_t>(r, c) < saturation_level) samples.push_back({double(c), double(r), signed_at(r, c)});
+  if (samples.size() < 8) return false;
+  const int n = static_cast<int>(samples.size());
+  double params[5] = {spot.pixel_px.x(), spot.pixel_px.y(), 4.0 * spot.peak_contrast_grey,
+                      std::log(std::max(1.0, std::sqrt(spot.area_px / M_PI))), 0.0};
+  ceres::Problem problem;
+  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<GaussianWindowError, ceres::DYNAMIC, 5>(
+                               new GaussianWindowError(std::move(samples)), n),
+                           nullptr, params);
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = 50;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  const Eigen::Vector2d fitted(params[0], params[1]);
+  if (!summary.IsSolutionUsable() || !fitted.allFinite() || (fitted - spot.pixel_px).norm() > rw) return false;
+  spot.pixel_px = fitted;
+  return true;
+}
+
 /// Refines the centroid `spot` by a Gaussian fit over the window's unclipped
 /// pixels; false when the fit is unusable.
 bool gaussian_refine(LaserSpotDetection& spot, const cv::Point& p, int rw, const cv::Mat& saturation_source,
-                     double saturation_level, const detail::SignedContrast& signed_at, bool clipped_start = false) {
-  // A clipped spot is wider and higher than its plateau: start from both
-  // (colour); the grey path starts as it always did.
-  const double sigma0 = clipped_start ? std::max(1.0, std::sqrt(spot.area_px / M_PI)) : 1.0;
-  const double amplitude0 = clipped_start ? 4.0 * spot.peak_contrast_grey : spot.peak_contrast_grey;
-  double params[5] = {spot.pixel_px.x(), spot.pixel_px.y(), amplitude0, std::log(sigma0), 0.0};
+                     double saturation_level, const detail::SignedContrast& signed_at) {
+  double params[5] = {spot.pixel_px.x(), spot.pixel_px.y(), spot.peak_contrast_grey, std::log(1.0), 0.0};
   ceres::Problem problem;
   int used = 0;
   for (int r = p.y - rw; r <= p.y + rw; ++r)
@@ -96,10 +140,22 @@ struct Candidates {
 // labelling only that box gives the same regions and peaks as the whole
 // image at a fraction of the cost (one spot: a few dozen pixels instead of a
 // megapixel).
-Candidates find_candidates(const cv::Mat& contrast, double min_contrast) {
+// With `margin_px` >= 0 the box is that of the peaks (>= min_contrast)
+// widened by the margin: isolated noise above half the threshold then does
+// not stretch it over the whole frame (the colour path; a region reaching
+// beyond the margin is cut there).
+Candidates find_candidates(const cv::Mat& contrast, double min_contrast, int margin_px) {
   Candidates k;
   const cv::Mat full_mask = contrast >= 0.5 * min_contrast;
-  k.roi = cv::boundingRect(full_mask);
+  if (margin_px < 0) {
+    k.roi = cv::boundingRect(full_mask);
+  } else {
+    const cv::Rect peaks = cv::boundingRect(contrast >= min_contrast);
+    if (!peaks.empty())
+      k.roi = cv::Rect(peaks.x - margin_px, peaks.y - margin_px, peaks.width + 2 * margin_px,
+                       peaks.height + 2 * margin_px) &
+              cv::Rect(0, 0, contrast.cols, contrast.rows);
+  }
   if (k.roi.empty()) return k;
   const cv::Mat c8 = contrast(k.roi);
   double peak = 0;
@@ -124,7 +180,7 @@ namespace detail {
 LaserSpotResult spot_from_contrast(const cv::Mat& contrast, const cv::Mat& saturation_source, double saturation_level,
                                    const SignedContrast& signed_at, const LaserSpotOptions& o,
                                    const ContrastSearch& search) {
-  const Candidates k = find_candidates(contrast, search.min_contrast);
+  const Candidates k = find_candidates(contrast, search.min_contrast, search.roi_margin_px);
   int best = -1;
   for (int i = 1; i < k.count(); ++i)
     if (k.peaks[i] >= search.min_contrast && (best < 0 || k.peaks[i] > k.peaks[best])) best = i;
@@ -177,10 +233,12 @@ LaserSpotResult spot_from_contrast(const cv::Mat& contrast, const cv::Mat& satur
   if (!(sw > 0)) return none("no spot: the centre window holds no contrast");
   spot.pixel_px = Eigen::Vector2d(su / sw, sv / sw);
   if (o.method == SpotCentreMethod::gaussian_fit &&
-      !gaussian_refine(spot, p, rw, saturation_source, saturation_level, signed_at, search.fit_when_clipped))
+      !(search.fit_when_clipped
+            ? gaussian_refine_clipped(spot, p, rw, saturation_source, saturation_level, signed_at)
+            : gaussian_refine(spot, p, rw, saturation_source, saturation_level, signed_at)))
     return none("the Gaussian fit of the spot failed");
   if (o.method != SpotCentreMethod::gaussian_fit && search.fit_when_clipped && spot.saturated_px > 0)
-    gaussian_refine(spot, p, rw, saturation_source, saturation_level, signed_at, true);
+    gaussian_refine_clipped(spot, p, rw, saturation_source, saturation_level, signed_at);
   return {spot, ""};
 }
 

@@ -32,9 +32,17 @@ void laser_and_other(const cv::Mat& bgr, LaserChannel channel, cv::Mat& laser, c
 /// of the ring around it when the ring's median chroma reaches `ring_min`
 /// (the laser's colour around an over-exposed spot); a neutral ring (a lamp,
 /// a glint, a white edge) leaves it at its own, near-zero, chroma.
+///
+/// Only clipped pixels near laser chroma can be filled: the search is kept to
+/// the box of the pixels whose chroma reaches `ring_min`, widened by the
+/// ring (a lamp far from any laser colour is never labelled).
 void fill_clipped_cores(cv::Mat& chroma, const cv::Mat& clipped, double ring_min) {
   const cv::Rect image(0, 0, chroma.cols, chroma.rows);
-  cv::Rect roi = cv::boundingRect(clipped);
+  cv::Rect roi = cv::boundingRect(chroma >= ring_min);
+  if (roi.empty()) return;
+  roi = cv::Rect(roi.x - kRingPx - 1, roi.y - kRingPx - 1, roi.width + 2 * kRingPx + 2, roi.height + 2 * kRingPx + 2) &
+        image;
+  roi = cv::boundingRect(clipped(roi)) + roi.tl();
   if (roi.empty()) return;
   roi = cv::Rect(roi.x - kRingPx - 1, roi.y - kRingPx - 1, roi.width + 2 * kRingPx + 2, roi.height + 2 * kRingPx + 2) &
         image;
@@ -80,6 +88,7 @@ ContrastSearch colour_search(const LaserSpotOptions& o, LaserChannel channel) {
   search.max_saturated_px = INT_MAX;  // the clipped core is filled, not a reason to refuse
   search.window_fits_blob = true;
   search.fit_when_clipped = true;
+  search.roi_margin_px = 2 * o.colour_background_radius_px + 8;
   search.what = describe(channel);
   return search;
 }
@@ -90,12 +99,12 @@ LaserSpotResult locate_colour_pair(const cv::Mat& laser_on, const cv::Mat& laser
   const LaserChannel channel = laser_channel(o.laser_wavelength_nm);
   // The difference holds the laser's light alone: lamps and glints, present
   // in both frames, cancel; its chroma also ignores what changed neutrally.
-  cv::Mat difference, laser, other, on_laser, unused;
+  cv::Mat difference, laser, other, on_laser;
   cv::subtract(laser_on, laser_off, difference);
   laser_and_other(difference, channel, laser, other);
   cv::Mat chroma;
   cv::subtract(laser, other, chroma);
-  laser_and_other(laser_on, channel, on_laser, unused);
+  cv::extractChannel(laser_on, on_laser, static_cast<int>(channel));
   fill_clipped_cores(chroma, on_laser >= o.colour_saturation, o.min_contrast_chroma);
   const auto signed_at = [&](int r, int c) { return double(chroma.at<std::uint8_t>(r, c)); };
   return spot_from_contrast(chroma, on_laser, o.colour_saturation, signed_at, o, colour_search(o, channel));

@@ -26,6 +26,9 @@ struct ContrastSearch {
   /// grid, biases a centroid by up to a tenth of a pixel); the centroid stays
   /// when the fit fails.
   bool fit_when_clipped = false;
+  /// >= 0: candidates are searched within this margin of the pixels reaching
+  /// min_contrast (not over every pixel above half of it); -1: everywhere.
+  int roi_margin_px = -1;
   std::string what = "brightness";  ///< what the contrast is, for the reasons
 };
 
