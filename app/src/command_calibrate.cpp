@@ -15,6 +15,7 @@
 
 #include "pointcal/app/calibration_job.hpp"
 #include "pointcal/app/command_registry.hpp"
+#include "pointcal/app/contact_job.hpp"
 
 namespace pointcal::app {
 namespace {
@@ -32,7 +33,24 @@ struct CalibrateArgs {
   bool no_vision = false;
   bool hand_eye = false;
   bool trust_drawing = false;
+  std::string model = "offsets";  // CONTRACT.md §7 (1.1)
+  std::optional<double> contact_noise_mm;
+  double distance_sigma_mm = 0.05;
 };
+
+// A contact (ball-in-socket) dataset (CONTRACT.md §5b): its own job (contact_job.hpp).
+int run_contact(const CalibrateArgs& args) {
+  ContactJobOptions options;
+  options.model = args.model;
+  options.joint_noise_rad = args.joint_noise_rad;
+  options.contact_noise_mm = args.contact_noise_mm;
+  options.distance_sigma_mm = args.distance_sigma_mm;
+  const std::filesystem::path dir = args.dataset_dir;
+  const std::filesystem::path out = args.out_dir.empty() ? dir : std::filesystem::path(args.out_dir);
+  const ContactJob job = run_contact_job(dir, out, options);
+  std::cout << job.summary << "wrote " << job.result_path.string() << "\n";
+  return job.result.converged ? 0 : 3;
+}
 
 // A numeric option that must be finite and above (or at) a bound; NaN and
 // inf parse as doubles and would otherwise reach the solver.
@@ -50,6 +68,12 @@ int run(const CalibrateArgs& args) {
   check_option(args.joint_noise_rad, "--joint-noise", 0.0, true, "rad");
   check_option(args.psd_noise_mm, "--psd-noise", 0.0, false, "mm");
   check_option(args.bound_rad, "--bound", 0.0, false, "rad");
+  check_option(args.contact_noise_mm, "--contact-noise", 0.0, false, "mm");
+  check_option(args.distance_sigma_mm, "--distance-sigma", 0.0, false, "mm");
+  if (args.model != "offsets" && args.model != "full")
+    throw std::invalid_argument("--model: expected offsets or full, got '" + args.model + "'");
+  if (is_contact_dataset(args.dataset_dir)) return run_contact(args);
+  if (args.model != "offsets") throw std::invalid_argument("--model full is not built yet (use offsets)");
   if (args.folds < 0 || args.folds == 1)
     throw std::invalid_argument("--folds: expected 0 (none) or a count >= 2, got " + std::to_string(args.folds));
   CalibrationJobOptions options;
@@ -107,6 +131,11 @@ const RegisterCommand registration{"calibrate", 30, [](CLI::App& app) {
   cmd->add_option("--psd-noise", args->psd_noise_mm, "PSD reading 1-sigma in mm (overrides the dataset's noise)");
   cmd->add_option("--bound", args->bound_rad, "Bound |delta_i| <= RAD (the paper method's default is 0.0785)");
   cmd->add_option("--folds", args->folds, "k of the k-fold validation in the report (0: none)")->capture_default_str();
+  cmd->add_option("--model", args->model, "offsets (joint zero offsets; contact data: plus the ball centre) or full")
+      ->capture_default_str();
+  cmd->add_option("--contact-noise", args->contact_noise_mm, "Contact data: ball play 1-sigma in mm (overrides noise.contact_mm)");
+  cmd->add_option("--distance-sigma", args->distance_sigma_mm, "Contact data: 1-sigma of the known socket distances, mm")
+      ->capture_default_str();
   cmd->add_flag("--no-vision", args->no_vision, "Do not re-run vision on the dataset's frames");
   cmd->add_flag("--hand-eye", args->hand_eye, "Estimate the camera's hand-eye transform from the frames first");
   return std::function<int()>([args]() { return run(*args); });

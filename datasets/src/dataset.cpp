@@ -56,6 +56,20 @@ void check_image_exists(const std::filesystem::path& dir, const std::string& ima
   }
 }
 
+// A contact record (§5b): its target names a socket, and it has no PSD readings.
+void check_contact_record(const ContactSetup& contact, const servo::Record& record, const std::string& path,
+                          const std::string& file) {
+  if (contact.socket_index(record.target) < 0) {
+    std::vector<std::string> ids;
+    for (const auto& socket : contact.sockets) ids.push_back(socket.id);
+    throw FileError(file, path + ".target", "unknown socket '" + record.target + "' (contact.sockets: " + join(ids) + ")");
+  }
+  if (!record.psd.empty()) {
+    throw FileError(file, path + ".psd",
+                    "a contact dataset's records carry no PSD readings (a dataset has PSD or contact records, not both)");
+  }
+}
+
 // Everything a record must satisfy against the dataset's header; `seen_ids`
 // maps the ids of the records before it to their index.
 void check_record(const Dataset& dataset, const servo::Record& record, std::size_t index,
@@ -65,7 +79,9 @@ void check_record(const Dataset& dataset, const servo::Record& record, std::size
     throw FileError(file, path + ".id", "duplicate record id " + std::to_string(record.id) + " (also " +
                                             record_path(it->second, record.id) + ")");
   }
-  if (dataset.fixture.target_index(record.target) < 0) {
+  if (dataset.contact) {
+    check_contact_record(*dataset.contact, record, path, file);
+  } else if (dataset.fixture.target_index(record.target) < 0) {
     std::vector<std::string> ids;
     for (const auto& target : dataset.fixture.targets) ids.push_back(target.id);
     throw FileError(file, path + ".target",
@@ -233,6 +249,18 @@ void emit_record(YAML::Emitter& out, const servo::Record& record) {
   out << YAML::EndMap;
 }
 
+// §5b: {id, target, joints}, plus time when recorded.
+void emit_contact_record(YAML::Emitter& out, const servo::Record& record) {
+  out << YAML::Flow << YAML::BeginMap;
+  out << YAML::Key << "id" << YAML::Value << record.id;
+  out << YAML::Key << "target" << YAML::Value;
+  emit_string(out, record.target);
+  out << YAML::Key << "joints" << YAML::Value;
+  emit_doubles(out, record.joints);
+  if (record.time) out << YAML::Key << "time" << YAML::Value << YAML::DoubleQuoted << *record.time;
+  out << YAML::EndMap;
+}
+
 void emit_frame(YAML::Emitter& out, const servo::CameraFrame& frame) {
   out << YAML::Flow << YAML::BeginMap;
   out << YAML::Key << "image" << YAML::Value;
@@ -252,8 +280,9 @@ void validate_dataset(const Dataset& dataset, const std::filesystem::path& file_
   } catch (const std::invalid_argument& e) {
     throw FileError(file, "robot", e.what());
   }
+  if (dataset.contact) validate_contact(*dataset.contact, file);
   const double norm = dataset.laser.direction_flange.norm();
-  if (!dataset.laser.origin_flange_mm.allFinite() || !(std::abs(norm - 1.0) <= 1e-6)) {
+  if (!dataset.contact && (!dataset.laser.origin_flange_mm.allFinite() || !(std::abs(norm - 1.0) <= 1e-6))) {
     throw FileError(file, "laser", "expected a finite origin and a unit direction");
   }
   for (std::size_t t = 0; t < dataset.fixture.targets.size(); ++t) {
@@ -299,10 +328,22 @@ Dataset read_dataset(const std::filesystem::path& dir) {
 
   Dataset dataset;
   dataset.robot = read_robot(root["robot"]);
-  dataset.laser = read_laser(root["laser"]);
-  if (auto camera = root.optional("camera")) dataset.camera = read_camera(*camera);
-  dataset.fixture = read_fixture(root["fixture"]);
-  if (auto noise = root.optional("noise")) dataset.noise = read_noise(*noise);
+  if (auto contact = root.optional("contact")) {
+    dataset.contact = read_contact(*contact);  // §5b: no laser, no fixture
+  } else {
+    dataset.laser = read_laser(root["laser"]);
+    if (auto camera = root.optional("camera")) dataset.camera = read_camera(*camera);
+    dataset.fixture = read_fixture(root["fixture"]);
+  }
+  if (auto noise = root.optional("noise")) {
+    if (dataset.contact) {  // §5b: {joint_rad, contact_mm}
+      servo::HardwareNoise joint_noise;
+      read_contact_noise(*noise, joint_noise.joint_rad, *dataset.contact);
+      dataset.noise = joint_noise;
+    } else {
+      dataset.noise = read_noise(*noise);
+    }
+  }
   if (auto records = root.optional("records")) {
     for (const YamlNode& record : records->elements()) dataset.records.push_back(parse_record(record));
   }
@@ -338,15 +379,23 @@ std::string dataset_to_yaml(const Dataset& dataset) {
   out << YAML::Key << "version" << YAML::Value << kVersion;
   out << YAML::Key << "robot" << YAML::Value;
   emit(out, dataset.robot);
-  out << YAML::Key << "laser" << YAML::Value;
-  emit(out, dataset.laser);
-  if (dataset.camera) {
-    out << YAML::Key << "camera" << YAML::Value;
-    emit(out, *dataset.camera);
+  if (dataset.contact) {
+    out << YAML::Key << "contact" << YAML::Value;
+    emit(out, *dataset.contact);
+  } else {
+    out << YAML::Key << "laser" << YAML::Value;
+    emit(out, dataset.laser);
+    if (dataset.camera) {
+      out << YAML::Key << "camera" << YAML::Value;
+      emit(out, *dataset.camera);
+    }
+    out << YAML::Key << "fixture" << YAML::Value;
+    emit(out, dataset.fixture);
   }
-  out << YAML::Key << "fixture" << YAML::Value;
-  emit(out, dataset.fixture);
-  if (dataset.noise) {
+  if (dataset.contact && (dataset.noise || dataset.contact->contact_noise_mm)) {
+    out << YAML::Key << "noise" << YAML::Value;
+    emit_contact_noise(out, dataset.noise ? std::optional<double>(dataset.noise->joint_rad) : std::nullopt, *dataset.contact);
+  } else if (dataset.noise) {
     out << YAML::Key << "noise" << YAML::Value;
     emit(out, *dataset.noise);
   }
@@ -355,7 +404,13 @@ std::string dataset_to_yaml(const Dataset& dataset) {
     out << YAML::Flow << YAML::BeginSeq << YAML::EndSeq;
   } else {
     out << YAML::BeginSeq;
-    for (const auto& record : dataset.records) emit_record(out, record);
+    for (const auto& record : dataset.records) {
+      if (dataset.contact) {
+        emit_contact_record(out, record);
+      } else {
+        emit_record(out, record);
+      }
+    }
     out << YAML::EndSeq;
   }
   if (!dataset.frames.empty()) {

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "pointcal/datasets/contact.hpp"
 #include "pointcal/kinematics/fixture.hpp"
 #include "pointcal/kinematics/laser_beam.hpp"
 #include "pointcal/kinematics/robot_model.hpp"
@@ -36,6 +37,11 @@ struct Dataset {
   /// the session's own vision estimate of the fixture pose, so that an
   /// offline calibration starts where the online one did. Never the truth.
   std::optional<Eigen::Isometry3d> T_base_fixture_estimate;
+  /// CONTRACT.md §5b (1.1): a contact (ball-in-socket) dataset. When set,
+  /// `laser` and `fixture` are absent from the file (left default here),
+  /// every record's target names a socket and no record has PSD readings;
+  /// `noise` holds joint_rad only (noise.contact_mm is contact->contact_noise_mm).
+  std::optional<ContactSetup> contact;
 };
 
 /// Reads and validates dir/dataset.yaml: format pointcal-dataset, version 1;
@@ -43,6 +49,8 @@ struct Dataset {
 /// robot joint, PSD ids declared, readings finite, images existing files
 /// relative to `dir`; frames likewise. Throws FileError naming the file, the
 /// key path and the record, e.g. "records[3] (id 7).joints: expected 6 values, got 5".
+/// With a `contact:` section (§5b) `laser:` and `fixture:` are not read, and
+/// records must target sockets and carry no `psd`.
 Dataset read_dataset(const std::filesystem::path& dir);
 
 /// Checks `dataset` as read_dataset would (except image files); `file`

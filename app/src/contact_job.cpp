@@ -1,0 +1,178 @@
+#include "pointcal/app/contact_job.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+
+#include <yaml-cpp/yaml.h>
+
+#include "pointcal/datasets/atomic_file.hpp"
+#include "pointcal/datasets/file_error.hpp"
+#include "pointcal/datasets/result_file.hpp"
+
+namespace pointcal::app {
+namespace {
+
+// A double as a YAML scalar that reads back as a float under YAML 1.1 too
+// (always a '.' before any exponent; CONTRACT.md §1).
+YAML::Node number(double value) {
+  if (!std::isfinite(value)) throw std::invalid_argument("refusing to write a non-finite number");
+  char buffer[64];
+  const auto end = std::to_chars(buffer, buffer + sizeof buffer, value).ptr;
+  std::string text(buffer, end);
+  if (text.find_first_of(".n") == std::string::npos) {
+    const auto e = text.find('e');
+    text.insert(e == std::string::npos ? text.size() : e, ".0");
+  }
+  return YAML::Node(text);
+}
+
+YAML::Node vector_node(const Eigen::Vector3d& v) {
+  YAML::Node node(YAML::NodeType::Sequence);
+  for (int c = 0; c < 3; ++c) node.push_back(number(v[c]));
+  node.SetStyle(YAML::EmitterStyle::Flow);
+  return node;
+}
+
+YAML::Node strings(const std::vector<std::string>& list) {
+  YAML::Node node(YAML::NodeType::Sequence);
+  for (const auto& s : list) node.push_back(s);
+  return node;
+}
+
+datasets::ResultFile result_file_of(const solver::ContactResult& r, int records, bool accepted) {
+  datasets::ResultFile f;
+  f.joint_offsets_rad = r.offsets_rad;
+  f.joint_offsets_sigma_rad = r.offsets_sigma_rad;
+  f.identifiable = r.identifiable;
+  f.residual_rms_mm = r.residual_rms_mm;  // at the sockets: RMS of |ball - socket|
+  f.records_used = records;
+  f.method = "offsets";
+  f.extra["constraint"] = "contact";
+  f.extra["status"] = accepted ? "accepted" : "rejected";
+  f.extra["rejection"] = accepted ? YAML::Node(YAML::NodeType::Null) : YAML::Node(r.status);
+  f.extra["identifiability"] = strings(r.identifiability);
+  f.extra["gauges"] = strings(r.gauges);
+  f.extra["warnings"] = strings(r.warnings);
+  f.extra["reduced_chi2"] = number(r.reduced_chi2);
+  f.extra["iterations"] = r.iterations;
+  f.extra["tool_point"] = vector_node(r.tool_point_tip_mm);
+  f.extra["tool_point_sigma"] = r.tool_point_sigma_mm ? vector_node(*r.tool_point_sigma_mm) : YAML::Node(YAML::NodeType::Null);
+  YAML::Node sockets(YAML::NodeType::Sequence);
+  for (const solver::SocketScatter& s : r.sockets) {
+    YAML::Node entry;
+    entry["id"] = s.socket;
+    entry["position"] = vector_node(s.position_base_mm);
+    entry["position_sigma"] = s.position_sigma_mm ? vector_node(*s.position_sigma_mm) : YAML::Node(YAML::NodeType::Null);
+    entry["records"] = s.records;
+    entry["scatter_mm"] = number(s.mean_distance_mm);
+    entry["rms_residual_mm"] = number(s.rms_residual_mm);
+    sockets.push_back(entry);
+  }
+  f.extra["sockets"] = sockets;
+  YAML::Node distances(YAML::NodeType::Sequence);
+  for (const solver::DistanceError& d : r.distances) {
+    YAML::Node entry;
+    entry["between"] = strings({d.socket_a, d.socket_b});
+    entry["between"].SetStyle(YAML::EmitterStyle::Flow);
+    entry["nominal_mm"] = number(d.nominal_mm);
+    entry["estimated_mm"] = number(d.estimated_mm);
+    distances.push_back(entry);
+  }
+  f.extra["distance_errors"] = distances;
+  return f;
+}
+
+std::string summary_of(const ContactJob& job) {
+  const solver::ContactResult& r = job.result;
+  std::ostringstream out;
+  char line[1024];
+  out << "contact calibration (--model offsets): " << job.problem.records.size() << " records, "
+      << job.problem.socket_names.size() << " sockets, " << r.status << ", reduced chi2 " << r.reduced_chi2 << "\n";
+  for (int i = 0; i < static_cast<int>(r.offsets_rad.size()); ++i) {
+    if (r.offsets_sigma_rad[i]) {
+      std::snprintf(line, sizeof line, "  delta_%d = %+.6f rad  sigma %.6f  %s\n", i + 1, r.offsets_rad[i],
+                    *r.offsets_sigma_rad[i], r.identifiability[i].c_str());
+    } else {
+      std::snprintf(line, sizeof line, "  delta_%d held: %s\n", i + 1, r.identifiability[i].c_str());
+    }
+    out << line;
+  }
+  const Eigen::Vector3d& c = r.tool_point_tip_mm;
+  std::snprintf(line, sizeof line, "  ball centre (tip frame) [%.3f, %.3f, %.3f] mm%s\n", c.x(), c.y(), c.z(),
+                r.tool_point_sigma_mm ? "" : " (exact, not estimated)");
+  out << line;
+  out << "  socket                 records  scatter mm  rms mm\n";
+  for (const solver::SocketScatter& s : r.sockets) {
+    std::snprintf(line, sizeof line, "  %-22s %7d  %10.3f  %6.3f\n", s.socket.c_str(), s.records, s.mean_distance_mm,
+                  s.rms_residual_mm);
+    out << line;
+  }
+  for (const solver::DistanceError& d : r.distances) {
+    std::snprintf(line, sizeof line, "  distance %s - %s: %.3f mm (nominal %.3f, error %+.3f)\n", d.socket_a.c_str(),
+                  d.socket_b.c_str(), d.estimated_mm, d.nominal_mm, d.estimated_mm - d.nominal_mm);
+    out << line;
+  }
+  for (const std::string& w : r.warnings) out << "  warning: " << w << "\n";
+  return out.str();
+}
+
+}  // namespace
+
+bool is_contact_dataset(const std::filesystem::path& dataset_dir) {
+  try {
+    const YAML::Node root = YAML::LoadFile((dataset_dir / "dataset.yaml").string());
+    return root.IsMap() && root["contact"];
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+solver::ContactProblem contact_problem_from_dataset(const datasets::Dataset& dataset, const ContactJobOptions& options) {
+  if (!dataset.contact) throw std::invalid_argument("not a contact dataset (no contact: section)");
+  const datasets::ContactSetup& contact = *dataset.contact;
+  solver::ContactProblem problem;
+  problem.robot = dataset.robot;
+  problem.tool_point_tip_mm = contact.tool_point_tip_mm;
+  problem.tool_tolerance_mm = contact.tool_tolerance_mm;
+  for (const auto& socket : contact.sockets) problem.socket_names.push_back(socket.id);
+  for (const auto& record : dataset.records)
+    problem.records.push_back({record.id, contact.socket_index(record.target), record.joints});
+  for (const auto& d : contact.distances)
+    problem.distances.push_back({contact.socket_index(d.socket_a), contact.socket_index(d.socket_b), d.distance_mm});
+  problem.joint_noise_rad = dataset.noise ? dataset.noise->joint_rad : kDefaultContactJointNoiseRad;
+  problem.contact_noise_mm = contact.contact_noise_mm.value_or(kDefaultContactNoiseMm);
+  if (options.joint_noise_rad) problem.joint_noise_rad = *options.joint_noise_rad;
+  if (options.contact_noise_mm) problem.contact_noise_mm = *options.contact_noise_mm;
+  problem.distance_sigma_mm = options.distance_sigma_mm;
+  return problem;
+}
+
+ContactJob run_contact_job(const std::filesystem::path& dataset_dir, const std::filesystem::path& out_dir,
+                           const ContactJobOptions& options) {
+  if (options.model != "offsets")
+    throw std::invalid_argument("--model: '" + options.model + "' is not built for contact data (use offsets)");
+  datasets::check_output_directory(out_dir);
+  ContactJob job;
+  job.dataset = datasets::read_dataset(dataset_dir);
+  const std::string file = (dataset_dir / "dataset.yaml").string();
+  if (job.dataset.records.empty()) throw datasets::FileError(file, "records", "no records: nothing to calibrate from");
+  if (job.dataset.contact && job.dataset.contact->contact_noise_mm && !(*job.dataset.contact->contact_noise_mm > 0.0) &&
+      !options.contact_noise_mm)
+    throw datasets::FileError(file, "noise.contact_mm", "expected a ball play > 0 mm to weight the records");
+  job.problem = contact_problem_from_dataset(job.dataset, options);
+  job.result = solver::calibrate_contacts(job.problem, options.solver);
+  const bool accepted = job.result.converged;
+  std::error_code error;
+  std::filesystem::create_directories(out_dir, error);
+  if (error) throw datasets::FileError(out_dir.string(), "", "cannot create the output directory: " + error.message());
+  job.result_path = out_dir / "result.yaml";
+  datasets::write_result_file(job.result_path,
+                              result_file_of(job.result, static_cast<int>(job.problem.records.size()), accepted));
+  job.summary = summary_of(job);
+  return job;
+}
+
+}  // namespace pointcal::app

@@ -1,0 +1,130 @@
+// The real recordings (MUKCa's Franka Panda, /work/shared/real/mukca, MIT):
+// fit `--model offsets` (offsets and ball centre) on one placement, judge on
+// the others with the README's metric, computed by the URDF origin chain of
+// panda_urdf_chain.hpp (not the solver's DH model). Prints the table of
+// docs/CONTACT.md. Skipped when the data are not there (a clone without the
+// shared folder); POINTCAL_MUKCA_DIR points elsewhere.
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include "panda_urdf_chain.hpp"
+#include "pointcal/app/contact_job.hpp"
+#include "pointcal/datasets/contact_import.hpp"
+#include "pointcal/datasets/section_files.hpp"
+#include "pointcal/solver/contact_calibration.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path data_dir() {
+  const char* env = std::getenv("POINTCAL_MUKCA_DIR");
+  return env ? fs::path(env) : fs::path("/work/shared/real/mukca/panda_2");
+}
+
+struct Model {
+  Eigen::VectorXd delta = Eigen::VectorXd::Zero(7);
+  Eigen::Vector3d tool = Eigen::Vector3d::Zero();
+};
+
+// The README's score of `group` under `model`, by the URDF chain.
+pointcal::test::PlacementScore score(const pointcal::datasets::Dataset& dataset, const std::string& group,
+                                     const Model& model) {
+  std::map<std::string, std::vector<Eigen::Vector3d>> balls;
+  for (const auto& record : dataset.records) {
+    const auto& socket = dataset.contact->sockets[dataset.contact->socket_index(record.target)];
+    if (socket.group != group) continue;
+    balls[socket.id].push_back(pointcal::test::panda_urdf_ball_link(record.joints + model.delta) * model.tool);
+  }
+  std::vector<std::vector<Eigen::Vector3d>> per_socket;
+  for (auto& [id, list] : balls) per_socket.push_back(list);
+  return pointcal::test::score_placement(per_socket, 50.0);
+}
+
+// The contact problem of the placements in `groups` only.
+pointcal::solver::ContactProblem problem_of(const pointcal::datasets::Dataset& all, const std::vector<std::string>& groups) {
+  pointcal::datasets::Dataset part = all;
+  part.records.clear();
+  part.contact->sockets.clear();
+  part.contact->distances.clear();
+  auto in = [&](const std::string& g) { return std::find(groups.begin(), groups.end(), g) != groups.end(); };
+  for (const auto& s : all.contact->sockets)
+    if (in(s.group)) part.contact->sockets.push_back(s);
+  for (const auto& d : all.contact->distances)
+    if (in(all.contact->sockets[all.contact->socket_index(d.socket_a)].group)) part.contact->distances.push_back(d);
+  for (const auto& r : all.records)
+    if (part.contact->socket_index(r.target) >= 0) part.records.push_back(r);
+  return pointcal::app::contact_problem_from_dataset(part, {});
+}
+
+TEST(ContactRealPanda, FitOnePlacementJudgeOnTheOthers) {
+  if (!fs::is_directory(data_dir())) GTEST_SKIP() << "no recordings at " << data_dir();
+  const auto robot = pointcal::datasets::load_robot_file(POINTCAL_SOURCE_DIR "/data/robots/panda-mdh.yaml");
+  pointcal::datasets::ContactImportOptions import;
+  import.tool_tolerance_mm = 10.0;
+  import.socket_distance_mm = 50.0;
+  import.noise = pointcal::servo::HardwareNoise{};
+  import.noise->joint_rad = 1.0e-4;
+  import.noise->contact_mm = 0.05;
+  const auto dataset = pointcal::datasets::import_contact_folder(data_dir(), robot, import);
+  ASSERT_EQ(dataset.records.size(), 559u);
+  std::vector<std::string> groups;
+  for (const auto& s : dataset.contact->sockets)
+    if (groups.empty() || groups.back() != s.group) groups.push_back(s.group);
+  ASSERT_EQ(groups.size(), 9u);
+
+  // The best offsets and ball centre can do on these data: fit on all, judge on all.
+  const auto all = pointcal::solver::calibrate_contacts(problem_of(dataset, groups));
+  ASSERT_TRUE(all.converged);
+  const Model best{all.offsets_rad, all.tool_point_tip_mm};
+  std::printf("\n| placement | nominal | offsets, train | offsets, held out (mean over the other 8) | "
+              "all-fit (best in-sample) | distance error nominal / held out / all-fit |\n|---|---|---|---|---|---|\n");
+  double nominal_sum = 0, held_sum = 0, best_sum = 0, train_sum = 0;
+  for (const std::string& train : groups) {
+    const auto fit = pointcal::solver::calibrate_contacts(problem_of(dataset, {train}));
+    ASSERT_TRUE(fit.converged) << train;
+    const Model model{fit.offsets_rad, fit.tool_point_tip_mm};
+    // The solver's own scatter of the training sockets equals the URDF chain's (same records, same parameters).
+    const auto train_score = score(dataset, train, model);
+    double solver_scatter = 0;
+    int solver_records = 0;
+    for (const auto& s : fit.sockets) {
+      solver_scatter += s.mean_distance_mm * s.records;
+      solver_records += s.records;
+    }
+    EXPECT_NEAR(solver_scatter / solver_records, train_score.consistency_mm, 1e-6) << train;
+    double held = 0, held_distance = 0;
+    for (const std::string& other : groups) {
+      if (other == train) continue;
+      const auto s = score(dataset, other, model);
+      held += s.consistency_mm / 8.0;
+      held_distance += s.distance_error_mm / 8.0;
+    }
+    const auto nominal = score(dataset, train, Model{});
+    const auto in_sample = score(dataset, train, best);
+    std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %.3f / %.3f / %.3f |\n", train.c_str(), nominal.consistency_mm,
+                train_score.consistency_mm, held, in_sample.consistency_mm, nominal.distance_error_mm, held_distance,
+                in_sample.distance_error_mm);
+    nominal_sum += nominal.consistency_mm / 9.0;
+    held_sum += held / 9.0;
+    best_sum += in_sample.consistency_mm / 9.0;
+    train_sum += train_score.consistency_mm / 9.0;
+  }
+  std::printf("| mean | %.3f | %.3f | %.3f | %.3f | |\n", nominal_sum, train_sum, held_sum, best_sum);
+  std::printf("all-fit: delta [");
+  for (int i = 0; i < 7; ++i) std::printf("%s%.5f", i ? ", " : "", all.offsets_rad[i]);
+  std::printf("] rad, ball centre [%.3f, %.3f, %.3f] mm, gauges", all.tool_point_tip_mm.x(), all.tool_point_tip_mm.y(),
+              all.tool_point_tip_mm.z());
+  for (const auto& g : all.gauges) std::printf(" %s", g.c_str());
+  std::printf(", reduced chi2 %.1f\n", all.reduced_chi2);
+  EXPECT_GT(nominal_sum, 1.0);      // the README: several mm with the nominal model
+  EXPECT_LT(held_sum, nominal_sum); // offsets and ball centre help held out
+  EXPECT_LE(best_sum, held_sum);
+}
+
+}  // namespace
