@@ -4,6 +4,8 @@
 #include <fstream>
 #include <string>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "datasets_test_support.hpp"
@@ -65,8 +67,9 @@ TEST_F(ContactDataset, ReadsEveryKeyAndWritesTheSameBack) {
   EXPECT_EQ(dataset.contact->sockets[1].group, "a");
   ASSERT_EQ(dataset.contact->distances.size(), 1u);
   EXPECT_EQ(dataset.contact->distances[0].distance_mm, 50.0);
-  ASSERT_TRUE(dataset.noise && dataset.noise->contact_mm);
-  EXPECT_EQ(*dataset.noise->contact_mm, 0.05);
+  ASSERT_TRUE(dataset.noise && dataset.contact->contact_noise_mm);
+  EXPECT_EQ(*dataset.contact->contact_noise_mm, 0.05);
+  EXPECT_EQ(dataset.noise->joint_rad, 1.0e-4);
   ASSERT_EQ(dataset.records.size(), 2u);
   EXPECT_EQ(dataset.records[1].target, "a.1");
   EXPECT_TRUE(dataset.records[1].psd.empty());
@@ -79,7 +82,8 @@ TEST_F(ContactDataset, ReadsEveryKeyAndWritesTheSameBack) {
   EXPECT_EQ(text.find("psd"), std::string::npos) << text;
   const auto again = pointcal::datasets::read_dataset(copy);
   EXPECT_EQ(pointcal::datasets::dataset_to_yaml(again), text);
-  EXPECT_EQ(*again.noise->contact_mm, 0.05);
+  EXPECT_EQ(*again.contact->contact_noise_mm, 0.05);
+  EXPECT_NE(text.find("contact_mm: 0.05"), std::string::npos) << text;
 }
 
 TEST_F(ContactDataset, ExactBallCentreWhenTheToleranceIsAbsent) {

@@ -68,9 +68,8 @@ TEST(ContactRealPanda, FitOnePlacementJudgeOnTheOthers) {
   pointcal::datasets::ContactImportOptions import;
   import.tool_tolerance_mm = 10.0;
   import.socket_distance_mm = 50.0;
-  import.noise = pointcal::servo::HardwareNoise{};
-  import.noise->joint_rad = 1.0e-4;
-  import.noise->contact_mm = 0.05;
+  import.joint_noise_rad = 1.0e-4;
+  import.contact_noise_mm = 0.05;
   const auto dataset = pointcal::datasets::import_contact_folder(data_dir(), robot, import);
   ASSERT_EQ(dataset.records.size(), 559u);
   std::vector<std::string> groups;
