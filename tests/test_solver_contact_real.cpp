@@ -82,8 +82,9 @@ TEST(ContactRealPanda, FitOnePlacementJudgeOnTheOthers) {
   ASSERT_TRUE(all.converged);
   const Model best{all.offsets_rad, all.tool_point_tip_mm};
   std::printf("\n| placement | nominal | offsets, train | offsets, held out (mean over the other 8) | "
-              "all-fit (best in-sample) | distance error nominal / held out / all-fit |\n|---|---|---|---|---|---|\n");
-  double nominal_sum = 0, held_sum = 0, best_sum = 0, train_sum = 0;
+              "all-fit (best in-sample) | distance error nominal / held out / all-fit | ball centre only, held out |\n"
+              "|---|---|---|---|---|---|---|\n");
+  double nominal_sum = 0, held_sum = 0, best_sum = 0, train_sum = 0, ball_sum = 0;
   for (const std::string& train : groups) {
     const auto fit = pointcal::solver::calibrate_contacts(problem_of(dataset, {train}));
     ASSERT_TRUE(fit.converged) << train;
@@ -104,17 +105,26 @@ TEST(ContactRealPanda, FitOnePlacementJudgeOnTheOthers) {
       held += s.consistency_mm / 8.0;
       held_distance += s.distance_error_mm / 8.0;
     }
+    // The ball centre alone (every offset held at 0): what the offsets add.
+    pointcal::solver::ContactOptions ball_only;
+    ball_only.fixed_joints = {0, 1, 2, 3, 4, 5, 6};
+    const auto ball_fit = pointcal::solver::calibrate_contacts(problem_of(dataset, {train}), ball_only);
+    ASSERT_TRUE(ball_fit.converged) << train;
+    double ball_held = 0;
+    for (const std::string& other : groups)
+      if (other != train) ball_held += score(dataset, other, Model{Eigen::VectorXd::Zero(7), ball_fit.tool_point_tip_mm}).consistency_mm / 8.0;
     const auto nominal = score(dataset, train, Model{});
     const auto in_sample = score(dataset, train, best);
-    std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %.3f / %.3f / %.3f |\n", train.c_str(), nominal.consistency_mm,
+    std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %.3f / %.3f / %.3f | %.3f |\n", train.c_str(), nominal.consistency_mm,
                 train_score.consistency_mm, held, in_sample.consistency_mm, nominal.distance_error_mm, held_distance,
-                in_sample.distance_error_mm);
+                in_sample.distance_error_mm, ball_held);
+    ball_sum += ball_held / 9.0;
     nominal_sum += nominal.consistency_mm / 9.0;
     held_sum += held / 9.0;
     best_sum += in_sample.consistency_mm / 9.0;
     train_sum += train_score.consistency_mm / 9.0;
   }
-  std::printf("| mean | %.3f | %.3f | %.3f | %.3f | |\n", nominal_sum, train_sum, held_sum, best_sum);
+  std::printf("| mean | %.3f | %.3f | %.3f | %.3f | | %.3f |\n", nominal_sum, train_sum, held_sum, best_sum, ball_sum);
   std::printf("all-fit: delta [");
   for (int i = 0; i < 7; ++i) std::printf("%s%.5f", i ? ", " : "", all.offsets_rad[i]);
   std::printf("] rad, ball centre [%.3f, %.3f, %.3f] mm, gauges", all.tool_point_tip_mm.x(), all.tool_point_tip_mm.y(),
@@ -124,6 +134,7 @@ TEST(ContactRealPanda, FitOnePlacementJudgeOnTheOthers) {
   EXPECT_GT(nominal_sum, 1.0);      // the README: several mm with the nominal model
   EXPECT_LT(held_sum, nominal_sum); // offsets and ball centre help held out
   EXPECT_LE(best_sum, held_sum);
+  EXPECT_LT(held_sum, ball_sum);    // the offsets add to the ball centre held out
 }
 
 }  // namespace
