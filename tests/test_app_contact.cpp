@@ -66,7 +66,7 @@ TEST_F(ContactCommands, ImportThenCalibrateRecoversTheSimulatedOffsets) {
   ASSERT_TRUE(result.extra.count("tool_point"));
   ASSERT_TRUE(result.extra.count("sockets"));
   EXPECT_EQ(result.extra.at("sockets").size(), 4u);
-  EXPECT_EQ(result.extra.at("status").as<std::string>(), "accepted");
+  EXPECT_EQ(result.status, "accepted");
 }
 
 TEST_F(ContactCommands, AMalformedRowIsOneLineNamingFileAndLine) {

@@ -48,8 +48,13 @@ int run_contact(const CalibrateArgs& args) {
   const std::filesystem::path dir = args.dataset_dir;
   const std::filesystem::path out = args.out_dir.empty() ? dir : std::filesystem::path(args.out_dir);
   const ContactJob job = run_contact_job(dir, out, options);
+  if (!job.accepted()) std::cout << "REJECTED: do not apply these offsets. " << job.rejection << "\n";
   std::cout << job.summary << "wrote " << job.result_path.string() << "\n";
-  return job.result.converged ? 0 : 3;
+  if (!job.accepted()) {
+    std::cerr << "pointcal calibrate: REJECTED: " << job.rejection << "\n";
+    return kExitRejected;
+  }
+  return 0;
 }
 
 // A numeric option that must be finite and above (or at) a bound; NaN and

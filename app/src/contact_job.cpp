@@ -1,5 +1,12 @@
 #include "pointcal/app/contact_job.hpp"
 
+#include <algorithm>
+#include <cstdio>
+
+#include "pointcal/datasets/yaml_scalars.hpp"
+#include "pointcal/solver/chi_square.hpp"
+#include "pointcal/solver/verdict.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -15,19 +22,7 @@
 namespace pointcal::app {
 namespace {
 
-// A double as a YAML scalar that reads back as a float under YAML 1.1 too
-// (always a '.' before any exponent; CONTRACT.md §1).
-YAML::Node number(double value) {
-  if (!std::isfinite(value)) throw std::invalid_argument("refusing to write a non-finite number");
-  char buffer[64];
-  const auto end = std::to_chars(buffer, buffer + sizeof buffer, value).ptr;
-  std::string text(buffer, end);
-  if (text.find_first_of(".n") == std::string::npos) {
-    const auto e = text.find('e');
-    text.insert(e == std::string::npos ? text.size() : e, ".0");
-  }
-  return YAML::Node(text);
-}
+YAML::Node number(double value) { return datasets::yaml_double_node(value); }
 
 YAML::Node vector_node(const Eigen::Vector3d& v) {
   YAML::Node node(YAML::NodeType::Sequence);
@@ -38,11 +33,11 @@ YAML::Node vector_node(const Eigen::Vector3d& v) {
 
 YAML::Node strings(const std::vector<std::string>& list) {
   YAML::Node node(YAML::NodeType::Sequence);
-  for (const auto& s : list) node.push_back(s);
+  for (const auto& s : list) node.push_back(datasets::yaml_string_node(s));
   return node;
 }
 
-datasets::ResultFile result_file_of(const solver::ContactResult& r, int records, bool accepted) {
+datasets::ResultFile result_file_of(const solver::ContactResult& r, int records, const std::string& rejection) {
   datasets::ResultFile f;
   f.joint_offsets_rad = r.offsets_rad;
   f.joint_offsets_sigma_rad = r.offsets_sigma_rad;
@@ -51,8 +46,8 @@ datasets::ResultFile result_file_of(const solver::ContactResult& r, int records,
   f.records_used = records;
   f.method = "offsets";
   f.extra["constraint"] = "contact";
-  f.extra["status"] = accepted ? "accepted" : "rejected";
-  f.extra["rejection"] = accepted ? YAML::Node(YAML::NodeType::Null) : YAML::Node(r.status);
+  f.status = rejection.empty() ? "accepted" : "rejected";
+  if (!rejection.empty()) f.rejection = rejection;
   f.extra["identifiability"] = strings(r.identifiability);
   f.extra["gauges"] = strings(r.gauges);
   f.extra["warnings"] = strings(r.warnings);
@@ -119,6 +114,24 @@ std::string summary_of(const ContactJob& job) {
   return out.str();
 }
 
+// The verdict of docs/VERDICT.md on a contact fit: not converged, or a chi2
+// the noise model cannot explain (p < 1e-4), is rejected, in words.
+std::string contact_rejection(const solver::ContactResult& r) {
+  if (!r.converged) return "the solve did not converge: " + r.status;
+  const solver::VerdictOptions levels;
+  if (r.dof <= 0) return "";
+  const double p = solver::chi_square_upper_tail(std::max(0.0, r.chi2), r.dof);
+  if (p >= levels.fit_p_min) return "";
+  char text[320];
+  std::snprintf(text, sizeof text,
+                "the fit does not agree with the noise model: chi^2/dof %.3g for %d degrees of freedom (p = %.1e); "
+                "the postures of a socket scatter %.3g times what the joint and contact noise allow: the arm's "
+                "geometry differs from its model beyond the joint offsets and the ball centre (link lengths, joint "
+                "axes), or the noise is larger than stated",
+                r.reduced_chi2, r.dof, p, std::sqrt(std::max(r.reduced_chi2, 0.0)));
+  return text;
+}
+
 }  // namespace
 
 bool is_contact_dataset(const std::filesystem::path& dataset_dir) {
@@ -164,13 +177,13 @@ ContactJob run_contact_job(const std::filesystem::path& dataset_dir, const std::
     throw datasets::FileError(file, "noise.contact_mm", "expected a ball play > 0 mm to weight the records");
   job.problem = contact_problem_from_dataset(job.dataset, options);
   job.result = solver::calibrate_contacts(job.problem, options.solver);
-  const bool accepted = job.result.converged;
+  job.rejection = contact_rejection(job.result);
   std::error_code error;
   std::filesystem::create_directories(out_dir, error);
   if (error) throw datasets::FileError(out_dir.string(), "", "cannot create the output directory: " + error.message());
   job.result_path = out_dir / "result.yaml";
   datasets::write_result_file(job.result_path,
-                              result_file_of(job.result, static_cast<int>(job.problem.records.size()), accepted));
+                              result_file_of(job.result, static_cast<int>(job.problem.records.size()), job.rejection));
   job.summary = summary_of(job);
   return job;
 }

@@ -26,6 +26,8 @@ struct ContactJob {
   datasets::Dataset dataset;
   solver::ContactProblem problem;
   solver::ContactResult result;
+  std::string rejection;  ///< empty when accepted (docs/VERDICT.md: not converged, or chi2 p < 1e-4)
+  bool accepted() const { return rejection.empty(); }
   std::filesystem::path result_path;
   std::string summary;  ///< the terminal summary
 };
