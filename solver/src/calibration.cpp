@@ -316,6 +316,25 @@ std::vector<std::pair<std::string, double>> components_of(const Eigen::VectorXd&
   return c;
 }
 
+/// Null (or nearly null: relative singular value below 1e-5) directions of
+/// the column-scaled whitened Jacobian in which no offset takes part
+/// (|component| < 0.01): gauges of the nuisance alone, such as the fixture
+/// sliding along beams that are all parallel (2 + 2 on the V fixture).
+std::vector<Eigen::VectorXd> nuisance_gauges(const Svd& svd, const std::vector<std::string>& labels) {
+  std::vector<Eigen::VectorXd> out;
+  const double smax = svd.singular_values.size() ? svd.singular_values[0] : 0.0;
+  for (Eigen::Index k = svd.singular_values.size() - 1; k >= 0; --k) {
+    if (!(svd.singular_values[k] < 1e-5 * smax)) break;
+    const Eigen::VectorXd v = svd.V.col(k);
+    bool offset = false;
+    for (Eigen::Index c = 0; c < v.size(); ++c)
+      if (labels[static_cast<std::size_t>(c)].rfind("delta_", 0) == 0 && std::abs(v[c]) >= 0.01) offset = true;
+    if (offset) return {};  // an offset is undetermined: no pseudo-inverse hides that
+    out.push_back(v);
+  }
+  return out;
+}
+
 double loss_weight(RobustLoss loss, double scale, double s) {
   if (loss == RobustLoss::none) return 1.0;
   double rho[3];
@@ -324,140 +343,21 @@ double loss_weight(RobustLoss loss, double scale, double s) {
   return rho[1];
 }
 
-}  // namespace
+/// A minimum of stage 1 (the fixture pose alone, offsets at zero).
+struct FixtureMinimum {
+  Eigen::Isometry3d T_base_fixture = Eigen::Isometry3d::Identity();
+  double initial_cost = 0.0, final_cost = 0.0;
+};
 
-std::vector<Eigen::Isometry3d> fixture_pose_candidates(const CalibrationProblem& problem) {
-  std::vector<std::string> ignored;
-  const std::vector<PreparedRecord> records = detail::prepare_records(problem, ignored);
-  const kinematics::Fixture& fixture = problem.fixture;
-  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(problem.robot.joint_count());
-  // Each chain's first PSD: the least-squares meeting point of its beams.
-  struct Accumulator {
-    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d b = Eigen::Vector3d::Zero();
-    int count = 0;
-  };
-  std::vector<Accumulator> point(fixture.psds.size());
-  std::vector<Eigen::Vector3d> mean_direction(fixture.targets.size(), Eigen::Vector3d::Zero());
-  for (const PreparedRecord& r : records) {
-    Eigen::Vector3d o, u;
-    detail::beam_line_base(problem.robot, problem.laser, r.joints_q_rad + zero, o, u);
-    const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - u * u.transpose();
-    Accumulator& a = point[static_cast<std::size_t>(r.chain_psd[0])];
-    a.A += P;
-    a.b += P * o;
-    ++a.count;
-    mean_direction[static_cast<std::size_t>(r.target_index)] += u;
-  }
-  std::vector<int> located;
-  std::vector<Eigen::Vector3d> located_base;
-  for (std::size_t k = 0; k < point.size(); ++k) {
-    if (point[k].count < 2) continue;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(point[k].A);
-    if (eig.eigenvalues()[0] < 1e-4 * point[k].count) continue;  // all its beams (nearly) parallel
-    located.push_back(static_cast<int>(k));
-    located_base.push_back(point[k].A.ldlt().solve(point[k].b));
-  }
-  if (located.empty()) return {};
-  // Vector pairs (fixture, base): known beam directions and point differences.
-  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> pairs;
-  for (std::size_t t = 0; t < fixture.targets.size(); ++t) {
-    if (fixture.targets[t].chain.size() < 2 || mean_direction[t].norm() == 0) continue;
-    pairs.emplace_back(kinematics::ideal_beam_fixture(fixture, fixture.targets[t]).direction,
-                       mean_direction[t].normalized());
-  }
-  for (std::size_t i = 0; i < located.size(); ++i)
-    for (std::size_t j = i + 1; j < located.size(); ++j) {
-      const Eigen::Vector3d a = fixture.psds[located[j]].T_fixture_psd.translation() -
-                                fixture.psds[located[i]].T_fixture_psd.translation();
-      const Eigen::Vector3d b = located_base[j] - located_base[i];
-      if (a.norm() > 1e-6 && b.norm() > 1e-6) pairs.emplace_back(a.normalized(), b.normalized());
-    }
-  if (pairs.empty()) return {};
-  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-  for (const auto& [a, b] : pairs) H += b * a.transpose();
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  std::vector<Eigen::Matrix3d> rotations;
-  if (svd.singularValues()[1] > 1e-3 * svd.singularValues()[0]) {
-    Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-    D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() > 0 ? 1 : -1;
-    rotations.push_back(svd.matrixU() * D * svd.matrixV().transpose());
-  } else {
-    // One known direction only: the rotation about it is free; try a ring.
-    const Eigen::Vector3d a = pairs[0].first, b = pairs[0].second;
-    const Eigen::Matrix3d R0 = Eigen::Quaterniond::FromTwoVectors(a, b).toRotationMatrix();
-    for (int k = 0; k < 12; ++k)
-      rotations.push_back(Eigen::AngleAxisd(2 * M_PI * k / 12, b).toRotationMatrix() * R0);
-  }
-  std::vector<Eigen::Isometry3d> out;
-  for (const Eigen::Matrix3d& R : rotations) {
-    Eigen::Vector3d t = Eigen::Vector3d::Zero();
-    for (std::size_t i = 0; i < located.size(); ++i)
-      t += located_base[i] - R * fixture.psds[located[i]].T_fixture_psd.translation();
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = R;
-    T.translation() = t / static_cast<double>(located.size());
-    out.push_back(T);
-  }
-  return out;
+bool same_pose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return (a.translation() - b.translation()).norm() < 0.01 &&
+         Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() < 1e-5;
 }
 
-CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptions& options) {
-  CalibrationResult result;
-  const int n = problem.robot.joint_count();
-  std::vector<std::string> warnings;
-  std::vector<PreparedRecord> records = detail::prepare_records(problem, warnings);
-  result.warnings = warnings;
-  result.offsets_rad = Eigen::VectorXd::Zero(n);
-  result.offsets_sigma_rad.assign(static_cast<std::size_t>(n), std::nullopt);
-  result.identifiable.assign(static_cast<std::size_t>(n), false);
-  result.identifiability.assign(static_cast<std::size_t>(n), "not estimated");
-  result.offset_correlation = Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
-  if (options.weight_updates < 1) throw std::invalid_argument("solver options: weight_updates must be >= 1");
-  if (options.offset_bound_rad && !(*options.offset_bound_rad > 0))
-    throw std::invalid_argument("solver options: offset_bound_rad must be > 0");
-  for (int j : options.fixed_joints)
-    if (j < 0 || j >= n) throw std::invalid_argument("solver options: fixed joint " + std::to_string(j) + " out of range");
-  if (records.empty()) {
-    result.status = "no usable records";
-    return result;
-  }
-  result.records_used = static_cast<int>(records.size());
-
-  FullModel model(problem, options, records);
-  State state;
-  state.offsets.assign(static_cast<std::size_t>(n), 0.0);
-  state.psd_deviation.assign(problem.fixture.psds.size(), {0, 0, 0, 0});
-
-  Freedom all;
-  all.offset.assign(static_cast<std::size_t>(n), true);
-  for (int j : options.fixed_joints) all.offset[j] = false;
-  all.psd.assign(problem.fixture.psds.size(), false);
-  for (std::size_t k = 0; k < problem.fixture.psds.size(); ++k)
-    all.psd[k] = options.free_psd_geometry && problem.fixture.psds[k].tolerance &&
-                 problem.fixture.psds[k].tolerance->position_mm > 0 && problem.fixture.psds[k].tolerance->angle_rad > 0;
-  all.laser = options.free_laser_mount && problem.laser.tolerance && problem.laser.tolerance->position_mm > 0 &&
-              problem.laser.tolerance->angle_rad > 0;
-  if (options.free_psd_geometry && std::none_of(all.psd.begin(), all.psd.end(), [](bool b) { return b; }))
-    result.warnings.push_back("free PSD geometry asked for, but no PSD has a tolerance: the drawing is taken as exact");
-  if (options.free_laser_mount && !all.laser)
-    result.warnings.push_back("free laser mount asked for, but the laser has no tolerance: taken as exact");
-  Freedom fixture_only = all;
-  std::fill(fixture_only.offset.begin(), fixture_only.offset.end(), false);
-  std::fill(fixture_only.psd.begin(), fixture_only.psd.end(), false);
-  fixture_only.laser = false;
-
-  // Stage 1: the fixture pose alone, offsets at zero, from each start.
-  std::vector<Eigen::Isometry3d> starts;
-  if (problem.T_base_fixture_guess) starts.push_back(*problem.T_base_fixture_guess);
-  else starts = fixture_pose_candidates(problem);
-  if (starts.empty()) {
-    result.status = "cannot start: the records do not locate any PSD (beams of each target all parallel or too few); "
-                    "give an estimate of T_base_fixture";
-    return result;
-  }
-  double best_cost = std::numeric_limits<double>::infinity();
-  Eigen::Isometry3d best = starts[0];
+/// Stage 1 from each start; the distinct minima reached, cheapest first.
+std::vector<FixtureMinimum> fit_fixture(FullModel& model, State& state, const Freedom& fixture_only,
+                                        const std::vector<Eigen::Isometry3d>& starts, int& iterations) {
+  std::vector<FixtureMinimum> minima;
   for (const Eigen::Isometry3d& start : starts) {
     state.set_T_base_fixture(start);
     model.update_weights(state);
@@ -465,19 +365,65 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
     double c0 = 0;
     if (!b.problem->Evaluate(ceres::Problem::EvaluateOptions(), &c0, nullptr, nullptr, nullptr)) continue;
     const ceres::Solver::Summary s = model.solve(b);
-    result.iterations += static_cast<int>(s.iterations.size());
-    if (s.IsSolutionUsable() && s.final_cost < best_cost) {
-      best_cost = s.final_cost;
-      best = state.T_base_fixture();
-      result.initial_cost = c0;  // at the start that won
-    }
+    iterations += static_cast<int>(s.iterations.size());
+    if (!s.IsSolutionUsable()) continue;
+    const FixtureMinimum m{state.T_base_fixture(), c0, s.final_cost};
+    const auto seen = std::find_if(minima.begin(), minima.end(),
+                                   [&](const FixtureMinimum& o) { return same_pose(o.T_base_fixture, m.T_base_fixture); });
+    if (seen == minima.end()) minima.push_back(m);
+    else if (m.final_cost < seen->final_cost) *seen = m;
   }
-  if (!std::isfinite(best_cost)) {
-    result.status = "the fixture pose could not be fitted from any start (the beam misses the PSD planes)";
-    return result;
-  }
-  state.set_T_base_fixture(best);
+  std::sort(minima.begin(), minima.end(),
+            [](const FixtureMinimum& a, const FixtureMinimum& b) { return a.final_cost < b.final_cost; });
+  return minima;
+}
 
+/// The largest |difference| of two solutions' estimated offsets in sigmas
+/// of `best` (1e-6 rad where it has none), and the joint (0-based) where.
+std::pair<double, int> offset_distance(const CalibrationResult& best, const CalibrationResult& other) {
+  std::pair<double, int> out{0.0, -1};
+  for (Eigen::Index i = 0; i < best.offsets_rad.size(); ++i) {
+    const double sigma = best.offsets_sigma_rad[static_cast<std::size_t>(i)].value_or(1e-6);
+    const double d = std::abs(best.offsets_rad[i] - other.offsets_rad[i]) / sigma;
+    if (d > out.first) out = {d, static_cast<int>(i)};
+  }
+  return out;
+}
+
+/// The solution of least chi^2 (converged ones first); a warning when another
+/// with different offsets (by more than 1 sigma) is within
+/// options.close_minimum_chi2 x max(1, reduced chi^2) of it in chi^2.
+/// `stage1_iterations` are counted once, with every stage 2.
+CalibrationResult best_minimum(std::vector<CalibrationResult> finals, int stage1_iterations, const SolverOptions& options) {
+  std::size_t best = 0;
+  int iterations = stage1_iterations;
+  for (std::size_t k = 0; k < finals.size(); ++k) {
+    iterations += finals[k].iterations - stage1_iterations;
+    const CalibrationResult &a = finals[k], &b = finals[best];
+    if ((a.converged && !b.converged) || (a.converged == b.converged && a.chi2 < b.chi2)) best = k;
+  }
+  CalibrationResult out = finals[best];
+  out.iterations = iterations;
+  const double close = options.close_minimum_chi2 * std::max(1.0, std::isfinite(out.reduced_chi2) ? out.reduced_chi2 : 1.0);
+  for (std::size_t k = 0; k < finals.size(); ++k) {
+    if (k == best || !finals[k].converged) continue;
+    const auto [sigmas, joint] = offset_distance(out, finals[k]);
+    if (sigmas <= 1.0 || !(finals[k].chi2 - out.chi2 < close)) continue;
+    std::ostringstream text;
+    text << "a second minimum of the cost (from another fixture start) fits almost as well: chi^2 " << finals[k].chi2
+         << " against " << out.chi2 << " (closer than " << close << "), with delta_" << joint + 1 << " = "
+         << finals[k].offsets_rad[joint] << " rad against " << out.offsets_rad[joint] << " (" << sigmas
+         << " sigma apart): the records hardly tell the two apart";
+    out.warnings.push_back(text.str());
+  }
+  return out;
+}
+
+/// Stage 2 onwards from a fitted fixture pose in `state`: everything free,
+/// gauges, estimates, residuals, identifiability and covariance into `result`.
+void solve_from(const CalibrationProblem& problem, const SolverOptions& options, FullModel& model, State state,
+                const Freedom& all, const std::vector<PreparedRecord>& records, CalibrationResult& result) {
+  const int n = problem.robot.joint_count();
   // Stage 2: everything, whitening recomputed at the estimate between passes.
   // Gauges (null directions of the whitened Jacobian, each held fixed at the
   // offset most aligned with it) are looked for before the first solve, where
@@ -634,7 +580,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   if (!result.converged || !options.analyse) {
     for (int i = 0; i < n; ++i)
       if (freedom.offset[i]) result.identifiability[i] = result.converged ? "estimated (not analysed)" : "not converged";
-    return result;
+    return;
   }
 
   // Identifiability at the solution.
@@ -671,8 +617,25 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   std::vector<const double*> blocks(built.free_blocks.begin(), built.free_blocks.end());
   const int m = static_cast<int>(built.labels.size());
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov(m, m);
-  const bool covariance_ok = covariance.Compute(blocks, built.problem.get()) &&
-                             covariance.GetCovarianceMatrixInTangentSpace(blocks, cov.data());
+  bool covariance_ok = covariance.Compute(blocks, built.problem.get()) &&
+                       covariance.GetCovarianceMatrixInTangentSpace(blocks, cov.data());
+  const std::vector<Eigen::VectorXd> nuisance = covariance_ok ? std::vector<Eigen::VectorXd>{}
+                                                              : nuisance_gauges(svd, built.labels);
+  std::vector<bool> undetermined(built.labels.size(), false);
+  if (!nuisance.empty()) {
+    // The offsets do not take part in these null directions: their covariance
+    // is the pseudo-inverse's whatever fixes the gauge.
+    co.null_space_rank = static_cast<int>(nuisance.size());
+    ceres::Covariance pseudo_inverse(co);
+    covariance_ok = pseudo_inverse.Compute(blocks, built.problem.get()) &&
+                    pseudo_inverse.GetCovarianceMatrixInTangentSpace(blocks, cov.data());
+    for (const Eigen::VectorXd& v : nuisance) {
+      result.warnings.push_back("not determined by the records (no offset depends on it; no sigma given): " +
+                                describe(components_of(v, built.labels)));
+      for (Eigen::Index c = 0; c < v.size(); ++c)
+        if (std::abs(v[c]) > 0.1) undetermined[static_cast<std::size_t>(c)] = true;
+    }
+  }
   if (!covariance_ok) {
     result.warnings.push_back("covariance not computed: the whitened Jacobian is rank deficient at the solution "
                               "(condition number " + std::to_string(svd.condition) + ")");
@@ -681,7 +644,8 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   for (int k = 0; k < m; ++k)
     if (built.labels[k].rfind("delta_", 0) == 0) offset_col[std::stoi(built.labels[k].substr(6)) - 1] = k;
   if (covariance_ok) {
-    for (int k = 0; k < m; ++k) result.parameters[k].sigma = std::sqrt(cov(k, k));
+    for (int k = 0; k < m; ++k)
+      if (!undetermined[static_cast<std::size_t>(k)]) result.parameters[k].sigma = std::sqrt(cov(k, k));
     for (int a = 0; a < m; ++a)
       for (int c = a + 1; c < m; ++c) {
         const double rho = cov(a, c) / std::sqrt(cov(a, a) * cov(c, c));
@@ -706,7 +670,81 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   }
   for (const Correlation& c : result.strong_correlations)
     result.warnings.push_back("strongly correlated: " + c.first + " and " + c.second + " (rho = " + std::to_string(c.rho) + ")");
-  return result;
+}
+
+}  // namespace
+
+CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptions& options) {
+  CalibrationResult result;
+  const int n = problem.robot.joint_count();
+  std::vector<std::string> warnings;
+  std::vector<PreparedRecord> records = detail::prepare_records(problem, warnings);
+  result.warnings = warnings;
+  result.offsets_rad = Eigen::VectorXd::Zero(n);
+  result.offsets_sigma_rad.assign(static_cast<std::size_t>(n), std::nullopt);
+  result.identifiable.assign(static_cast<std::size_t>(n), false);
+  result.identifiability.assign(static_cast<std::size_t>(n), "not estimated");
+  result.offset_correlation = Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
+  if (options.weight_updates < 1) throw std::invalid_argument("solver options: weight_updates must be >= 1");
+  if (options.offset_bound_rad && !(*options.offset_bound_rad > 0))
+    throw std::invalid_argument("solver options: offset_bound_rad must be > 0");
+  for (int j : options.fixed_joints)
+    if (j < 0 || j >= n) throw std::invalid_argument("solver options: fixed joint " + std::to_string(j) + " out of range");
+  if (records.empty()) {
+    result.status = "no usable records";
+    return result;
+  }
+  result.records_used = static_cast<int>(records.size());
+
+  FullModel model(problem, options, records);
+  State state;
+  state.offsets.assign(static_cast<std::size_t>(n), 0.0);
+  state.psd_deviation.assign(problem.fixture.psds.size(), {0, 0, 0, 0});
+
+  Freedom all;
+  all.offset.assign(static_cast<std::size_t>(n), true);
+  for (int j : options.fixed_joints) all.offset[j] = false;
+  all.psd.assign(problem.fixture.psds.size(), false);
+  for (std::size_t k = 0; k < problem.fixture.psds.size(); ++k)
+    all.psd[k] = options.free_psd_geometry && problem.fixture.psds[k].tolerance &&
+                 problem.fixture.psds[k].tolerance->position_mm > 0 && problem.fixture.psds[k].tolerance->angle_rad > 0;
+  all.laser = options.free_laser_mount && problem.laser.tolerance && problem.laser.tolerance->position_mm > 0 &&
+              problem.laser.tolerance->angle_rad > 0;
+  if (options.free_psd_geometry && std::none_of(all.psd.begin(), all.psd.end(), [](bool b) { return b; }))
+    result.warnings.push_back("free PSD geometry asked for, but no PSD has a tolerance: the drawing is taken as exact");
+  if (options.free_laser_mount && !all.laser)
+    result.warnings.push_back("free laser mount asked for, but the laser has no tolerance: taken as exact");
+  Freedom fixture_only = all;
+  std::fill(fixture_only.offset.begin(), fixture_only.offset.end(), false);
+  std::fill(fixture_only.psd.begin(), fixture_only.psd.end(), false);
+  fixture_only.laser = false;
+
+  // Stage 1 from the given estimate (if any) and every closed-form candidate;
+  // stage 2 from each distinct fixture minimum, the cheapest few; the best kept.
+  std::vector<Eigen::Isometry3d> starts;
+  if (problem.T_base_fixture_guess) starts.push_back(*problem.T_base_fixture_guess);
+  for (const Eigen::Isometry3d& candidate : fixture_pose_candidates(problem)) starts.push_back(candidate);
+  if (starts.empty()) {
+    result.status = "cannot start: the records do not fix the fixture's orientation and position (no lit PSD, or the "
+                    "beams of all records parallel with no second target); give an estimate of T_base_fixture";
+    return result;
+  }
+  const std::vector<FixtureMinimum> minima = fit_fixture(model, state, fixture_only, starts, result.iterations);
+  if (minima.empty()) {
+    result.status = "the fixture pose could not be fitted from any start (the beam misses the PSD planes)";
+    return result;
+  }
+  std::vector<CalibrationResult> finals;
+  const std::size_t tries = std::min<std::size_t>(minima.size(), static_cast<std::size_t>(std::max(1, options.max_starts)));
+  for (std::size_t k = 0; k < tries; ++k) {
+    CalibrationResult attempt = result;
+    attempt.initial_cost = minima[k].initial_cost;
+    State from = state;
+    from.set_T_base_fixture(minima[k].T_base_fixture);
+    solve_from(problem, options, model, from, all, records, attempt);
+    finals.push_back(std::move(attempt));
+  }
+  return best_minimum(std::move(finals), result.iterations, options);
 }
 
 }  // namespace pointcal::solver

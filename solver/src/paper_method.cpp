@@ -16,6 +16,24 @@ namespace pointcal::solver {
 
 namespace {
 
+/// Each record's beam line in the base frame at q + delta (nominal laser).
+template <typename T>
+void beam_lines(const kinematics::RobotModel& robot, const kinematics::LaserBeam& laser,
+                const std::vector<Eigen::VectorXd>& joints_q_rad, T const* const* offsets,
+                std::vector<kinematics::Vector3<T>>& origin, std::vector<kinematics::Vector3<T>>& direction) {
+  const int n = robot.joint_count();
+  origin.resize(joints_q_rad.size());
+  direction.resize(joints_q_rad.size());
+  std::vector<T> joints(static_cast<std::size_t>(n));
+  for (std::size_t r = 0; r < joints_q_rad.size(); ++r) {
+    for (int i = 0; i < n; ++i) joints[i] = T(joints_q_rad[r][i]) + offsets[i][0];
+    const kinematics::Isometry3<T> T_base_flange =
+        kinematics::flange_pose<T>(robot, std::span<const T>(joints.data(), joints.size()));
+    origin[r] = T_base_flange * laser.origin_flange_mm.cast<T>();
+    direction[r] = T_base_flange.linear() * laser.direction_flange.normalized().cast<T>();
+  }
+}
+
 /// All midpoints minus their mean: one residual block over every offset,
 /// since the mean couples all pairs.
 struct MidpointSpread {
@@ -27,16 +45,8 @@ struct MidpointSpread {
   int groups = 0;
 
   template <typename T> bool operator()(T const* const* offsets, T* residuals) const {
-    const int n = robot->joint_count();
-    std::vector<kinematics::Vector3<T>> origin(joints_q_rad.size()), direction(joints_q_rad.size());
-    std::vector<T> joints(static_cast<std::size_t>(n));
-    for (std::size_t r = 0; r < joints_q_rad.size(); ++r) {
-      for (int i = 0; i < n; ++i) joints[i] = T(joints_q_rad[r][i]) + offsets[i][0];
-      const kinematics::Isometry3<T> T_base_flange =
-          kinematics::flange_pose<T>(*robot, std::span<const T>(joints.data(), joints.size()));
-      origin[r] = T_base_flange * laser.origin_flange_mm.cast<T>();
-      direction[r] = T_base_flange.linear() * laser.direction_flange.normalized().cast<T>();
-    }
+    std::vector<kinematics::Vector3<T>> origin, direction;
+    beam_lines<T>(*robot, laser, joints_q_rad, offsets, origin, direction);
     std::vector<kinematics::Vector3<T>> mid(pairs.size());
     std::vector<kinematics::Vector3<T>> mean(static_cast<std::size_t>(groups), kinematics::Vector3<T>::Zero());
     std::vector<double> count(static_cast<std::size_t>(groups), 0.0);
@@ -56,6 +66,36 @@ struct MidpointSpread {
     for (int g = 0; g < groups; ++g) mean[g] /= T(count[g]);
     for (std::size_t k = 0; k < pairs.size(); ++k)
       for (int c = 0; c < 3; ++c) residuals[3 * k + c] = mid[k][c] - mean[group[k]][c];
+    return true;
+  }
+};
+
+/// The original protocol (2 + 2: two poses on each of the lines of targets A
+/// = [PSD1, PSD2] and B = [PSD2, PSD1]), whose targets share no meeting
+/// point: the poses of one two-PSD target lie on one line, so each pair of
+/// them gives a pair of lines that must coincide. Residuals per pair: each
+/// line's laser origin off the other line (6 in mm, rank 4: a line has 4 dof).
+struct SameLine {
+  std::shared_ptr<const kinematics::RobotModel> robot;
+  kinematics::LaserBeam laser;
+  std::vector<Eigen::VectorXd> joints_q_rad;  // per record
+  std::vector<std::pair<int, int>> pairs;     // record indices, same target
+
+  template <typename T> bool operator()(T const* const* offsets, T* residuals) const {
+    std::vector<kinematics::Vector3<T>> origin, direction;
+    beam_lines<T>(*robot, laser, joints_q_rad, offsets, origin, direction);
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const auto& o1 = origin[pairs[k].first];
+      const auto& u1 = direction[pairs[k].first];
+      const auto& o2 = origin[pairs[k].second];
+      const auto& u2 = direction[pairs[k].second];
+      const kinematics::Vector3<T> w = o2 - o1;
+      const kinematics::Vector3<T> off1 = w - u1.dot(w) * u1, off2 = -w + u2.dot(w) * u2;
+      for (int c = 0; c < 3; ++c) {
+        residuals[6 * k + c] = off1[c];
+        residuals[6 * k + 3 + c] = off2[c];
+      }
+    }
     return true;
   }
 };
@@ -118,28 +158,55 @@ CalibrationResult calibrate_paper(const CalibrationProblem& problem, const Paper
   } else {
     pairs = all_pairs;
   }
+  // The original 2 + 2 protocol: no two targets meet at one PSD; the poses
+  // of each two-PSD target are paired on their common line instead.
+  std::vector<std::pair<int, int>> same_line;
   if (pairs.size() < 2) {
-    result.status = "paper method: fewer than two usable line pairs (needs records of at least two targets with "
-                    "non-parallel beams)";
+    for (std::size_t i = 0; i < records.size(); ++i)
+      for (std::size_t j = i + 1; j < records.size(); ++j)
+        if (records[i].target_index == records[j].target_index &&
+            problem.fixture.targets[static_cast<std::size_t>(records[i].target_index)].chain.size() >= 2)
+          same_line.emplace_back(static_cast<int>(i), static_cast<int>(j));
+  }
+  if (pairs.size() < 2 && same_line.size() < 2) {
+    result.status = "paper method: fewer than two usable line pairs (needs records of two targets through one PSD "
+                    "with non-parallel beams, or two poses on the line of each of two two-PSD targets)";
     return result;
   }
-
-  auto* functor = new MidpointSpread;
-  functor->robot = std::make_shared<const kinematics::RobotModel>(problem.robot);
-  functor->laser = problem.laser;
-  functor->pairs = pairs;
-  for (const auto& r : records) functor->joints_q_rad.push_back(r.joints_q_rad);
-  {
+  std::vector<Eigen::VectorXd> joints_q_rad;
+  for (const auto& r : records) joints_q_rad.push_back(r.joints_q_rad);
+  const auto robot = std::make_shared<const kinematics::RobotModel>(problem.robot);
+  int rows = 0, dof = 0;
+  ceres::CostFunction* cost = nullptr;
+  if (same_line.empty()) {
+    auto* functor = new MidpointSpread;
+    functor->robot = robot;
+    functor->laser = problem.laser;
+    functor->pairs = pairs;
+    functor->joints_q_rad = joints_q_rad;
     std::vector<int> group_of_psd(problem.fixture.psds.size(), -1);
     for (const auto& [i, j] : pairs) {
       int& g = group_of_psd[static_cast<std::size_t>(records[i].chain_psd[0])];
       if (g < 0) g = functor->groups++;
       functor->group.push_back(g);
     }
+    rows = 3 * static_cast<int>(pairs.size());
+    dof = rows - 3 * functor->groups - n;  // each group's mean takes 3
+    auto* dynamic = new ceres::DynamicAutoDiffCostFunction<MidpointSpread, ChainResidual::kStride>(functor);
+    for (int i = 0; i < n; ++i) dynamic->AddParameterBlock(1);
+    dynamic->SetNumResiduals(rows);
+    cost = dynamic;
+  } else {
+    result.warnings.push_back("paper method: no two targets meet at one PSD (the original 2 + 2 protocol): " +
+                              std::to_string(same_line.size()) + " pair(s) of poses on one target's line used");
+    auto* functor = new SameLine{robot, problem.laser, joints_q_rad, same_line};
+    rows = 6 * static_cast<int>(same_line.size());
+    dof = 4 * static_cast<int>(same_line.size()) - n;  // a pair's 6 residuals have rank 4
+    auto* dynamic = new ceres::DynamicAutoDiffCostFunction<SameLine, ChainResidual::kStride>(functor);
+    for (int i = 0; i < n; ++i) dynamic->AddParameterBlock(1);
+    dynamic->SetNumResiduals(rows);
+    cost = dynamic;
   }
-  auto* cost = new ceres::DynamicAutoDiffCostFunction<MidpointSpread, ChainResidual::kStride>(functor);
-  for (int i = 0; i < n; ++i) cost->AddParameterBlock(1);
-  cost->SetNumResiduals(3 * static_cast<int>(pairs.size()));
   std::vector<double> offsets(static_cast<std::size_t>(n), 0.0);
   std::vector<double*> blocks;
   for (double& d : offsets) blocks.push_back(&d);
@@ -175,10 +242,9 @@ CalibrationResult calibrate_paper(const CalibrationProblem& problem, const Paper
       result.warnings.push_back("delta_" + std::to_string(i + 1) + " ends on its bound of " +
                                 std::to_string(options.bound_rad) + " rad: the bound, not the data, sets it");
   }
-  const int rows = 3 * static_cast<int>(pairs.size());
   result.residual_rms_mm = std::sqrt(2 * summary.final_cost / rows);
   result.chi2 = 2 * summary.final_cost;  // mm^2: the method has no noise model
-  result.dof = rows - 3 * functor->groups - n;  // each group's mean takes 3
+  result.dof = dof;
   result.reduced_chi2 = std::numeric_limits<double>::quiet_NaN();
 
   // Its own conditioning: SVD of the (unscaled, all columns in rad) Jacobian.

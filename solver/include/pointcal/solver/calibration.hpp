@@ -29,7 +29,7 @@ struct CalibrationProblem {
   kinematics::Fixture fixture;         ///< the drawing; PSD tolerances are priors when freed
   std::vector<servo::Record> records;  ///< aligned poses; readings of the target chain's PSDs
   servo::HardwareNoise noise;          ///< 1-sigma joint (rad) and PSD (mm) noise
-  std::optional<Eigen::Isometry3d> T_base_fixture_guess;  ///< e.g. from vision; absent: closed-form start
+  std::optional<Eigen::Isometry3d> T_base_fixture_guess;  ///< e.g. from vision; tried first, then the closed-form starts
 };
 
 enum class RobustLoss { none, huber, cauchy };
@@ -48,6 +48,14 @@ struct SolverOptions {
   double weak_tolerance = 1e-4;     ///< relative singular value below which it is reported as weak
   double correlation_threshold = 0.9;
   bool analyse = true;              ///< SVD, gauges and covariance (off: estimate only, for benchmarks)
+  /// Distinct fixture minima of the first stage (from the given estimate and
+  /// every closed-form candidate) solved to the end; the least chi^2 is kept.
+  int max_starts = 3;
+  /// Another solution with offsets more than 1 sigma away and chi^2 within
+  /// this many units (times the reduced chi^2 when above 1) of the best earns
+  /// a warning: 9 is what moving one parameter by 3 sigma costs, a difference
+  /// the noise can produce.
+  double close_minimum_chi2 = 9.0;
 };
 
 /// One free scalar parameter at the solution.
@@ -118,10 +126,24 @@ struct CalibrationResult {
 /// covariance failed) are in the result's status and warnings.
 CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptions& options = {});
 
-/// The fixture poses the closed-form start proposes from the records' beam
-/// lines at zero offsets (several when a rotation is left free by the data,
-/// e.g. all known beam directions parallel). Empty when the records cannot
-/// locate any PSD. Exposed for tests and the servo planner.
+/// The fixture poses (T_base_fixture) the closed-form start proposes from the
+/// chain geometry at zero offsets (nominal arm and laser), no estimate needed.
+/// Each record whose chain[0] is lit is a beam line (base frame) that
+/// crosses chain[0] where its reading says (fixture frame); where chain[1] is
+/// lit too, the reflection from that crossing to chain[1]'s gives the
+/// incoming direction in the fixture frame (the normal is the bisector of the
+/// incoming and reflected rays). The rotation is Wahba's solution over every
+/// direction known in both frames: incoming directions, the vector between
+/// parallel beams through different points (the V fixture's targets A and B)
+/// and differences of PSDs located by least-squares intersection of beams
+/// through them (one-PSD targets); the translation the least-squares fit of
+/// the crossings onto their beams. With exact records at zero offsets the
+/// pose is exact. One direction only (a single two-PSD target) leaves the
+/// rotation about the beam free: then a ring of 12 rotations about it. Where
+/// all beams are parallel, the position along them is free too: the nearest
+/// crossing is put 100 mm beyond its laser origin. Empty when no record has
+/// chain[0] lit or nothing fixes a direction. Exposed for tests and the servo
+/// planner.
 std::vector<Eigen::Isometry3d> fixture_pose_candidates(const CalibrationProblem& problem);
 
 }  // namespace pointcal::solver
