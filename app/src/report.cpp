@@ -330,7 +330,9 @@ std::string report_html(const ReportInputs& in) {
 
   // --- Dataset
   h << "<h2>Dataset</h2>\n<table><tr><th class=\"l\">robot</th><td class=\"l\">" << html_escape(d.robot.name) << ", "
-    << d.robot.joint_count() << " joints, " << (d.robot.convention == kinematics::DhConvention::standard ? "DH" : "modified DH")
+    << d.robot.joint_count() << " joints, " << (d.robot.convention == kinematics::DhConvention::standard   ? "DH"
+        : d.robot.convention == kinematics::DhConvention::modified ? "modified DH"
+                                                                   : "URDF chain")
     << "</td></tr><tr><th class=\"l\">fixture</th><td class=\"l\">" << html_escape(d.fixture.name) << ": "
     << d.fixture.psds.size() << " PSDs, " << d.fixture.tags.size() << " tags, " << d.fixture.targets.size()
     << " targets</td></tr><tr><th class=\"l\">laser</th><td class=\"l\">origin (" << fmt("%.2f", d.laser.origin_flange_mm.x())

@@ -4,7 +4,7 @@
 
 namespace pointcal::kinematics {
 namespace {
-// Axis (unit z) and a point of joint i's rotation axis, in the base frame.
+// Axis (unit) and a point of joint i's rotation axis, in the base frame.
 // Standard DH turns joint i about z of frame i-1; modified DH about z of
 // frame i, whose origin lies after Rx(alpha) Tx(a) but before Rz(theta) Tz(d),
 // so the axis point is frame i's origin minus d along z (any axis point will do).
@@ -13,6 +13,10 @@ void joint_axis(const RobotModel& model, const std::vector<Eigen::Isometry3d>& f
   if (model.convention == DhConvention::standard) {
     axis = frames[i].linear().col(2);
     point = frames[i].translation();
+  } else if (model.convention == DhConvention::general) {
+    // Rot(axis, theta) leaves its axis and the joint frame's origin in place.
+    axis = frames[i + 1].linear() * model.joints[i].axis;
+    point = frames[i + 1].translation();
   } else {
     axis = frames[i + 1].linear().col(2);
     point = frames[i + 1].translation();

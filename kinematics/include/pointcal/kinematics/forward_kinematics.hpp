@@ -17,11 +17,17 @@
 
 namespace pointcal::kinematics {
 
-/// T_{i-1,i} of one joint at DH angle `theta_rad` (theta_offset already added).
+/// T_{i-1,i} of one joint at joint angle `theta_rad` (theta_offset already added).
 template <typename T>
 Isometry3<T> link_transform(DhConvention convention, const JointDh& joint, const T& theta_rad) {
   using std::cos;
   using std::sin;
+  if (convention == DhConvention::general) {  // T_origin Rot(axis, theta): the origin stays double
+    Isometry3<T> link = Isometry3<T>::Identity();
+    link.linear() = joint.origin_rotation.cast<T>() * axis_rotation<T>(joint.axis, theta_rad);
+    link.translation() = joint.origin_translation_mm.cast<T>();
+    return link;
+  }
   // The products written out: alpha is a constant of the model, so its
   // cosine and sine stay double (no trigonometry on Jets that carry no derivative).
   const T ct = cos(theta_rad), st = sin(theta_rad);

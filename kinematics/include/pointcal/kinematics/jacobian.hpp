@@ -12,7 +12,8 @@ namespace pointcal::kinematics {
 using Matrix6X = Eigen::Matrix<double, 6, Eigen::Dynamic>;
 
 /// The geometric Jacobian of the flange at `joints` = q + delta, in the base
-/// frame: column i = [z_i x (p_flange - o_i); z_i], rows 0-2 the velocity of
+/// frame: column i = [z_i x (p_flange - o_i); z_i] with z_i joint i's unit axis
+/// (DH: a link z axis; general chain: its own axis) and o_i a point on it, rows 0-2 the velocity of
 /// the flange origin (mm/rad), rows 3-5 its angular velocity (rad/rad).
 /// Because theta_i = q_i + theta_offset_i + delta_i it is at once the
 /// derivative with respect to the readings q and to the offsets delta.

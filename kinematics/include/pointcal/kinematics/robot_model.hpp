@@ -2,6 +2,8 @@
 /// The kinematic model of a serial revolute arm (CONTRACT.md §2): a constant
 /// description that evaluation functions read and never modify.
 
+#include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -10,13 +12,21 @@
 
 namespace pointcal::kinematics {
 
-/// Which Denavit–Hartenberg convention the joint table uses.
+/// How the joint table describes each link: one of the two Denavit–Hartenberg
+/// conventions, or a general serial chain (what a URDF describes).
 enum class DhConvention {
   standard,  ///< "dh":  T_{i-1,i} = Rz(theta) Tz(d) Tx(a) Rx(alpha)
   modified,  ///< "mdh": T_{i-1,i} = Rx(alpha) Tx(a) Rz(theta) Tz(d)   (Craig)
+  general,   ///< per joint an origin and a unit axis: T_{i-1,i} = T_origin * Rot(axis, theta)
 };
 
 /// One revolute joint. Lengths in mm, angles in rad.
+///
+/// DH and MDH read d, a, alpha; the general convention reads instead the
+/// joint's origin (`T_origin`, the pose of the joint frame in the previous
+/// link's frame, fixed transforms between the two already folded in) and
+/// `axis` (unit vector in the joint frame, about which theta turns the next
+/// link). theta_offset, min and max mean the same in every convention.
 struct JointDh {
   double d_mm = 0.0;
   double a_mm = 0.0;
@@ -24,6 +34,19 @@ struct JointDh {
   double theta_offset_rad = 0.0;  ///< constant added to the reading: theta = q + theta_offset + delta
   double min_rad = -3.141592653589793;  ///< lower joint limit, on the reading q
   double max_rad = 3.141592653589793;   ///< upper joint limit, on the reading q
+  // General convention only (DhConvention::general):
+  Eigen::Matrix3d origin_rotation = Eigen::Matrix3d::Identity();  ///< R_{prev link, joint frame}
+  Eigen::Vector3d origin_translation_mm = Eigen::Vector3d::Zero();  ///< joint frame origin in the previous link's frame
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  ///< unit, in the joint frame
+  std::string name;  ///< the joint's name in its source (URDF); may be empty
+};
+
+/// Where a model read from a URDF came from (CONTRACT.md §2b), so that it can
+/// be written back as the same `robot:` section and its calibrated URDF made.
+struct UrdfSource {
+  std::string file;       ///< absolute path of the URDF
+  std::string base_link;  ///< the chain's first link (the frame `base`)
+  std::string tip_link;   ///< its last link (the frame `flange`)
 };
 
 /// A serial arm: T_base_flange = T_base_link0 * prod_i T_{i-1,i}(theta_i) * T_linkN_flange.
@@ -33,6 +56,7 @@ struct RobotModel {
   std::vector<JointDh> joints;
   Eigen::Isometry3d T_base_link0 = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_linkN_flange = Eigen::Isometry3d::Identity();
+  std::optional<UrdfSource> urdf;  ///< set when read from a URDF (general convention)
 
   int joint_count() const { return static_cast<int>(joints.size()); }
 
@@ -40,14 +64,38 @@ struct RobotModel {
   bool within_limits(const Eigen::VectorXd& q, double tolerance_rad = 0.0) const;
 
   /// Throws std::invalid_argument naming the joint when the model is unusable
-  /// (no joints, non-finite numbers, min > max).
+  /// (no joints, non-finite numbers, min > max; general convention: an axis
+  /// not of unit length or an origin rotation not orthonormal, within 1e-9).
   void validate() const;
 };
 
-/// The same arm re-expressed exactly in standard DH. A modified-DH chain
+/// The same arm re-expressed in standard DH. A modified-DH chain
 /// Rx(a_0)Tx(a_0) [Rz Tz Rx(alpha_1) Tx(a_1)] ... regroups into standard links
 /// (Rx and Tx commute) with the first joint's Rx(alpha)Tx(a) moved into
-/// T_base_link0. FK of the result equals FK of the input for every reading.
+/// T_base_link0 (exact). A general chain gets its DH frames from the joint
+/// axes at q = 0 (frame i-1's z along axis i, x along the common normal; the
+/// zero configuration goes into theta_offset, whatever is left into
+/// T_base_link0 and T_linkN_flange): FK equal up to rounding (1e-12
+/// relative) for every reading, with each theta turning the same way.
 RobotModel to_standard_dh(const RobotModel& model);
+
+/// A general chain with the FK of `model` (any convention) for every reading,
+/// one joint per joint: each DH link's Rz(theta) becomes a turn about z after
+/// the origin that holds the previous link's constant part. Exact.
+RobotModel to_general_chain(const RobotModel& model);
+
+/// Rotation by `angle_rad` about the unit vector `axis` (Rodrigues).
+template <typename T>
+Eigen::Matrix<T, 3, 3> axis_rotation(const Eigen::Vector3d& axis, const T& angle_rad) {
+  using std::cos;
+  using std::sin;
+  const T c = cos(angle_rad), s = sin(angle_rad), v = T(1) - c;
+  const double x = axis.x(), y = axis.y(), z = axis.z();
+  Eigen::Matrix<T, 3, 3> R;
+  R << c + v * (x * x), v * (x * y) - s * z, v * (x * z) + s * y,  //
+      v * (x * y) + s * z, c + v * (y * y), v * (y * z) - s * x,  //
+      v * (x * z) - s * y, v * (y * z) + s * x, c + v * (z * z);
+  return R;
+}
 
 }  // namespace pointcal::kinematics
