@@ -3,6 +3,14 @@
 include(GoogleTest)
 get_property(libraries GLOBAL PROPERTY POINTCAL_LIBRARIES)
 find_package(orocos_kdl QUIET)
+# kdl_parser (Debian libkdl-parser-dev) builds KDL trees from URDF files, the
+# second implementation of the URDF tests; its pkg-config file asks for ROS
+# packages Debian does not ship, so the library is found directly.
+find_library(POINTCAL_KDL_PARSER_LIBRARY kdl_parser)
+find_path(POINTCAL_KDL_PARSER_INCLUDE_DIR kdl_parser/kdl_parser.hpp)
+# The project's shared folder (real recordings and models, e.g.
+# real/mukca/urdf/panda.urdf); the tests that need it skip when it is absent.
+set(POINTCAL_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "the project's shared folder beside the repository")
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 # Test files that `make sanitize` (the ASan/UBSan pass of `make test`) skips,
 # each with its reason; they carry the ctest label no_sanitizer.
@@ -24,7 +32,13 @@ foreach(source ${test_sources})
     target_link_libraries(${name} PRIVATE ${orocos_kdl_LIBRARIES})
     target_include_directories(${name} PRIVATE ${orocos_kdl_INCLUDE_DIRS})
     target_compile_definitions(${name} PRIVATE POINTCAL_HAVE_KDL=1)
+    if(POINTCAL_KDL_PARSER_LIBRARY AND POINTCAL_KDL_PARSER_INCLUDE_DIR)
+      target_link_libraries(${name} PRIVATE ${POINTCAL_KDL_PARSER_LIBRARY})
+      target_include_directories(${name} PRIVATE ${POINTCAL_KDL_PARSER_INCLUDE_DIR})
+      target_compile_definitions(${name} PRIVATE POINTCAL_HAVE_KDL_PARSER=1)
+    endif()
   endif()
+  target_compile_definitions(${name} PRIVATE POINTCAL_SHARED_DIR="${POINTCAL_SHARED_DIR}")
   # Some tests run the command line binary: build it first.
   if(TARGET pointcal)
     add_dependencies(${name} pointcal)

@@ -1,6 +1,7 @@
 #include "pointcal/datasets/contract_sections.hpp"
 
 #include <charconv>
+#include <filesystem>
 #include <cmath>
 #include <map>
 #include <set>
@@ -8,6 +9,7 @@
 #include <string>
 
 #include "pointcal/datasets/file_error.hpp"
+#include "pointcal/datasets/urdf_robot.hpp"
 
 namespace pointcal::datasets {
 namespace {
@@ -59,6 +61,35 @@ void emit_key_double(YAML::Emitter& out, const char* key, double value) {
   emit_double(out, value);
 }
 
+/// §2b: {urdf: FILE (relative to the file holding the section), base_link, tip_link, name}.
+kinematics::RobotModel read_robot_urdf_form(const YamlNode& node) {
+  const YamlNode file_node = node["urdf"];
+  std::filesystem::path urdf_file = file_node.as_string();
+  if (urdf_file.is_relative()) urdf_file = std::filesystem::path(node.file()).parent_path() / urdf_file;
+  const std::string base_link = node.optional("base_link") ? node["base_link"].as_string() : std::string();
+  const std::string tip_link = node["tip_link"].as_string();
+  const std::string name = node.optional("name") ? node["name"].as_string() : std::string();
+  try {
+    return read_urdf_robot(urdf_file, base_link, tip_link, name);
+  } catch (const FileError& e) {
+    file_node.fail(e.what());
+  }
+}
+
+/// The URDF form back, the file as an absolute path (the emitter does not know where its output goes).
+void emit_robot_urdf_form(YAML::Emitter& out, const kinematics::RobotModel& robot) {
+  out << YAML::BeginMap;
+  out << YAML::Key << "name" << YAML::Value;
+  emit_string(out, robot.name);
+  out << YAML::Key << "urdf" << YAML::Value;
+  emit_string(out, robot.urdf->file);
+  out << YAML::Key << "base_link" << YAML::Value;
+  emit_string(out, robot.urdf->base_link);
+  out << YAML::Key << "tip_link" << YAML::Value;
+  emit_string(out, robot.urdf->tip_link);
+  out << YAML::EndMap;
+}
+
 }  // namespace
 
 Eigen::Isometry3d read_transform(const YamlNode& node) {
@@ -79,6 +110,7 @@ Eigen::Isometry3d read_transform(const YamlNode& node) {
 }
 
 kinematics::RobotModel read_robot(const YamlNode& node) {
+  if (node.has("urdf")) return read_robot_urdf_form(node);
   kinematics::RobotModel robot;
   if (auto name = node.optional("name")) robot.name = name->as_string();
   const YamlNode convention = node["convention"];
@@ -274,6 +306,14 @@ void emit(YAML::Emitter& out, const Eigen::Isometry3d& T_a_b) {
 }
 
 void emit(YAML::Emitter& out, const kinematics::RobotModel& robot) {
+  if (robot.urdf) {
+    emit_robot_urdf_form(out, robot);
+    return;
+  }
+  if (robot.convention == kinematics::DhConvention::general) {  // no URDF behind it: its DH equivalent
+    emit(out, kinematics::to_standard_dh(robot));
+    return;
+  }
   out << YAML::BeginMap;
   out << YAML::Key << "name" << YAML::Value;
   emit_string(out, robot.name);

@@ -24,6 +24,9 @@ namespace pointcal::datasets {
 Eigen::Isometry3d read_transform(const YamlNode& node);
 /// §2. convention dh|mdh; joints {d, a, alpha, theta_offset, min, max} all
 /// required; T_base_link0 / T_linkN_flange optional (identity).
+/// §2b. Or {urdf: FILE, base_link (optional: the root), tip_link, name
+/// (optional)}: FILE relative to the file holding the section, read by
+/// read_urdf_robot (urdf_robot.hpp); its errors name the section's key and the URDF.
 kinematics::RobotModel read_robot(const YamlNode& node);
 /// §3. direction must be a unit vector within 1e-6 (kept as written);
 /// tolerance optional {position_mm, angle_rad}, both >= 0.
@@ -45,6 +48,9 @@ void emit_string(YAML::Emitter& out, const std::string& value);
 void emit_doubles(YAML::Emitter& out, const Eigen::VectorXd& values);
 
 void emit(YAML::Emitter& out, const Eigen::Isometry3d& T_a_b);  ///< w >= 0
+/// A model read from a URDF (robot.urdf set) is written in the URDF form, its
+/// file as the absolute path it was read from; any other as its DH/MDH table
+/// (a general chain without a URDF as its standard DH, kinematics::to_standard_dh).
 void emit(YAML::Emitter& out, const kinematics::RobotModel& robot);
 void emit(YAML::Emitter& out, const kinematics::LaserBeam& laser);
 void emit(YAML::Emitter& out, const vision::CameraModel& camera);
