@@ -9,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "pointcal/datasets/atomic_file.hpp"
+#include "pointcal/datasets/calibrated_urdf.hpp"
 #include "pointcal/datasets/file_error.hpp"
 #include "pointcal/datasets/result_file.hpp"
 #include "pointcal/kinematics/forward_kinematics.hpp"
@@ -247,10 +248,12 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
   // Everything is composed before anything is written; then each file is
   // written atomically, result.yaml last, and a failure part way removes
   // what this run wrote, so a failed run leaves no partial set behind.
-  const std::vector<std::pair<std::filesystem::path, std::string>> outputs = {
+  std::vector<std::pair<std::filesystem::path, std::string>> outputs = {
       {job.report_html_path, report_html(inputs)},
       {job.report_markdown_path, report_markdown(inputs)},
       {job.result_path, datasets::result_to_yaml(result_file_of(job.result, job.vision))}};
+  if (job.dataset.robot.urdf)  // CONTRACT.md §6 (1.1): the offsets folded into the input URDF
+    outputs.insert(outputs.begin(), {out_dir / "calibrated.urdf", datasets::calibrated_urdf_of(job.dataset.robot, job.result.offsets_rad)});
   job.summary = terminal_summary(inputs);
   std::error_code error;
   const bool out_dir_existed = std::filesystem::exists(out_dir, error);
