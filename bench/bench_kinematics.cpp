@@ -1,6 +1,9 @@
 // Kinematics speed: FK, Jacobian and closed-form IK (all solutions) of the
 // IRB 120, numeric IK of the UR5, and the same FK and Jacobian through orocos
-// KDL in the same run, so the ratios can be quoted. Each benchmark cycles
+// KDL in the same run, so the ratios can be quoted. The IRB 120 also as the
+// general chain read from data/robots/irb120.urdf (DhConvention::general),
+// FK, Jet FK and Jacobian, beside its DH path and KDL's chain of the same
+// URDF joints. Each benchmark cycles
 // through a fixed set of random joint vectors (seeded: the same every run).
 #include <benchmark/benchmark.h>
 
@@ -8,6 +11,7 @@
 #include <vector>
 
 #include "../tests/test_robots.hpp"
+#include "pointcal/datasets/urdf_robot.hpp"
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/kinematics/inverse_kinematics.hpp"
 #include "pointcal/kinematics/jacobian.hpp"
@@ -66,6 +70,32 @@ void BM_Jacobian_Irb120(benchmark::State& state) {
 }
 BENCHMARK(BM_Jacobian_Irb120);
 
+RobotModel irb120_urdf() {
+  return pointcal::datasets::read_urdf_robot(std::string(POINTCAL_SOURCE_DIR) + "/data/robots/irb120.urdf", "base_link",
+                                             "tool0");
+}
+
+// The same joint vectors as BM_FK_Irb120 / BM_Jacobian_Irb120 (the URDF has the DH table's FK).
+void BM_FK_Irb120Urdf(benchmark::State& state) {
+  const RobotModel robot = irb120_urdf();
+  const auto qs = random_joint_set(robot, 1);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(flange_pose(robot, qs[k++ % qs.size()]));
+  }
+}
+BENCHMARK(BM_FK_Irb120Urdf);
+
+void BM_Jacobian_Irb120Urdf(benchmark::State& state) {
+  const RobotModel robot = irb120_urdf();
+  const auto qs = random_joint_set(robot, 2);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(geometric_jacobian(robot, qs[k++ % qs.size()]));
+  }
+}
+BENCHMARK(BM_Jacobian_Irb120Urdf);
+
 #ifdef POINTCAL_BENCH_JET
 // FK with the 6 joint derivatives carried along: what one auto-diff residual pays.
 void BM_FK_Jet6_Irb120(benchmark::State& state) {
@@ -81,6 +111,20 @@ void BM_FK_Jet6_Irb120(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_FK_Jet6_Irb120);
+
+void BM_FK_Jet6_Irb120Urdf(benchmark::State& state) {
+  using Jet = ceres::Jet<double, 6>;
+  const RobotModel robot = irb120_urdf();
+  const auto qs = random_joint_set(robot, 3);
+  std::size_t k = 0;
+  std::vector<Jet> joints(6);
+  for (auto _ : state) {
+    const Eigen::VectorXd& q = qs[k++ % qs.size()];
+    for (int i = 0; i < 6; ++i) joints[static_cast<std::size_t>(i)] = Jet(q[i], i);
+    benchmark::DoNotOptimize(flange_pose<Jet>(robot, std::span<const Jet>(joints)));
+  }
+}
+BENCHMARK(BM_FK_Jet6_Irb120Urdf);
 #endif
 
 void BM_ClosedFormIk_Irb120(benchmark::State& state) {
@@ -169,6 +213,45 @@ void BM_KDL_Jacobian_Irb120(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_KDL_Jacobian_Irb120);
+
+// KDL's chain of the URDF's joints (as kdl_parser builds them: RotAxis joints, origin frames).
+void BM_KDL_FK_Irb120Urdf(benchmark::State& state) {
+  const RobotModel robot = irb120_urdf();
+  const KDL::Chain chain = pointcal::test::to_kdl_chain(robot);
+  KDL::ChainFkSolverPos_recursive fk(chain);
+  std::vector<KDL::JntArray> qs;
+  for (const auto& q : random_joint_set(robot, 1)) {
+    KDL::JntArray a(6);
+    a.data = q;
+    qs.push_back(a);
+  }
+  std::size_t k = 0;
+  KDL::Frame F;
+  for (auto _ : state) {
+    fk.JntToCart(qs[k++ % qs.size()], F);
+    benchmark::DoNotOptimize(F);
+  }
+}
+BENCHMARK(BM_KDL_FK_Irb120Urdf);
+
+void BM_KDL_Jacobian_Irb120Urdf(benchmark::State& state) {
+  const RobotModel robot = irb120_urdf();
+  const KDL::Chain chain = pointcal::test::to_kdl_chain(robot);
+  KDL::ChainJntToJacSolver solver(chain);
+  std::vector<KDL::JntArray> qs;
+  for (const auto& q : random_joint_set(robot, 2)) {
+    KDL::JntArray a(6);
+    a.data = q;
+    qs.push_back(a);
+  }
+  std::size_t k = 0;
+  KDL::Jacobian J(6);
+  for (auto _ : state) {
+    solver.JntToJac(qs[k++ % qs.size()], J);
+    benchmark::DoNotOptimize(J.data.data());
+  }
+}
+BENCHMARK(BM_KDL_Jacobian_Irb120Urdf);
 #endif
 
 }  // namespace
