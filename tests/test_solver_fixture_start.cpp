@@ -37,7 +37,7 @@ TrueWorld exact_world() {
 
 }  // namespace
 
-TEST(FixtureStart, ExactRecordsOfTargetsABAndPGiveTheTruePose) {
+TEST(SolverFixtureStart, ExactRecordsOfTargetsABAndPGiveTheTruePose) {
   const TrueWorld world = exact_world();
   const test::GeneratorNoise none{0.0, 0.0, 0.0};
   const auto specs = test::random_pose_specs(world.fixture, {4, 4, 8}, 3);
@@ -49,7 +49,7 @@ TEST(FixtureStart, ExactRecordsOfTargetsABAndPGiveTheTruePose) {
   EXPECT_LT(rotation_error_rad(candidates[0], world.T_base_fixture), 1e-9);
 }
 
-TEST(FixtureStart, ExactTwoPlusTwoOnTheVFixtureFixesAllButTheSlideAlongItsParallelLines) {
+TEST(SolverFixtureStart, ExactTwoPlusTwoOnTheVFixtureFixesAllButTheSlideAlongItsParallelLines) {
   // A and B both come straight down (fixture -z) on the V fixture: the
   // orientation comes from the vector between the two lines; sliding the
   // fixture along them keeps every reading, so only the other two
@@ -67,7 +67,7 @@ TEST(FixtureStart, ExactTwoPlusTwoOnTheVFixtureFixesAllButTheSlideAlongItsParall
   EXPECT_LT((d - d.dot(slide) * slide).norm(), 1e-9);
 }
 
-TEST(FixtureStart, ExactTwoPlusTwoOnASkewFixtureGivesTheWholePose) {
+TEST(SolverFixtureStart, ExactTwoPlusTwoOnASkewFixtureGivesTheWholePose) {
   // PSD2 turned 8 deg about the fixture x axis: B's line is no longer
   // parallel to A's, and the two lines fix the whole pose.
   TrueWorld world = exact_world();
@@ -82,7 +82,7 @@ TEST(FixtureStart, ExactTwoPlusTwoOnASkewFixtureGivesTheWholePose) {
   EXPECT_LT(rotation_error_rad(candidates[0], world.T_base_fixture), 1e-9);
 }
 
-TEST(FixtureStart, OneTwoPsdTargetLeavesTheRotationAboutItsBeamFree) {
+TEST(SolverFixtureStart, OneTwoPsdTargetLeavesTheRotationAboutItsBeamFree) {
   const TrueWorld world = exact_world();
   const test::GeneratorNoise none{0.0, 0.0, 0.0};
   const auto specs = test::random_pose_specs(world.fixture, {3, 0, 0}, 7);
@@ -101,7 +101,7 @@ TEST(FixtureStart, OneTwoPsdTargetLeavesTheRotationAboutItsBeamFree) {
   EXPECT_LE(nearest, M_PI / 12 + 1e-9);
 }
 
-TEST(FixtureStart, NoRecordLightingChainZeroGivesNoCandidate) {
+TEST(SolverFixtureStart, NoRecordLightingChainZeroGivesNoCandidate) {
   const TrueWorld world = exact_world();
   const test::GeneratorNoise none{0.0, 0.0, 0.0};
   auto records = test::two_plus_two_records(world, none, 9);
@@ -111,7 +111,7 @@ TEST(FixtureStart, NoRecordLightingChainZeroGivesNoCandidate) {
   EXPECT_TRUE(solver::fixture_pose_candidates(problem).empty());
 }
 
-TEST(FixtureStart, TwoPlusTwoRecoversOffsetsWithinThreeSigmaOver100Seeds) {
+TEST(SolverFixtureStart, TwoPlusTwoRecoversOffsetsWithinThreeSigmaOver100Seeds) {
   // The original protocol, 4 records, no fixture estimate; laser mount and
   // PSDs exact (4 records cannot free them); the skew fixture, whose A and B
   // lines are not parallel (on the V fixture 2 + 2 is singular). 5 offsets x 100 seeds: a normal
@@ -148,7 +148,7 @@ TEST(FixtureStart, TwoPlusTwoRecoversOffsetsWithinThreeSigmaOver100Seeds) {
   EXPECT_NEAR(std::sqrt(var), 1.0, 0.1);
 }
 
-TEST(FixtureStart, TwoPlusTwoFromTheChainGeometryAgainstAGivenEstimate) {
+TEST(SolverFixtureStart, TwoPlusTwoFromTheChainGeometryAgainstAGivenEstimate) {
   // The same records from the closed-form start and from the true pose given
   // as the estimate: the same solution, and the time of each in the same run.
   const test::GeneratorNoise noise;
@@ -170,7 +170,7 @@ TEST(FixtureStart, TwoPlusTwoFromTheChainGeometryAgainstAGivenEstimate) {
             << " ms with the true pose as the estimate (and the candidates), ratio " << with_start / with_estimate << "\n";
 }
 
-TEST(FixtureStart, PaperMethodSolvesTwoPlusTwoAndAgreesWithTheFullModelOnExactRecords) {
+TEST(SolverFixtureStart, PaperMethodSolvesTwoPlusTwoAndAgreesWithTheFullModelOnExactRecords) {
   const test::GeneratorNoise none{0.0, 0.0, 0.0};
   for (unsigned seed : {2u, 3u, 4u}) {
     const TrueWorld world = test::two_plus_two_world(seed);
@@ -190,7 +190,7 @@ TEST(FixtureStart, PaperMethodSolvesTwoPlusTwoAndAgreesWithTheFullModelOnExactRe
   }
 }
 
-TEST(FixtureStart, StartsFromEveryCandidateAndAWrongEstimateReachOneMinimumWithoutAWarning) {
+TEST(SolverFixtureStart, StartsFromEveryCandidateAndAWrongEstimateReachOneMinimumWithoutAWarning) {
   // A normal dataset (A, B and P) with a deliberately wrong estimate (the
   // fixture turned half a turn about its z axis, PSD1 where PSD2 is): that
   // start reaches another fixture minimum, the closed-form one wins, and the
