@@ -71,7 +71,7 @@ if(POINTCAL_FUZZ)
   return()
 endif()
 
-# One library target per folder, in pipeline order (DESIGN.md section 3):
+# One library target per folder, in pipeline order (docs/ARCHITECTURE.md section 3):
 # a folder may depend only on those listed before it.
 foreach(dir kinematics vision servo solver datasets sim drivers app)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)

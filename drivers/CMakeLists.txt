@@ -1,4 +1,4 @@
-# Real hardware behind servo's device interfaces (DESIGN.md §3): ABB EGM over
+# Real hardware behind servo's device interfaces (docs/ARCHITECTURE.md §3): ABB EGM over
 # UDP (protobuf), a line-based TCP robot protocol, the PSD box stream, camera
 # sources, the cell file; and network peers that serve any device interface
 # over the same protocols (for loopback tests and bridges).

@@ -243,7 +243,7 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
                              job.result.status);
   }
 
-  // DESIGN.md §1: never report a number the data cannot determine; a
+  // docs/ARCHITECTURE.md §1: never report a number the data cannot determine; a
   // result that determines no offset at all is a dataset too small to use.
   if (std::none_of(job.result.identifiable.begin(), job.result.identifiable.end(), [](bool b) { return b; })) {
     throw datasets::FileError(dataset_file, "records",

@@ -17,7 +17,7 @@ namespace pointcal::app {
 
 /// The full model's options for a job: every deviation that a file gives a
 /// tolerance for (laser mount, PSD centres and normals) is estimated with
-/// that tolerance as its prior (DESIGN.md §2.5); a tolerance taken as exact
+/// that tolerance as its prior (docs/ARCHITECTURE.md §2.5); a tolerance taken as exact
 /// biases the offsets by tens of sigma.
 solver::SolverOptions default_job_solver_options();
 
