@@ -176,16 +176,21 @@ void BM_NumericIk_Ur5(benchmark::State& state) {
 BENCHMARK(BM_NumericIk_Ur5)->Arg(0)->Arg(16)->ArgName("restarts");
 
 #ifdef POINTCAL_HAVE_KDL
-void BM_KDL_FK_Irb120(benchmark::State& state) {
-  const RobotModel robot = pointcal::test::irb120();
-  const KDL::Chain chain = pointcal::test::to_kdl_chain(robot);
-  KDL::ChainFkSolverPos_recursive fk(chain);
+// KDL's joint arrays of the same seeded joint vectors the pointcal benchmarks use.
+std::vector<KDL::JntArray> kdl_joint_set(const RobotModel& robot, unsigned seed) {
   std::vector<KDL::JntArray> qs;
-  for (const auto& q : random_joint_set(robot, 1)) {
-    KDL::JntArray a(6);
+  for (const auto& q : random_joint_set(robot, seed)) {
+    KDL::JntArray a(static_cast<unsigned>(robot.joint_count()));
     a.data = q;
     qs.push_back(a);
   }
+  return qs;
+}
+
+void kdl_fk(benchmark::State& state, const RobotModel& robot) {
+  const KDL::Chain chain = pointcal::test::to_kdl_chain(robot);
+  KDL::ChainFkSolverPos_recursive fk(chain);
+  const std::vector<KDL::JntArray> qs = kdl_joint_set(robot, 1);
   std::size_t k = 0;
   KDL::Frame F;
   for (auto _ : state) {
@@ -193,64 +198,27 @@ void BM_KDL_FK_Irb120(benchmark::State& state) {
     benchmark::DoNotOptimize(F);
   }
 }
+
+void kdl_jacobian(benchmark::State& state, const RobotModel& robot) {
+  const KDL::Chain chain = pointcal::test::to_kdl_chain(robot);
+  KDL::ChainJntToJacSolver solver(chain);
+  const std::vector<KDL::JntArray> qs = kdl_joint_set(robot, 2);
+  std::size_t k = 0;
+  KDL::Jacobian J(static_cast<unsigned>(robot.joint_count()));
+  for (auto _ : state) {
+    solver.JntToJac(qs[k++ % qs.size()], J);
+    benchmark::DoNotOptimize(J.data.data());
+  }
+}
+
+void BM_KDL_FK_Irb120(benchmark::State& state) { kdl_fk(state, pointcal::test::irb120()); }
 BENCHMARK(BM_KDL_FK_Irb120);
-
-void BM_KDL_Jacobian_Irb120(benchmark::State& state) {
-  const RobotModel robot = pointcal::test::irb120();
-  const KDL::Chain chain = pointcal::test::to_kdl_chain(robot);
-  KDL::ChainJntToJacSolver solver(chain);
-  std::vector<KDL::JntArray> qs;
-  for (const auto& q : random_joint_set(robot, 2)) {
-    KDL::JntArray a(6);
-    a.data = q;
-    qs.push_back(a);
-  }
-  std::size_t k = 0;
-  KDL::Jacobian J(6);
-  for (auto _ : state) {
-    solver.JntToJac(qs[k++ % qs.size()], J);
-    benchmark::DoNotOptimize(J.data.data());
-  }
-}
+void BM_KDL_Jacobian_Irb120(benchmark::State& state) { kdl_jacobian(state, pointcal::test::irb120()); }
 BENCHMARK(BM_KDL_Jacobian_Irb120);
-
 // KDL's chain of the URDF's joints (as kdl_parser builds them: RotAxis joints, origin frames).
-void BM_KDL_FK_Irb120Urdf(benchmark::State& state) {
-  const RobotModel robot = irb120_urdf();
-  const KDL::Chain chain = pointcal::test::to_kdl_chain(robot);
-  KDL::ChainFkSolverPos_recursive fk(chain);
-  std::vector<KDL::JntArray> qs;
-  for (const auto& q : random_joint_set(robot, 1)) {
-    KDL::JntArray a(6);
-    a.data = q;
-    qs.push_back(a);
-  }
-  std::size_t k = 0;
-  KDL::Frame F;
-  for (auto _ : state) {
-    fk.JntToCart(qs[k++ % qs.size()], F);
-    benchmark::DoNotOptimize(F);
-  }
-}
+void BM_KDL_FK_Irb120Urdf(benchmark::State& state) { kdl_fk(state, irb120_urdf()); }
 BENCHMARK(BM_KDL_FK_Irb120Urdf);
-
-void BM_KDL_Jacobian_Irb120Urdf(benchmark::State& state) {
-  const RobotModel robot = irb120_urdf();
-  const KDL::Chain chain = pointcal::test::to_kdl_chain(robot);
-  KDL::ChainJntToJacSolver solver(chain);
-  std::vector<KDL::JntArray> qs;
-  for (const auto& q : random_joint_set(robot, 2)) {
-    KDL::JntArray a(6);
-    a.data = q;
-    qs.push_back(a);
-  }
-  std::size_t k = 0;
-  KDL::Jacobian J(6);
-  for (auto _ : state) {
-    solver.JntToJac(qs[k++ % qs.size()], J);
-    benchmark::DoNotOptimize(J.data.data());
-  }
-}
+void BM_KDL_Jacobian_Irb120Urdf(benchmark::State& state) { kdl_jacobian(state, irb120_urdf()); }
 BENCHMARK(BM_KDL_Jacobian_Irb120Urdf);
 #endif
 

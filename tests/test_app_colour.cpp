@@ -108,6 +108,7 @@ TEST_F(ColourSession, DetectOnTheFolderOfFramesWritesOneDocumentEach) {
   for (const auto& e : fs::directory_iterator(*out_ / "d" / "images")) images += e.path().extension() == ".png";
   EXPECT_EQ(documents.size(), images);
   int on = 0, found_on = 0, found_off = 0, posed = 0;
+  std::string missed;
   for (const auto& f : dataset.frames) {
     const std::string image = (*out_ / "d" / "images" / fs::path(f.image).filename()).string();
     const auto doc = std::find_if(documents.begin(), documents.end(),
@@ -118,6 +119,7 @@ TEST_F(ColourSession, DetectOnTheFolderOfFramesWritesOneDocumentEach) {
     if (f.laser_on) {
       ++on;
       found_on += spot;
+      if (!spot && (*doc)["laser_spot_reason"]) missed += "\n" + image + ": " + (*doc)["laser_spot_reason"].as<std::string>();
     } else {
       found_off += spot;
     }
@@ -125,7 +127,13 @@ TEST_F(ColourSession, DetectOnTheFolderOfFramesWritesOneDocumentEach) {
   // The laser-on frames of the coarse servo (the spot on the plate or a PSD
   // housing) show it; a laser-off frame never does.
   EXPECT_GT(on, 0);
-  EXPECT_GE(found_on, on * 9 / 10) << found_on << " of " << on;
+  // A laser-on frame shows the spot, or (the PSD reflects part of the beam
+  // onto the plate) two spots of the laser's colour, which must give null
+  // with that reason rather than a guess; no other miss is allowed.
+  EXPECT_GE(found_on, on * 3 / 4) << found_on << " of " << on << missed;
+  std::istringstream misses(missed);
+  for (std::string line; std::getline(misses, line);)
+    if (!line.empty()) EXPECT_NE(line.find("ambiguous: two spot-like blobs"), std::string::npos) << line;
   EXPECT_EQ(found_off, 0);
   EXPECT_GE(posed, static_cast<int>(dataset.frames.size()) * 9 / 10);
   std::cout << "detect on the session's " << dataset.frames.size() << " frames: a pose on " << posed << ", the spot on "

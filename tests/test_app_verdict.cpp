@@ -63,7 +63,7 @@ TEST(AppVerdict, ASampleWithAPsdOffItsDrawingIsRejectedWithExitStatus3) {
 
 TEST(AppVerdict, ASampleWithOneGlitchedRecordIsAcceptedWithTheRecordSetAside) {
   datasets::Dataset d = datasets::read_dataset(kSample);
-  ASSERT_GE(d.records.size(), 20u);
+  ASSERT_GE(d.records.size(), 10u);  // 10 % of 10: one record may be set aside
   const int bad = d.records[5].id;
   d.records[5].joints[2] += 4e-3;
   const fs::path dir = scratch("glitch"), out = dir / "out";

@@ -198,6 +198,7 @@ TEST(YamlReaders, WritersWithAwkwardValuesReadTheSameInBoth) {
   result.residual_rms_mm = 2e-3;
   result.records_used = 24;
   result.method = "offsets";
+  result.status = "accepted";
   YAML::Node correlation;
   correlation["first"] = datasets::yaml_string_node("no");
   correlation["rho"] = datasets::yaml_double_node(1.0);

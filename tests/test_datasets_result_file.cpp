@@ -79,6 +79,9 @@ TEST(ResultFile, RoundTripsToTheBitWithNullsAndExtras) {
   r.residual_rms_mm = 0.0021 / 3;
   r.records_used = 31;
   r.method = "baseline";
+  r.status = "rejected";
+  r.rejection = "the fit does not agree with the noise model";
+  r.outliers = {{7, "does not fit the other records"}};
   YAML::Node correlations;
   correlations.push_back(0.25);
   r.extra["correlations"] = correlations;
@@ -96,6 +99,11 @@ TEST(ResultFile, RoundTripsToTheBitWithNullsAndExtras) {
   EXPECT_TRUE(same_bits(back.residual_rms_mm, r.residual_rms_mm));
   EXPECT_EQ(back.records_used, 31);
   EXPECT_EQ(back.method, "baseline");
+  EXPECT_EQ(back.status, "rejected");
+  EXPECT_EQ(back.rejection, r.rejection);
+  ASSERT_EQ(back.outliers.size(), 1u);
+  EXPECT_EQ(back.outliers[0].id, 7);
+  EXPECT_EQ(back.outliers[0].reason, r.outliers[0].reason);
   ASSERT_EQ(back.extra.count("correlations"), 1u);
   EXPECT_EQ(back.extra.at("correlations")[0].as<double>(), 0.25);
 }
@@ -108,6 +116,7 @@ TEST(ResultFile, RefusesInconsistentResultsAndWritesNothing) {
   r.joint_offsets_sigma_rad.assign(5, 1e-6);
   r.identifiable.assign(6, true);
   r.method = "full";
+  r.status = "accepted";
   expect_file_error([&] { pointcal::datasets::write_result_file(file, r); }, file.string(), "joint_offsets_sigma",
                     "expected 6 values, got 5");
   r.joint_offsets_sigma_rad.assign(6, 1e-6);

@@ -58,7 +58,11 @@ TEST(SolverResidual, JetDerivativesEqualCentralFiniteDifferences) {
     ASSERT_TRUE(cost->Evaluate(blocks.data(), r0.data(), jac_ptr.data()));
     for (std::size_t b = 0; b < sizes.size(); ++b) {
       for (int c = 0; c < sizes[b]; ++c) {
-        const double h = b == static_cast<std::size_t>(n) ? 1e-6 : (b == n + 1u ? 1e-4 : 1e-6);
+        // Steps that balance truncation (h^2) against rounding: the residual is
+        // computed from base-frame points of ~500 mm (rounding ~1e-13 mm,
+        // x300 whitening), so a 1e-6 step of a deviation leaves ~1e-5 of
+        // rounding in the difference quotient; 1e-4 leaves ~1e-7.
+        const double h = b == static_cast<std::size_t>(n) ? 1e-6 : (b < static_cast<std::size_t>(n) ? 1e-6 : 1e-4);
         std::vector<double> rp(rows), rm(rows);
         const double saved = values[b][c];
         values[b][c] = saved + h;

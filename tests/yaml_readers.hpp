@@ -184,7 +184,7 @@ inline std::string last_key(const std::string& path) {
 inline const std::set<std::string>& integer_keys() {
   static const std::set<std::string> keys{
       "version", "id",     "width",      "height",     "records_used", "reads",          "moves",
-      "pose",    "seed",   "trials",     "solved",     "joint",        "trials_identified", "trial",
+      "pose",    "seed",   "trials",     "solved",     "accepted",   "joint",        "trials_identified", "trial",
       "iterations", "vision_frames_used", "downweighted_records", "tags_used", "image_width", "image_height",
       "rows",    "cols"};
   return keys;

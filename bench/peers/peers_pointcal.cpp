@@ -95,9 +95,12 @@ int solve(const std::filesystem::path& dir, const std::filesystem::path& problem
   solver::CalibrationResult paper;
   const std::vector<double> paper_times = timed(repeat, [&] { paper = solver::calibrate_paper(problem, paper_options); });
 
-  std::vector<Eigen::Isometry3d> starts;
-  if (problem.T_base_fixture_guess) starts.push_back(*problem.T_base_fixture_guess);
-  else starts = solver::fixture_pose_candidates(problem);
+  // One start: the fixture pose of pointcal's answer. pointcal solves the
+  // cheapest few distinct fixture minima of its first stage to the end and
+  // keeps the best (SolverOptions::max_starts); the peers keep one first-stage
+  // minimum. Started in the basin pointcal chose, they test the model and the
+  // minimum (to 1e-8 rad), not the start search.
+  const std::vector<Eigen::Isometry3d> starts{full.T_base_fixture};
   write_text(problem_path, peers::problem_json(problem, starts, settings));
 
   std::ostringstream o;
