@@ -18,7 +18,11 @@ set(no_sanitizer_tests
   # whole `pointcal simulate` sessions, killed (SIGKILL, in-process abort) and
   # resumed, compared with an uninterrupted run: 15 min wall under ASan (2 shared cores)
   # (SimulateResume.KilledWithSigkill... alone ~10 min, near its 600 s timeout)
-  test_app_resume)
+  test_app_resume
+  # 192 full-size (1280x1024) colour renders and detections: over 7 min under
+  # ASan on the idle 2-core machine, near the same timeout; the colour path's
+  # other tests (test_sim_colour_frames, test_app_colour) stay in the pass
+  test_vision_colour_spot)
 # tests/support/: the default cell built in code, the aligned-pose generator,
 # the robots and the KDL chain, for the tests and the benchmarks alike.
 add_library(pointcal_test_support INTERFACE)
