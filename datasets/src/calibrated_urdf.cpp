@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 
 #include "pointcal/datasets/file_error.hpp"
+#include "pointcal/kinematics/transform.hpp"
 
 namespace pointcal::datasets {
 namespace {
@@ -89,21 +90,6 @@ Eigen::Vector3d parse_triple(const std::string& value, const std::string& file, 
   return v;
 }
 
-/// URDF's rpy: R = Rz(yaw) Ry(pitch) Rx(roll).
-Eigen::Matrix3d rotation_of_rpy(const Eigen::Vector3d& rpy) {
-  return (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
-          Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
-      .toRotationMatrix();
-}
-
-/// rpy of R, well conditioned also at pitch = +-pi/2: yaw first (any value
-/// there), then Ry(pitch) Rx(roll) = Rz(-yaw) R read from its best entries.
-Eigen::Vector3d rpy_of_rotation(const Eigen::Matrix3d& R) {
-  const double yaw = std::hypot(R(0, 0), R(1, 0)) > 1e-12 ? std::atan2(R(1, 0), R(0, 0)) : 0.0;
-  const Eigen::Matrix3d M = Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R;
-  return {std::atan2(-M(1, 2), M(1, 1)), std::atan2(-M(2, 0), M(0, 0)), yaw};
-}
-
 std::string format_triple(const Eigen::Vector3d& v) {
   char buffer[128];
   std::snprintf(buffer, sizeof buffer, "%.17g %.17g %.17g", v.x(), v.y(), v.z());
@@ -118,7 +104,7 @@ void fold_offset(std::string& text, const std::string& file, const kinematics::J
   const Eigen::Matrix3d turn = Eigen::AngleAxisd(offset_rad, joint.axis).toRotationMatrix();
   const std::size_t origin = find_tag(text, "origin", element.start_tag.end, element.element.end, comments);
   if (origin == std::string::npos) {  // URDF default origin: identity
-    const std::string added = "<origin xyz=\"0 0 0\" rpy=\"" + format_triple(rpy_of_rotation(turn)) + "\"/>";
+    const std::string added = "<origin xyz=\"0 0 0\" rpy=\"" + format_triple(kinematics::rpy_from_rotation(turn)) + "\"/>";
     text.insert(element.start_tag.end, added);
     return;
   }
@@ -127,9 +113,9 @@ void fold_offset(std::string& text, const std::string& file, const kinematics::J
   const auto rpy = attribute(tag_text, "rpy");
   const Eigen::Vector3d rpy_old = rpy ? parse_triple(rpy->first, file, where + ".rpy") : Eigen::Vector3d::Zero();
   if (const auto xyz = attribute(tag_text, "xyz")) parse_triple(xyz->first, file, where + ".xyz");  // must be readable
-  const Eigen::Matrix3d R_new = rotation_of_rpy(rpy_old) * turn;
-  const Eigen::Vector3d rpy_new = rpy_of_rotation(R_new);
-  if ((rotation_of_rpy(rpy_new) - R_new).norm() > 1e-13) throw std::logic_error("calibrated_urdf: rpy round trip lost digits");
+  const Eigen::Matrix3d R_new = kinematics::rotation_from_rpy(rpy_old) * turn;
+  const Eigen::Vector3d rpy_new = kinematics::rpy_from_rotation(R_new);
+  if ((kinematics::rotation_from_rpy(rpy_new) - R_new).norm() > 1e-13) throw std::logic_error("calibrated_urdf: rpy round trip lost digits");
   if (rpy) {
     text.replace(origin + rpy->second.begin, rpy->second.end - rpy->second.begin, format_triple(rpy_new));
   } else {

@@ -1,4 +1,5 @@
 #include "pointcal/kinematics/robot_model.hpp"
+#include "pointcal/kinematics/transform.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -178,6 +179,27 @@ RobotModel to_general_chain(const RobotModel& model) {
     j.d_mm = j.a_mm = j.alpha_rad = 0.0;
   }
   out.T_linkN_flange = previous_constant * dh.T_linkN_flange;
+  return out;
+}
+
+ZAxisChain z_axis_chain(const RobotModel& model, const Eigen::VectorXd& offsets_rad) {
+  if (offsets_rad.size() != model.joint_count() || !offsets_rad.allFinite())
+    throw std::invalid_argument("robot '" + model.name + "': expected " + std::to_string(model.joint_count()) +
+                                " finite joint offsets, got " + std::to_string(offsets_rad.size()));
+  const RobotModel dh = to_standard_dh(model);
+  ZAxisChain out;
+  Eigen::Isometry3d before = dh.T_base_link0;  // what precedes joint i's Tz(d_i)
+  for (std::size_t i = 0; i < dh.joints.size(); ++i) {
+    const JointDh& j = dh.joints[i];
+    Eigen::Isometry3d along = Eigen::Isometry3d::Identity();
+    along.translation() = Eigen::Vector3d(0.0, 0.0, j.d_mm);
+    along.linear() = rotation_z(j.theta_offset_rad + offsets_rad[static_cast<Eigen::Index>(i)]);
+    out.joint_origins.push_back(before * along);
+    before = Eigen::Isometry3d::Identity();
+    before.translation() = Eigen::Vector3d(j.a_mm, 0.0, 0.0);
+    before.linear() = rotation_x(j.alpha_rad);
+  }
+  out.T_last_flange = before * dh.T_linkN_flange;
   return out;
 }
 

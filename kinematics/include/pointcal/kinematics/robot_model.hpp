@@ -84,6 +84,25 @@ RobotModel to_standard_dh(const RobotModel& model);
 /// the origin that holds the previous link's constant part. Exact.
 RobotModel to_general_chain(const RobotModel& model);
 
+/// The arm with zero offsets `offsets_rad` folded in, as a chain of joints
+/// that each turn about their own z axis: the form of a generated URDF and of
+/// controllers' kinematics files (Universal Robots' calibration):
+///   T_base_flange(q) = O_1 Rz(q_1) O_2 Rz(q_2) ... O_N Rz(q_N) T_last_flange
+/// for readings q, equal to flange_pose(model, q, offsets_rad). In the
+/// standard-DH links of to_standard_dh(model),
+///   O_1 = T_base_link0 Tz(d_1) Rz(theta_offset_1 + delta_1),
+///   O_i = Tx(a_{i-1}) Rx(alpha_{i-1}) Tz(d_i) Rz(theta_offset_i + delta_i),
+///   T_last_flange = Tx(a_N) Rx(alpha_N) T_linkN_flange,
+/// so joint i's frame sits on its axis at the foot of the common normal to
+/// the next axis (Tz and Rz commute). Exact for DH and MDH; a general chain
+/// as to_standard_dh (1e-12 relative).
+struct ZAxisChain {
+  std::vector<Eigen::Isometry3d> joint_origins;  ///< O_i, mm
+  Eigen::Isometry3d T_last_flange = Eigen::Isometry3d::Identity();
+};
+/// Throws std::invalid_argument when offsets_rad has not one entry per joint or is not finite.
+ZAxisChain z_axis_chain(const RobotModel& model, const Eigen::VectorXd& offsets_rad);
+
 /// Rotation by `angle_rad` about the unit vector `axis` (Rodrigues).
 template <typename T>
 Eigen::Matrix<T, 3, 3> axis_rotation(const Eigen::Vector3d& axis, const T& angle_rad) {

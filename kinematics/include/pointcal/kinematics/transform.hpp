@@ -55,4 +55,11 @@ Eigen::Vector3d rotation_vector(const Eigen::Matrix3d& R);
 /// Rotation matrix of a rotation vector (axis * angle, rad).
 Eigen::Matrix3d rotation_from_vector(const Eigen::Vector3d& rotation_vector_rad);
 
+/// URDF's roll-pitch-yaw (rad, as (roll, pitch, yaw)): R = Rz(yaw) Ry(pitch) Rx(roll).
+Eigen::Matrix3d rotation_from_rpy(const Eigen::Vector3d& rpy_rad);
+
+/// (roll, pitch, yaw) of R with rotation_from_rpy(rpy) == R, well conditioned
+/// also at pitch = +-pi/2 (yaw is then taken as 0 and roll carries the rest).
+Eigen::Vector3d rpy_from_rotation(const Eigen::Matrix3d& R);
+
 }  // namespace pointcal::kinematics
