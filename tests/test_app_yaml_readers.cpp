@@ -108,6 +108,15 @@ TEST(YamlReaders, EveryCommandsFilesReadTheSameInPyYamlAndYamlCpp) {
                         (dir / "cal").string()});
   ASSERT_TRUE(cal.status == 0 || cal.status == 3) << cal.err;
   expect_readers_agree(dir / "cal/result.yaml");
+  // export: the offsets table and Universal Robots' kinematics file (read by ROS's Python tools).
+  if (cal.status == 0) {
+    for (const std::string format : {"yaml", "ur"}) {
+      const auto exported = run({"export", (dir / "cal").string(), "--format", format, "--out",
+                                 (dir / ("export-" + format + ".yaml")).string()});
+      ASSERT_EQ(exported.status, 0) << exported.err;
+      expect_readers_agree(dir / ("export-" + format + ".yaml"));
+    }
+  }
   // calibrate on the dataset just simulated, which has frames (vision keys of result.yaml).
   const auto cal2 = run({"calibrate", (dir / "sim").string(), "--out", (dir / "cal-sim").string()});
   ASSERT_TRUE(cal2.status == 0 || cal2.status == 3) << cal2.err;

@@ -58,8 +58,10 @@ YAML::Node yaml_of(const std::vector<std::string>& list) {
 }
 
 datasets::ResultFile result_file_of(const solver::CalibrationResult& r, const solver::Verdict& verdict,
-                                    const std::optional<VisionSummary>& vision) {
+                                    const std::optional<VisionSummary>& vision, const std::filesystem::path& dataset_dir,
+                                    const std::filesystem::path& out_dir) {
   datasets::ResultFile f;
+  f.extra["dataset"] = datasets::yaml_string_node(dataset_path_from(out_dir, dataset_dir));
   f.joint_offsets_rad = r.offsets_rad;
   f.joint_offsets_sigma_rad = r.offsets_sigma_rad;
   f.identifiable = r.identifiable;
@@ -143,6 +145,19 @@ solver::CalibrationProblem records_used(const CalibrationJob& job) {
 
 }  // namespace
 
+std::string dataset_path_from(const std::filesystem::path& out_dir, const std::filesystem::path& dataset_dir) {
+  std::error_code error;
+  const std::filesystem::path from = std::filesystem::weakly_canonical(std::filesystem::absolute(out_dir), error);
+  const std::filesystem::path to = std::filesystem::weakly_canonical(std::filesystem::absolute(dataset_dir), error);
+  if (error) return std::filesystem::absolute(dataset_dir).lexically_normal().string();
+  // Relative while the two stay together (the same directory, one inside
+  // the other, or siblings), so that moving both keeps the link; else absolute.
+  const std::filesystem::path relative = to.lexically_relative(from);
+  int up = 0;
+  for (const auto& part : relative) up += part == "..";
+  return relative.empty() || up > 1 ? to.generic_string() : relative.generic_string();
+}
+
 solver::SolverOptions default_job_solver_options() {
   solver::SolverOptions options;
   options.free_psd_geometry = true;
@@ -192,12 +207,10 @@ VisionSummary fixture_from_frames(const datasets::Dataset& dataset, const std::f
   return summary;
 }
 
-CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, const std::filesystem::path& out_dir,
-                                   const CalibrationJobOptions& options) {
-  if (options.method != "full" && options.method != "paper")
-    throw std::invalid_argument("--method: expected full or paper, got '" + options.method + "'");
-  // Refuse an unusable --out now, not after the solve.
-  datasets::check_output_directory(out_dir);
+namespace {
+
+// The dataset read and checked, and the solver's problem built from it.
+CalibrationJob read_job(const std::filesystem::path& dataset_dir, const CalibrationJobOptions& options) {
   CalibrationJob job;
   job.dataset = datasets::read_dataset(dataset_dir);
   const std::string dataset_file = (dataset_dir / "dataset.yaml").string();
@@ -210,60 +223,77 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
   }
   job.problem = problem_from_dataset(job.dataset, options);
   // Where to start: the caller's estimate, else the session's recorded one;
-  // a fixture pose from the frames (below) replaces both.
+  // a fixture pose from the frames (vision_step) replaces both.
   job.problem.T_base_fixture_guess = options.T_base_fixture_guess ? options.T_base_fixture_guess
                                                                   : job.dataset.T_base_fixture_estimate;
+  return job;
+}
 
-  if (options.vision && job.dataset.camera && !job.dataset.frames.empty()) {
-    std::optional<Eigen::Isometry3d> hand_eye;
-    if (options.hand_eye) {
-      std::vector<vision::HandEyeView> views;
-      vision::TagDetector detector(job.dataset.fixture);
-      for (std::size_t i = 0; i < job.dataset.frames.size(); ++i) {
-        const servo::CameraFrame& frame = job.dataset.frames[i];
-        if (frame.laser_on) continue;
-        const cv::Mat image = read_frame_image(job.dataset, dataset_dir, i);
-        views.push_back({kinematics::flange_pose(job.dataset.robot, frame.joints), detector.detect(image)});
-      }
-      const auto he = vision::calibrate_hand_eye(*job.dataset.camera, job.dataset.fixture, views);
-      if (!he.converged) {
-        throw std::runtime_error("--hand-eye: the hand-eye estimate from " + std::to_string(views.size()) +
-                                 " frames did not converge" + (he.messages.empty() ? "" : ": " + he.messages.front()));
-      }
-      hand_eye = he.T_flange_camera;
-      job.T_flange_camera_estimate = he.T_flange_camera;
-    }
-    job.vision = fixture_from_frames(job.dataset, dataset_dir, hand_eye);
-    if (job.vision->T_base_fixture) job.problem.T_base_fixture_guess = job.vision->T_base_fixture;
+// --hand-eye: T_flange_camera from the dataset's laser-off frames.
+Eigen::Isometry3d hand_eye_from_frames(const datasets::Dataset& dataset, const std::filesystem::path& dataset_dir) {
+  std::vector<vision::HandEyeView> views;
+  vision::TagDetector detector(dataset.fixture);
+  for (std::size_t i = 0; i < dataset.frames.size(); ++i) {
+    const servo::CameraFrame& frame = dataset.frames[i];
+    if (frame.laser_on) continue;
+    const cv::Mat image = read_frame_image(dataset, dataset_dir, i);
+    views.push_back({kinematics::flange_pose(dataset.robot, frame.joints), detector.detect(image)});
   }
+  const auto he = vision::calibrate_hand_eye(*dataset.camera, dataset.fixture, views);
+  if (!he.converged) {
+    throw std::runtime_error("--hand-eye: the hand-eye estimate from " + std::to_string(views.size()) +
+                             " frames did not converge" + (he.messages.empty() ? "" : ": " + he.messages.front()));
+  }
+  return he.T_flange_camera;
+}
 
-  solve_and_judge(job, options);
+// Offline vision on the dataset's frames: the fixture pose to start from.
+void vision_step(CalibrationJob& job, const std::filesystem::path& dataset_dir, const CalibrationJobOptions& options) {
+  if (!options.vision || !job.dataset.camera || job.dataset.frames.empty()) return;
+  std::optional<Eigen::Isometry3d> hand_eye;
+  if (options.hand_eye) {
+    hand_eye = hand_eye_from_frames(job.dataset, dataset_dir);
+    job.T_flange_camera_estimate = hand_eye;
+  }
+  job.vision = fixture_from_frames(job.dataset, dataset_dir, hand_eye);
+  if (job.vision->T_base_fixture) job.problem.T_base_fixture_guess = job.vision->T_base_fixture;
+}
+
+// A solve that did not converge, or determines no offset at all, is an error.
+void check_solved(const CalibrationJob& job, const std::filesystem::path& dataset_dir, const std::string& method) {
   if (!job.result.converged) {
-    throw std::runtime_error(dataset_dir.string() + ": the " + options.method + " calibration did not converge: " +
+    throw std::runtime_error(dataset_dir.string() + ": the " + method + " calibration did not converge: " +
                              job.result.status);
   }
-
   // docs/ARCHITECTURE.md §1: never report a number the data cannot determine; a
   // result that determines no offset at all is a dataset too small to use.
   if (std::none_of(job.result.identifiable.begin(), job.result.identifiable.end(), [](bool b) { return b; })) {
-    throw datasets::FileError(dataset_file, "records",
+    throw datasets::FileError((dataset_dir / "dataset.yaml").string(), "records",
                               std::to_string(job.dataset.records.size()) + " records identify none of the " +
                                   std::to_string(job.dataset.robot.joint_count()) +
                                   " joint offsets (too few poses, or poses that do not excite them)");
   }
+}
 
+// The report's accuracy section and the k-fold validation on the records used.
+void validation_step(CalibrationJob& job, const CalibrationJobOptions& options) {
+  if (options.method != "full") return;
   std::optional<Eigen::VectorXd> truth;
   if (job.dataset.ground_truth) truth = job.dataset.ground_truth->joint_offsets_rad;
-  if (options.tool_accuracy && options.method == "full") {
-    job.accuracy = solver::tool_accuracy(job.dataset.robot, job.result, truth);
-  }
+  if (options.tool_accuracy) job.accuracy = solver::tool_accuracy(job.dataset.robot, job.result, truth);
   const solver::CalibrationProblem used = records_used(job);
-  if (options.folds >= 2 && options.method == "full" && static_cast<int>(used.records.size()) >= 4 * options.folds) {
+  if (options.folds >= 2 && static_cast<int>(used.records.size()) >= 4 * options.folds) {
     solver::SolverOptions fold_options = options.solver;
     fold_options.analyse = true;  // gauges must be found in every fold as in the full solve
     job.validation = solver::cross_validate(used, fold_options, options.folds, job.result.residual_rms_mm);
   }
+}
 
+// result.yaml, the reports and (URDF robot, accepted) calibrated.urdf.
+// Everything is composed before anything is written; then each file is
+// written atomically, result.yaml last, and a failure part way removes
+// what this run wrote, so a failed run leaves no partial set behind.
+void write_outputs(CalibrationJob& job, const std::filesystem::path& dataset_dir, const std::filesystem::path& out_dir) {
   ReportInputs inputs;
   inputs.dataset_dir = dataset_dir;
   inputs.dataset = &job.dataset;
@@ -273,21 +303,21 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
   inputs.validation = job.validation;
   inputs.vision = job.vision;
   inputs.generated_at = utc_now();
+  inputs.out_dir = out_dir;
 
   job.result_path = out_dir / "result.yaml";
   job.report_html_path = out_dir / "report.html";
   job.report_markdown_path = out_dir / "report.md";
-  // Everything is composed before anything is written; then each file is
-  // written atomically, result.yaml last, and a failure part way removes
-  // what this run wrote, so a failed run leaves no partial set behind.
   std::vector<std::pair<std::filesystem::path, std::string>> outputs = {
       {job.report_html_path, report_html(inputs)},
       {job.report_markdown_path, report_markdown(inputs)},
-      {job.result_path, datasets::result_to_yaml(result_file_of(job.result, job.verdict, job.vision))}};
+      {job.result_path,
+       datasets::result_to_yaml(result_file_of(job.result, job.verdict, job.vision, dataset_dir, out_dir))}};
   // CONTRACT.md §6 (1.1): the offsets folded into the input URDF; never for a
   // rejected result, which nothing may apply.
   if (job.dataset.robot.urdf && job.accepted())
-    outputs.insert(outputs.begin(), {out_dir / "calibrated.urdf", datasets::calibrated_urdf_of(job.dataset.robot, job.result.offsets_rad)});
+    outputs.insert(outputs.begin(),
+                   {out_dir / "calibrated.urdf", datasets::calibrated_urdf_of(job.dataset.robot, job.result.offsets_rad)});
   job.summary = terminal_summary(inputs);
   std::error_code error;
   const bool out_dir_existed = std::filesystem::exists(out_dir, error);
@@ -302,6 +332,22 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
     if (!out_dir_existed) std::filesystem::remove(out_dir, error);  // only if empty
     throw;
   }
+}
+
+}  // namespace
+
+CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, const std::filesystem::path& out_dir,
+                                   const CalibrationJobOptions& options) {
+  if (options.method != "full" && options.method != "paper")
+    throw std::invalid_argument("--method: expected full or paper, got '" + options.method + "'");
+  // Refuse an unusable --out now, not after the solve.
+  datasets::check_output_directory(out_dir);
+  CalibrationJob job = read_job(dataset_dir, options);
+  vision_step(job, dataset_dir, options);
+  solve_and_judge(job, options);
+  check_solved(job, dataset_dir, options.method);
+  validation_step(job, options);
+  write_outputs(job, dataset_dir, out_dir);
   return job;
 }
 

@@ -15,6 +15,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "pointcal/app/calibration_job.hpp"
 #include "pointcal/datasets/atomic_file.hpp"
 #include "pointcal/datasets/file_error.hpp"
 #include "pointcal/datasets/result_file.hpp"
@@ -182,8 +183,9 @@ ContactJob run_contact_job(const std::filesystem::path& dataset_dir, const std::
   std::filesystem::create_directories(out_dir, error);
   if (error) throw datasets::FileError(out_dir.string(), "", "cannot create the output directory: " + error.message());
   job.result_path = out_dir / "result.yaml";
-  datasets::write_result_file(job.result_path,
-                              result_file_of(job.result, static_cast<int>(job.problem.records.size()), job.rejection));
+  datasets::ResultFile result_file = result_file_of(job.result, static_cast<int>(job.problem.records.size()), job.rejection);
+  result_file.extra["dataset"] = datasets::yaml_string_node(dataset_path_from(out_dir, dataset_dir));
+  datasets::write_result_file(job.result_path, result_file);
   job.summary = summary_of(job);
   return job;
 }

@@ -332,6 +332,11 @@ std::string report_html(const ReportInputs& in) {
   }
 
   // --- Dataset
+  if (const auto lines = handover_lines(in); !lines.empty()) {
+    h << "<h2>Hand it to the robot</h2>\n<ul>";
+    for (const auto& line : lines) h << "<li>" << html_escape(line) << "</li>";
+    h << "</ul>\n";
+  }
   h << "<h2>Dataset</h2>\n<table><tr><th class=\"l\">robot</th><td class=\"l\">" << html_escape(d.robot.name) << ", "
     << d.robot.joint_count() << " joints, " << (d.robot.convention == kinematics::DhConvention::standard   ? "DH"
         : d.robot.convention == kinematics::DhConvention::modified ? "modified DH"
@@ -409,7 +414,42 @@ std::string terminal_summary(const ReportInputs& in) {
         << "/" << fmt("%.4f", in.accuracy->registered->p95_mm) << "/" << fmt("%.4f", in.accuracy->registered->max_mm);
     s << "\n";
   }
+  if (!handover_lines(in).empty()) {  // the reports list each format; here one line and the frames to re-teach
+    if (in.dataset->robot.urdf) s << "next: " << (in.out_dir / "calibrated.urdf").string() << " replaces " << in.dataset->robot.urdf->file << "\n";
+    s << "next: for the controller, pointcal export " << in.out_dir.string()
+      << " --format urdf|ur|abb|csv|yaml --out FILE (docs/EXPORT.md)\n";
+    s << "next: " << handover_lines(in).back() << "\n";
+  }
   return s.str();
+}
+
+std::vector<std::string> handover_lines(const ReportInputs& in) {
+  std::vector<std::string> lines;
+  if (in.out_dir.empty() || !in.verdict || !in.verdict->accepted || !in.dataset || !in.result) return lines;
+  const kinematics::RobotModel& robot = in.dataset->robot;
+  const std::string dir = in.out_dir.string();
+  const std::string command = "pointcal export " + dir + " --format ";
+  if (robot.urdf)
+    lines.push_back((in.out_dir / "calibrated.urdf").string() +
+                    ": the robot's URDF with the offsets folded in; use it in place of " + robot.urdf->file);
+  else
+    lines.push_back(command + "urdf --out " + (in.out_dir / "calibrated.urdf").string() +
+                    ": a URDF of the calibrated chain");
+  if (robot.joint_count() == 6)
+    lines.push_back(command + "ur --out " + (in.out_dir / "ur-kinematics.yaml").string() +
+                    ": Universal Robots' kinematics file for ur_robot_driver");
+  lines.push_back(command + "abb --out " + (in.out_dir / "offsets-abb.txt").string() +
+                  ": offsets in degrees and the steps for an ABB controller");
+  lines.push_back(command + "csv --out " + (in.out_dir / "offsets.csv").string() +
+                  " (or yaml): the table for scripts (docs/EXPORT.md)");
+  std::string undetermined;
+  for (std::size_t i = 0; i < in.result->identifiable.size(); ++i)
+    if (!in.result->identifiable[i]) undetermined += (undetermined.empty() ? "" : ", ") + std::to_string(i + 1);
+  lines.push_back("then re-teach the work object and the tool frame" +
+                  (undetermined.empty() ? std::string(": the measured accuracy assumes it")
+                                        : (undetermined.find(',') == std::string::npos ? ": joint " + undetermined + " (not determined) is absorbed there"
+                                                                                : ": joints " + undetermined + " (not determined) are absorbed there")));
+  return lines;
 }
 
 std::string report_markdown(const ReportInputs& in) {
@@ -473,6 +513,10 @@ std::string report_markdown(const ReportInputs& in) {
     row("calibrated vs true", a.calibrated);
     if (!a.unidentified_joints.empty()) row("calibrated, joint " + a.unidentified_joints + " from the truth", a.identified);
     row("calibrated, after re-teaching the work object (what the cell gets in its user frames)", a.registered);
+  }
+  if (const auto lines = handover_lines(in); !lines.empty()) {
+    m << "\n## Hand it to the robot\n\n";
+    for (const auto& line : lines) m << "- " << line << "\n";
   }
   m << "\n## Dataset\n\n- robot: " << d.robot.name << " (" << d.robot.joint_count() << " joints)\n- fixture: " << d.fixture.name
     << "\n- records: " << d.records.size() << "\n- frames: " << d.frames.size() << "\n";

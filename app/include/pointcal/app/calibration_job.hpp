@@ -21,6 +21,11 @@ namespace pointcal::app {
 /// biases the offsets by tens of sigma.
 solver::SolverOptions default_job_solver_options();
 
+/// The dataset directory as result.yaml's `dataset` key names it (read by
+/// `pointcal export`): relative to the output directory where one can be
+/// formed (`.` when they are the same), else absolute.
+std::string dataset_path_from(const std::filesystem::path& out_dir, const std::filesystem::path& dataset_dir);
+
 /// The exit status of a command whose calibration was rejected (CONTRACT.md
 /// §6, 1.1): result.yaml and the report are written, but nothing may apply it.
 inline constexpr int kExitRejected = 3;

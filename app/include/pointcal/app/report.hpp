@@ -32,7 +32,16 @@ struct ReportInputs {
   std::optional<solver::CrossValidation> validation;
   std::optional<VisionSummary> vision;
   std::string generated_at;                            ///< ISO 8601, shown in the header
+  /// Where result.yaml is written: the hand-over section names the files and
+  /// the `pointcal export` commands for it (empty: the section is left out).
+  std::filesystem::path out_dir;
 };
+
+/// What to do with an accepted result, one line each: calibrated.urdf where
+/// it is written, the `pointcal export` commands (docs/EXPORT.md), and the
+/// re-teaching of the frames that absorb what the data cannot determine.
+/// Empty for a rejected result or without an out_dir.
+std::vector<std::string> handover_lines(const ReportInputs& inputs);
 
 std::string report_html(const ReportInputs& inputs);
 std::string report_markdown(const ReportInputs& inputs);
