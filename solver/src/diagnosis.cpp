@@ -70,11 +70,16 @@ Tried judge_alternative(const CalibrationResult& r, const VerdictOptions& vo, in
 
 // A hypothesis is solved like the fit itself (gauges found and held, so that
 // the flat delta_1 / fixture-yaw direction does not stall the solve), without
-// a robust loss: it is judged by the plain chi-square.
+// a robust loss: it is judged by the plain chi-square. One start: every
+// caller gives the fit's fixture pose as the estimate, and the alternative is
+// a small change of that model, so its minimum is the one next to the fit's
+// (the other closed-form starts still run their cheap stage 1, and the
+// cheapest distinct minimum of it is the one solved to the end).
 SolverOptions quick(const SolverOptions& options) {
   SolverOptions o = options;
   o.analyse = true;
   o.loss = RobustLoss::none;
+  o.max_starts = 1;
   return o;
 }
 
@@ -338,7 +343,7 @@ void explain_outliers(const CalibrationProblem& problem, const SolverOptions& op
   constexpr std::size_t kMostExplained = 10;  // each costs a few solves
   std::set<int> aside;
   for (const auto& [id, reason] : reasons) aside.insert(id);
-  const CalibrationProblem others = without_records(problem, aside);
+  const CalibrationProblem others = pointcal::solver::without_records(problem, aside);
   std::size_t explained = 0;
   for (auto& [id, reason] : reasons) {
     if (explained++ >= kMostExplained) break;
