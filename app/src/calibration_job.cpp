@@ -72,6 +72,7 @@ datasets::ResultFile result_file_of(const solver::CalibrationResult& r, const so
   for (const solver::SetAside& o : verdict.outliers) f.outliers.push_back({o.record_id, o.reason});
   f.extra["diagnosis"] = yaml_of(verdict.diagnosis);
   f.extra["fit_p_value"] = datasets::yaml_double_node(verdict.p_value);
+  if (verdict.held_out_p_value) f.extra["held_out_p_value"] = datasets::yaml_double_node(*verdict.held_out_p_value);
   // Optional keys beyond the contract's, for people and tools that want more.
   f.extra["identifiability"] = yaml_of(r.identifiability);
   f.extra["gauges"] = yaml_of(r.gauges);
@@ -128,17 +129,6 @@ void solve_and_judge(CalibrationJob& job, const CalibrationJobOptions& options) 
   } else {
     job.result = std::move(checked.result);
   }
-}
-
-// The problem without the records the verdict set aside.
-solver::CalibrationProblem records_used(const CalibrationJob& job) {
-  solver::CalibrationProblem used = job.problem;
-  used.records.clear();
-  for (const servo::Record& r : job.problem.records)
-    if (std::none_of(job.verdict.outliers.begin(), job.verdict.outliers.end(),
-                     [&](const solver::SetAside& o) { return o.record_id == r.id; }))
-      used.records.push_back(r);
-  return used;
 }
 
 }  // namespace
@@ -257,11 +247,14 @@ CalibrationJob run_calibration_job(const std::filesystem::path& dataset_dir, con
   if (options.tool_accuracy && options.method == "full") {
     job.accuracy = solver::tool_accuracy(job.dataset.robot, job.result, truth);
   }
-  const solver::CalibrationProblem used = records_used(job);
+  const solver::CalibrationProblem used = solver::without_records(job.problem, job.verdict.outliers);
   if (options.folds >= 2 && options.method == "full" && static_cast<int>(used.records.size()) >= 4 * options.folds) {
     solver::SolverOptions fold_options = options.solver;
-    fold_options.analyse = true;  // gauges must be found in every fold as in the full solve
+    fold_options.analyse = true;  // gauges (and the sigmas the held-out test needs) in every fold as in the full solve
     job.validation = solver::cross_validate(used, fold_options, options.folds, job.result.residual_rms_mm);
+    // "Never worse than before": records the fit never saw must fit the noise
+    // model too, or the result is rejected (docs/VERDICT.md).
+    solver::judge_held_out(*job.validation, options.verdict, job.verdict);
   }
 
   ReportInputs inputs;

@@ -28,6 +28,24 @@ double record_p_value(const RecordResidual& record) {
   return chi_square_upper_tail(record.whitened_norm * record.whitened_norm, coordinates);
 }
 
+std::size_t outlier_limit(const VerdictOptions& options, std::size_t records) {
+  return static_cast<std::size_t>(std::floor(options.max_outlier_share * static_cast<double>(records)));
+}
+
+CalibrationProblem without_records(const CalibrationProblem& problem, const std::set<int>& record_ids) {
+  CalibrationProblem reduced = problem;
+  reduced.records.clear();
+  for (const servo::Record& r : problem.records)
+    if (!record_ids.count(r.id)) reduced.records.push_back(r);
+  return reduced;
+}
+
+CalibrationProblem without_records(const CalibrationProblem& problem, const std::vector<SetAside>& set_aside) {
+  std::set<int> ids;
+  for (const SetAside& o : set_aside) ids.insert(o.record_id);
+  return without_records(problem, ids);
+}
+
 namespace detail {
 
 std::string format_p(double p) {
@@ -41,14 +59,6 @@ std::string format_number(double value, int significant) {
   char text[48];
   std::snprintf(text, sizeof text, "%.*g", significant, value);
   return text;
-}
-
-CalibrationProblem without_records(const CalibrationProblem& problem, const std::set<int>& ids) {
-  CalibrationProblem reduced = problem;
-  reduced.records.clear();
-  for (const servo::Record& r : problem.records)
-    if (!ids.count(r.id)) reduced.records.push_back(r);
-  return reduced;
 }
 
 std::vector<const RecordResidual*> implausible_records(const CalibrationResult& result, double family_level) {
@@ -65,11 +75,6 @@ namespace {
 
 using detail::format_number;
 using detail::format_p;
-
-// The most records that may be set aside before the misfit counts as systematic.
-std::size_t outlier_limit(const VerdictOptions& vo, std::size_t records) {
-  return static_cast<std::size_t>(std::floor(vo.max_outlier_share * static_cast<double>(records)));
-}
 
 SolverOptions robust_options(const SolverOptions& options) {
   SolverOptions robust = options;
@@ -91,12 +96,12 @@ std::string outlier_reason(const RecordResidual& r) {
 /// at a robust solution of what is left, set them aside and re-solve plainly.
 /// Ends with `out.result` the plain solve without the records set aside.
 void set_aside_outliers(const CalibrationProblem& problem, const SolverOptions& options,
-                        const VerdictOptions& vo, CheckedCalibration& out, std::map<int, std::string>& reasons) {
+                        const VerdictOptions& vo, std::size_t limit, CheckedCalibration& out,
+                        std::map<int, std::string>& reasons) {
   const SolverOptions robust = robust_options(options);
-  const std::size_t limit = outlier_limit(vo, problem.records.size());
   std::set<int> aside;
   for (const auto& [id, reason] : reasons) aside.insert(id);
-  CalibrationProblem current = detail::without_records(problem, aside);
+  CalibrationProblem current = without_records(problem, aside);
   for (int round = 0; round < vo.max_outlier_rounds; ++round) {
     const CalibrationResult at_robust = calibrate(current, robust);
     if (!at_robust.converged) break;
@@ -107,7 +112,7 @@ void set_aside_outliers(const CalibrationProblem& problem, const SolverOptions& 
       reasons[r->record_id] = outlier_reason(*r);
     }
     if (aside.size() > limit) return;  // too many: systematic, rejected by the caller
-    current = detail::without_records(problem, aside);
+    current = without_records(problem, aside);
     CalibrationResult plain = calibrate(current, options);
     if (!plain.converged) return;
     const bool plausible =
@@ -129,7 +134,7 @@ bool lights_its_chain(const CalibrationProblem& problem, const servo::Record& r)
 /// under the wrong target: the light cannot meet the PSDs in that order)
 /// fails every start. Those records, found at the start that leaves the
 /// fewest of them, are set aside and the solve repeated.
-void set_aside_unreachable(const CalibrationProblem& problem, const SolverOptions& options, const VerdictOptions& vo,
+void set_aside_unreachable(const CalibrationProblem& problem, const SolverOptions& options, std::size_t limit,
                            CheckedCalibration& out, std::map<int, std::string>& reasons) {
   std::vector<Eigen::Isometry3d> starts;
   if (problem.T_base_fixture_guess) starts.push_back(*problem.T_base_fixture_guess);
@@ -147,8 +152,8 @@ void set_aside_unreachable(const CalibrationProblem& problem, const SolverOption
     if (!found || unreachable.size() < best.size()) best = unreachable;
     found = true;
   }
-  if (best.empty() || best.size() > outlier_limit(vo, problem.records.size())) return;
-  CalibrationResult reduced = calibrate(detail::without_records(problem, best), options);
+  if (best.empty() || best.size() > limit) return;
+  CalibrationResult reduced = calibrate(without_records(problem, best), options);
   if (!reduced.converged) return;
   out.result = std::move(reduced);
   for (int id : best) {
@@ -205,11 +210,10 @@ std::optional<std::string> implausible_priors(const CalibrationResult& r, double
 }
 
 void judge(const CalibrationProblem& problem, const SolverOptions& options, const VerdictOptions& vo,
-           CheckedCalibration& out, const std::map<int, std::string>& reasons) {
+           std::size_t limit, CheckedCalibration& out, const std::map<int, std::string>& reasons) {
   Verdict& v = out.verdict;
   const CalibrationResult& r = out.result;
   v.p_value = fit_p_value(r);
-  const std::size_t limit = outlier_limit(vo, problem.records.size());
   // Too many to set aside: the result keeps every record, none is listed as set aside.
   if (reasons.size() <= limit)
     for (const auto& [id, reason] : reasons) v.outliers.push_back({id, reason});
@@ -235,9 +239,7 @@ void judge(const CalibrationProblem& problem, const SolverOptions& options, cons
   v.notes.push_back("records: each tested against chi-square of its coordinates, family-wise level " +
                     format_number(vo.record_p_min, 2) + "; " + std::to_string(v.outliers.size()) + " set aside");
   if (!v.accepted && vo.diagnose) {
-    std::set<int> ids;
-    for (const SetAside& o : v.outliers) ids.insert(o.record_id);
-    detail::diagnose(detail::without_records(problem, ids), options, vo, r, v);
+    detail::diagnose(without_records(problem, v.outliers), options, vo, r, v);
   }
 }
 
@@ -247,20 +249,67 @@ CheckedCalibration calibrate_with_verdict(const CalibrationProblem& problem, con
                                           const VerdictOptions& verdict_options) {
   CheckedCalibration out;
   std::map<int, std::string> reasons;
+  // The share of the records that may be set aside, computed once for every step.
+  const std::size_t limit = outlier_limit(verdict_options, problem.records.size());
   out.result = calibrate(problem, options);
-  if (!out.result.converged) set_aside_unreachable(problem, options, verdict_options, out, reasons);
+  if (!out.result.converged) set_aside_unreachable(problem, options, limit, out, reasons);
   if (!out.result.converged) {
     reject(out.verdict, "the solve did not converge: " + out.result.status);
     return out;
   }
   const bool plausible = reasons.empty() && fit_p_value(out.result) >= verdict_options.fit_p_min &&
                          detail::implausible_records(out.result, verdict_options.record_p_min).empty();
-  if (!plausible) set_aside_outliers(problem, options, verdict_options, out, reasons);
-  const std::size_t limit = outlier_limit(verdict_options, problem.records.size());
+  if (!plausible) set_aside_outliers(problem, options, verdict_options, limit, out, reasons);
   if (!reasons.empty() && reasons.size() <= limit)
     detail::explain_outliers(problem, options, verdict_options, out.result, reasons);
-  judge(problem, options, verdict_options, out, reasons);
+  judge(problem, options, verdict_options, limit, out, reasons);
   return out;
+}
+
+HeldOutTest held_out_test(const CrossValidation& validation) {
+  HeldOutTest t;
+  t.chi2 = std::max(0.0, validation.held_out_chi2);
+  t.dof = validation.held_out_coordinates;
+  if (t.dof > 0) {
+    t.p_value = chi_square_upper_tail(t.chi2, t.dof);
+    t.ratio = std::sqrt(t.chi2 / t.dof);
+  }
+  if (!validation.fold_inflation.empty()) {
+    double sum = 0;
+    for (double f : validation.fold_inflation) sum += f;
+    t.mean_inflation = sum / static_cast<double>(validation.fold_inflation.size());
+  }
+  return t;
+}
+
+void judge_held_out(const CrossValidation& validation, const VerdictOptions& options, Verdict& verdict) {
+  using detail::format_number;
+  using detail::format_p;
+  const HeldOutTest t = held_out_test(validation);
+  if (t.dof == 0) {
+    verdict.notes.push_back("held out: no record of the " + std::to_string(validation.folds) +
+                            " folds could be predicted, so the held-out test was not made");
+    return;
+  }
+  verdict.held_out_p_value = t.p_value;
+  verdict.notes.push_back("held out (" + std::to_string(validation.folds) + " folds): chi^2 = " +
+                          format_number(t.chi2, 4) + " for " + std::to_string(t.dof) + " coordinates, " +
+                          format_p(t.p_value) + " (rejected below " + format_number(options.fit_p_min, 2) +
+                          "; residuals whitened by the noise model and the folds' mean leverage, x" +
+                          format_number(t.mean_inflation, 3) + " in variance)");
+  if (!verdict.accepted || t.p_value >= options.fit_p_min) return;
+  verdict.accepted = false;
+  verdict.rejection =
+      "records held out of the fit are predicted " + format_number(t.ratio, 3) +
+      " times worse than the noise model allows (chi^2 = " + format_number(t.chi2, 4) + " for " +
+      std::to_string(t.dof) + " held-out coordinates in " + std::to_string(validation.folds) + " folds, " +
+      format_p(t.p_value) + "), though the fit agrees with the records it saw: the model overfits (too few or "
+      "too similar poses for the parameters freed) or the session drifts (the fixture or the arm moving slowly)";
+  verdict.diagnosis.push_back(
+      "the calibration does not predict records it did not see: record more poses, spread over the workspace and "
+      "over the session (each target and PSD seen from several arm configurations), check that the fixture and "
+      "the robot's base are fixed firmly, and calibrate again; if the PSD and laser tolerances of the files are "
+      "known to be tighter, declare them");
 }
 
 }  // namespace pointcal::solver

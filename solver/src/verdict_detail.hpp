@@ -11,7 +11,6 @@ namespace pointcal::solver::detail {
 
 std::string format_p(double p);                       ///< "p = 3.2e-07", "p = 0.412", "p < 1e-300"
 std::string format_number(double value, int significant);
-CalibrationProblem without_records(const CalibrationProblem& problem, const std::set<int>& ids);
 /// Records whose p-value times the record count is below `family_level` (Bonferroni).
 std::vector<const RecordResidual*> implausible_records(const CalibrationResult& result, double family_level);
 

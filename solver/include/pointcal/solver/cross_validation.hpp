@@ -14,6 +14,13 @@ struct HeldOutRecord {
   int fold = 0;
   std::optional<double> rms_mm;  ///< RMS over the record's PSD coordinates, predicted by the
                                 ///< other folds; absent when they could not predict it
+  int coordinates = 0;           ///< 2 per lit PSD (0 when not predicted)
+  /// Its predicted-minus-read residual whitened by its noise (PSD noise plus
+  /// the joint noise propagated, as the solver whitens in-sample records) and
+  /// divided by its fold's prediction_inflation: ~ chi-square(coordinates)
+  /// when the noise model holds. Absent when not predicted or the fold did
+  /// not converge.
+  std::optional<double> whitened_chi2;
 };
 
 struct CrossValidation {
@@ -22,6 +29,11 @@ struct CrossValidation {
   std::optional<double> held_out_rms_mm;  ///< over every held-out coordinate; absent when none was predicted
   double in_sample_rms_mm = 0.0;       ///< the full calibration's own residual RMS, for comparison
   std::vector<std::string> warnings;   ///< folds that did not converge, records that could not be predicted
+  /// Sum of the records' whitened_chi2 and of their coordinates: the held-out
+  /// test's statistic and its degrees of freedom (solver::held_out_test).
+  double held_out_chi2 = 0.0;
+  int held_out_coordinates = 0;
+  std::vector<double> fold_inflation;  ///< prediction_inflation of each fold's fit, in fold order
 };
 
 /// Splits the records into `folds` interleaved folds (record k into fold
@@ -39,5 +51,23 @@ CrossValidation cross_validate(const CalibrationProblem& problem, const SolverOp
 /// reach its chain.
 std::vector<std::optional<std::vector<PsdResidual>>> evaluate_records(const CalibrationProblem& problem,
                                                                       const CalibrationResult& result);
+
+/// Each record's |W r|^2 under the estimate in `result`: r as evaluate_records
+/// gives it, W^T W the inverse of its covariance under problem.noise (PSD
+/// noise sigma^2 / reads per reading plus sigma_q^2 J_q J_q^T, J_q the
+/// residual's Jacobian with respect to the joint readings at the estimate):
+/// the whitening the solver uses, without the estimate's own uncertainty.
+/// nullopt where evaluate_records has none.
+std::vector<std::optional<double>> whitened_chi2_of_records(const CalibrationProblem& problem,
+                                                            const CalibrationResult& result);
+
+/// How much larger than its noise a record the fit `fit` never saw is
+/// predicted, on average, from the fit's own parameter uncertainty: n / (n -
+/// p_data), n the fit's data coordinates and p_data the trace of the data's
+/// part of its hat matrix (each free parameter with a sigma counts 1, less
+/// (sigma / prior sigma)^2 where a prior holds it). The mean leverage of a
+/// new record of the same design; records of unusual leverage are under- or
+/// over-inflated (see docs/VERDICT.md). 1 without data coordinates.
+double prediction_inflation(const CalibrationResult& fit);
 
 }  // namespace pointcal::solver

@@ -15,11 +15,20 @@
 ///   solution, where a gross record cannot drag the others, set aside, and
 ///   the plain solve is repeated without them; more than `max_outlier_share`
 ///   of the records set aside rejects.
+/// - records held out of the fit (k-fold cross-validation, run by the
+///   calibrate job): their predicted-minus-read residuals whitened by the
+///   noise model and the fold fit's mean leverage, summed against
+///   chi-square(their coordinates); a p-value below `fit_p_min` rejects a
+///   fit that was otherwise accepted (judge_held_out).
 
 #include <string>
 #include <vector>
 
+#include <optional>
+#include <set>
+
 #include "pointcal/solver/calibration.hpp"
+#include "pointcal/solver/cross_validation.hpp"
 
 namespace pointcal::solver {
 
@@ -55,6 +64,7 @@ struct Verdict {
   std::vector<std::string> diagnosis;    ///< most likely causes first (rejected results)
   std::vector<Hypothesis> hypotheses;    ///< every alternative model tried, best first
   std::vector<std::string> notes;        ///< what was checked, for the report
+  std::optional<double> held_out_p_value;  ///< the held-out test's p-value, when cross-validation ran
 };
 
 struct CheckedCalibration {
@@ -73,5 +83,33 @@ double fit_p_value(const CalibrationResult& result);
 
 /// The p-value of one record's whitened residual against chi-square(2 x lit PSDs).
 double record_p_value(const RecordResidual& record);
+
+/// The most records that may be set aside (max_outlier_share of `records`,
+/// rounded down) before the misfit counts as systematic.
+std::size_t outlier_limit(const VerdictOptions& options, std::size_t records);
+
+/// `problem` without the records whose ids are in `record_ids` (the order of
+/// the others kept).
+CalibrationProblem without_records(const CalibrationProblem& problem, const std::set<int>& record_ids);
+/// `problem` without the records the verdict set aside.
+CalibrationProblem without_records(const CalibrationProblem& problem, const std::vector<SetAside>& set_aside);
+
+/// The held-out test of a cross-validation: the sum of its records'
+/// whitened_chi2 against chi-square(their coordinates).
+struct HeldOutTest {
+  double chi2 = 0.0;
+  int dof = 0;              ///< held-out coordinates predicted
+  double p_value = 1.0;     ///< 1 when dof is 0
+  double ratio = 1.0;       ///< sqrt(chi2 / dof): how many times the noise model the predictions miss by
+  double mean_inflation = 1.0;  ///< the folds' prediction_inflation, averaged
+};
+HeldOutTest held_out_test(const CrossValidation& validation);
+
+/// Applies the held-out test to `verdict` (the job's, after cross_validate
+/// on the records it used): records its p-value and a note, and rejects an
+/// accepted verdict whose held-out p-value is below options.fit_p_min, with a
+/// sentence the cell engineer can act on. A verdict already rejected keeps
+/// its rejection. No predicted coordinate: a note only.
+void judge_held_out(const CrossValidation& validation, const VerdictOptions& options, Verdict& verdict);
 
 }  // namespace pointcal::solver
