@@ -16,6 +16,8 @@
 #include "aligned_poses.hpp"
 #include "solver_problems.hpp"
 #include "pointcal/solver/chi_square.hpp"
+#include "pointcal/solver/cross_validation.hpp"
+#include "pointcal/solver/tool_accuracy.hpp"
 #include "pointcal/solver/verdict.hpp"
 
 using namespace pointcal;
@@ -45,15 +47,39 @@ Eigen::Isometry3d vision_estimate(const Eigen::Isometry3d& T) {
   return out;
 }
 
-solver::CheckedCalibration solve(const TrueWorld& world, std::vector<servo::Record> records,
-                                 const kinematics::Fixture& drawing = test::dual_psd_fixture(),
-                                 const kinematics::LaserBeam& laser = test::default_laser()) {
+solver::CalibrationProblem problem_of(const TrueWorld& world, std::vector<servo::Record> records,
+                                      const kinematics::Fixture& drawing = test::dual_psd_fixture(),
+                                      const kinematics::LaserBeam& laser = test::default_laser()) {
   solver::CalibrationProblem p = test::nominal_problem(world, std::move(records), kNoise);
   p.fixture = drawing;
   p.laser = laser;
   p.T_base_fixture_guess = vision_estimate(world.T_base_fixture);
-  return solver::calibrate_with_verdict(p, job_options());
+  return p;
 }
+
+// The calibrate job's held-out step: 5 interleaved folds over the records
+// used, each fold solved as the job solves it, the held-out test applied to
+// the verdict.
+solver::CrossValidation held_out(const solver::CalibrationProblem& p, solver::CheckedCalibration& c) {
+  solver::SolverOptions fold_options = job_options();
+  fold_options.analyse = true;
+  const solver::CrossValidation cv = solver::cross_validate(solver::without_records(p, c.verdict.outliers), fold_options,
+                                                            5, c.result.residual_rms_mm);
+  solver::judge_held_out(cv, {}, c.verdict);
+  return cv;
+}
+
+// The verdict as the calibrate job gives it: in sample, then (with 20 records
+// or more, as the job's 5 folds need) the held-out test.
+solver::CheckedCalibration solve(const TrueWorld& world, std::vector<servo::Record> records,
+                                 const kinematics::Fixture& drawing = test::dual_psd_fixture(),
+                                 const kinematics::LaserBeam& laser = test::default_laser(), bool with_held_out = true) {
+  const solver::CalibrationProblem p = problem_of(world, std::move(records), drawing, laser);
+  solver::CheckedCalibration c = solver::calibrate_with_verdict(p, job_options());
+  if (with_held_out && p.records.size() - c.verdict.outliers.size() >= 20) held_out(p, c);
+  return c;
+}
+
 
 std::string all_text(const solver::Verdict& v) {
   std::string s = v.rejection;
@@ -74,12 +100,40 @@ void expect_within(const solver::CalibrationResult& r, const TrueWorld& world, d
   }
 }
 
-// An accepted result is never more than 4 sigma from the truth. With
+// "Never worse than before": an accepted result puts the tool point no
+// farther from the true robot's than the uncalibrated model does (mean, 95th
+// percentile and maximum over the workspace sample; as calibrated and after
+// re-registering the base frame), and no offset more than 4 sigma from the
+// truth. Returns whether it is worse; with `strict` that fails the test,
+// without it (the clean cells, where it happens: see there) the result's own
+// sigma must own up to it: the error with the unidentified offsets taken from
+// the truth within 3 times the predicted tool-point sigma. With
 // POINTCAL_PRINT_VERDICTS set, each verdict is printed (for the docs' table).
-void expect_honest(const solver::CheckedCalibration& c, const TrueWorld& world) {
-  if (std::getenv("POINTCAL_PRINT_VERDICTS"))
-    std::printf("%s: %s\n", c.verdict.accepted ? "accepted" : "rejected", all_text(c.verdict).c_str());
-  if (c.verdict.accepted) expect_within(c.result, world, 4.0);
+bool expect_honest(const solver::CheckedCalibration& c, const TrueWorld& world, bool strict = true) {
+  const bool print = std::getenv("POINTCAL_PRINT_VERDICTS") != nullptr;
+  if (print) std::printf("%s: %s\n", c.verdict.accepted ? "accepted" : "rejected", all_text(c.verdict).c_str());
+  if (!c.verdict.accepted) return false;
+  expect_within(c.result, world, 4.0);
+  const solver::ToolAccuracy a = solver::tool_accuracy(world.robot, c.result, world.delta_rad);
+  EXPECT_TRUE(a.uncalibrated && a.calibrated && a.registered && a.identified);
+  if (!(a.uncalibrated && a.calibrated && a.registered && a.identified)) return false;
+  std::string worse;
+  for (const auto& [which, d] : {std::pair{"calibrated", *a.calibrated}, std::pair{"registered", *a.registered}}) {
+    if (d.mean_mm > a.uncalibrated->mean_mm) worse += std::string(" ") + which + " mean";
+    if (d.p95_mm > a.uncalibrated->p95_mm) worse += std::string(" ") + which + " p95";
+    if (d.max_mm > a.uncalibrated->max_mm) worse += std::string(" ") + which + " max";
+  }
+  char figures[256];
+  std::snprintf(figures, sizeof figures,
+                "tool point (mean / p95 / max, mm): uncalibrated %.3g / %.3g / %.3g, calibrated %.3g / %.3g / %.3g, "
+                "registered %.3g / %.3g / %.3g, predicted sigma %.3g",
+                a.uncalibrated->mean_mm, a.uncalibrated->p95_mm, a.uncalibrated->max_mm, a.calibrated->mean_mm,
+                a.calibrated->p95_mm, a.calibrated->max_mm, a.registered->mean_mm, a.registered->p95_mm,
+                a.registered->max_mm, a.predicted_sigma.mean_mm);
+  if (print) std::printf("%s%s\n", figures, worse.empty() ? "" : ("; WORSE than uncalibrated:" + worse).c_str());
+  if (strict) EXPECT_TRUE(worse.empty()) << "worse than uncalibrated:" << worse << "; " << figures;
+  if (!worse.empty()) EXPECT_LE(a.identified->mean_mm, 3 * a.predicted_sigma.mean_mm) << figures;
+  return !worse.empty();
 }
 
 Eigen::Isometry3d psd_error(double mm, double rad) {
@@ -109,7 +163,7 @@ TEST(ChiSquare, UpperTailMatchesClosedForms) {
 // the family-wise levels (fit 1e-4, records 1e-3) allow about 0.1 % of
 // rejections; 2 of 200 would already be far out.
 TEST(SolverVerdict, CleanCellsInsideTheirTolerancesAreAccepted) {
-  int rejected = 0, with_outliers = 0;
+  int rejected = 0, with_outliers = 0, worse = 0;
   for (unsigned seed = 1; seed <= 200; ++seed) {
     TrueWorld world = test::default_world(seed);
     world.fixture = test::perturbed_fixture(world.fixture, 1000 + seed);
@@ -118,14 +172,24 @@ TEST(SolverVerdict, CleanCellsInsideTheirTolerancesAreAccepted) {
     world.laser.origin_flange_mm += 0.5 * Eigen::Vector3d(unit(rng), unit(rng), 0);
     world.laser.direction_flange = (world.laser.direction_flange + 0.005 * Eigen::Vector3d(unit(rng), unit(rng), 0)).normalized();
     const auto specs = test::random_pose_specs(world.fixture, {4, 4, 16}, seed);
-    const auto c = solve(world, test::aligned_records(world, specs, kNoise, seed));
+    const auto c = solve(world, test::aligned_records(world, specs, kNoise, seed), test::dual_psd_fixture(),
+                         test::default_laser(), false);
     if (!c.verdict.accepted) ++rejected;
     if (!c.verdict.outliers.empty()) ++with_outliers;
     if (!c.verdict.accepted) std::printf("seed %u rejected: %s\n", seed, all_text(c.verdict).c_str());
-    expect_honest(c, world);
+    if (expect_honest(c, world, false)) ++worse;
   }
   EXPECT_LE(rejected, 1);
   EXPECT_LE(with_outliers, 2);
+  // Not always better than no calibration: with 24 poses and the PSDs and the
+  // laser freed within their tolerances, delta_2 and delta_3 come out with a
+  // sigma of 0.1-0.4 mrad, as large as the offsets drawn (up to 2 mrad), and an
+  // honest 2-sigma miss can put the tool point farther off than no correction
+  // (5 of the 200 cells as calibrated, 1 of them after re-registration, in
+  // p95 / max only). The verdict does not test for it; the sigma says it (see
+  // expect_honest). This guards the count.
+  if (std::getenv("POINTCAL_PRINT_VERDICTS")) std::printf("clean cells worse than uncalibrated: %d of 200\n", worse);
+  EXPECT_LE(worse, 5);
 }
 
 TEST(SolverVerdict, PsdOffItsDrawingWithNoToleranceIsRejectedAndNamed) {
@@ -242,4 +306,132 @@ TEST(SolverVerdict, AFixtureKnockedMidSessionIsRejectedWithTheStep) {
   ASSERT_FALSE(c.verdict.diagnosis.empty());
   const std::string expected = "between record " + std::to_string(half - 1) + " and record " + std::to_string(half);
   EXPECT_NE(c.verdict.diagnosis.front().find(expected), std::string::npos) << all_text(c.verdict);
+}
+
+// The held-out test against closed forms: the statistic is the sum of the
+// records' whitened chi-squares against chi-square(their coordinates); an
+// implausible one rejects an accepted verdict with the sentence, and leaves a
+// rejected one as it was.
+TEST(SolverVerdict, TheHeldOutTestMatchesItsClosedFormAndRejects) {
+  solver::CrossValidation cv;
+  cv.folds = 5;
+  cv.held_out_chi2 = 10.0;
+  cv.held_out_coordinates = 4;
+  cv.fold_inflation = {1.2, 1.4};
+  const solver::HeldOutTest t = solver::held_out_test(cv);
+  EXPECT_EQ(t.dof, 4);
+  EXPECT_NEAR(t.p_value, std::exp(-5.0) * (1 + 5.0), 1e-12);
+  EXPECT_NEAR(t.ratio, std::sqrt(2.5), 1e-12);
+  EXPECT_NEAR(t.mean_inflation, 1.3, 1e-12);
+
+  solver::Verdict plausible;
+  plausible.accepted = true;
+  solver::judge_held_out(cv, {}, plausible);  // p = 0.04: above 1e-4
+  EXPECT_TRUE(plausible.accepted);
+  ASSERT_TRUE(plausible.held_out_p_value.has_value());
+  EXPECT_NEAR(*plausible.held_out_p_value, t.p_value, 1e-15);
+
+  cv.held_out_chi2 = 40.0;  // p = exp(-20) (1 + 20) = 4.3e-8
+  solver::Verdict overfit;
+  overfit.accepted = true;
+  solver::judge_held_out(cv, {}, overfit);
+  EXPECT_FALSE(overfit.accepted);
+  EXPECT_NE(overfit.rejection.find("records held out of the fit are predicted 3.16 times worse than the noise model"),
+            std::string::npos) << overfit.rejection;
+  EXPECT_NE(overfit.rejection.find("overfits"), std::string::npos);
+  EXPECT_FALSE(overfit.diagnosis.empty());
+
+  solver::Verdict already;
+  already.accepted = false;
+  already.rejection = "the fit does not agree";
+  solver::judge_held_out(cv, {}, already);
+  EXPECT_EQ(already.rejection, "the fit does not agree");
+
+  solver::CrossValidation none;
+  none.folds = 5;
+  solver::Verdict untested;
+  untested.accepted = true;
+  solver::judge_held_out(none, {}, untested);
+  EXPECT_TRUE(untested.accepted);
+  EXPECT_FALSE(untested.held_out_p_value.has_value());
+}
+
+// Clean cells (errors inside their tolerances, 4 + 4 + 16 P poses as the
+// in-sample test): the held-out residuals, whitened by the noise model and the
+// folds' mean leverage, are chi-square distributed: their mean chi^2/dof near
+// 1 and few below 1 %; none rejected at 1e-4. POINTCAL_HELD_OUT_TRIALS sets the
+// count (default 24: 5 solves each, ~5 s).
+TEST(SolverVerdict, CleanCellsPredictTheirHeldOutRecordsWithinTheNoise) {
+  const char* env = std::getenv("POINTCAL_HELD_OUT_TRIALS");
+  const unsigned trials = env ? static_cast<unsigned>(std::atoi(env)) : 24u;
+  int rejected = 0, below_1_percent = 0, in_sample_rejected = 0;
+  double sum_reduced = 0, sum_inflation = 0;
+  for (unsigned seed = 1; seed <= trials; ++seed) {
+    TrueWorld world = test::default_world(seed);
+    world.fixture = test::perturbed_fixture(world.fixture, 1000 + seed);
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> unit(0, 1);
+    world.laser.origin_flange_mm += 0.5 * Eigen::Vector3d(unit(rng), unit(rng), 0);
+    world.laser.direction_flange = (world.laser.direction_flange + 0.005 * Eigen::Vector3d(unit(rng), unit(rng), 0)).normalized();
+    const auto specs = test::random_pose_specs(world.fixture, {4, 4, 16}, seed);
+    const solver::CalibrationProblem p = problem_of(world, test::aligned_records(world, specs, kNoise, seed));
+    solver::CheckedCalibration c = solver::calibrate_with_verdict(p, job_options());
+    if (!c.verdict.accepted) {
+      ++in_sample_rejected;
+      continue;
+    }
+    const solver::CrossValidation cv = held_out(p, c);
+    const solver::HeldOutTest t = solver::held_out_test(cv);
+    ASSERT_GT(t.dof, 0);
+    sum_reduced += t.chi2 / t.dof;
+    sum_inflation += t.mean_inflation;
+    if (t.p_value < 0.01) ++below_1_percent;
+    if (!c.verdict.accepted) {
+      ++rejected;
+      std::printf("seed %u rejected held out: %s\n", seed, all_text(c.verdict).c_str());
+    }
+  }
+  const int tested = static_cast<int>(trials) - in_sample_rejected;
+  ASSERT_GT(tested, 0);
+  if (std::getenv("POINTCAL_PRINT_VERDICTS"))
+    std::printf("held out, clean cells: %d trials, %d rejected in sample, %d of %d rejected held out (1e-4), %d below "
+                "p = 0.01, mean held-out chi^2/dof %.3f, mean inflation %.3f\n",
+                trials, in_sample_rejected, rejected, tested, below_1_percent, sum_reduced / tested,
+                sum_inflation / tested);
+  EXPECT_EQ(rejected, 0);
+  EXPECT_LE(below_1_percent, std::max(2, tested / 20));
+  EXPECT_GT(sum_reduced / tested, 0.8);
+  EXPECT_LT(sum_reduced / tested, 1.25);
+}
+
+// A cell whose in-sample fit is plausible but whose held-out records are not:
+// the arm's link lengths 0.1 mm off (a2 +0.1, d4 -0.08), few poses (4 + 4 +
+// 12 P) and wide PSD and laser tolerances (2 mm / 50 mrad) whose deviations
+// absorb part of the geometry error in the fit: the fit passes its chi-square
+// (p = 0.04), the records it did not see miss by 1.45 times the noise (p ~
+// 3e-6). Without the held-out test this calibration would be accepted.
+TEST(SolverVerdict, AFitThatOnlyAgreesWithTheRecordsItSawIsRejectedHeldOut) {
+  TrueWorld world = test::default_world(32);
+  const kinematics::RobotModel nominal = world.robot;
+  world.robot.joints[1].a_mm += 0.1;
+  world.robot.joints[3].d_mm -= 0.08;
+  kinematics::Fixture drawing = test::dual_psd_fixture();
+  for (auto& psd : drawing.psds) psd.tolerance = kinematics::MountTolerance{2.0, 0.05};
+  kinematics::LaserBeam laser = test::default_laser();
+  laser.tolerance = kinematics::MountTolerance{2.0, 0.05};
+  const auto records = test::aligned_records(world, test::random_pose_specs(world.fixture, {4, 4, 12}, 32), kNoise, 32);
+  TrueWorld told = world;
+  told.robot = nominal;
+  const solver::CalibrationProblem p = problem_of(told, records, drawing, laser);
+  solver::CheckedCalibration c = solver::calibrate_with_verdict(p, job_options());
+  ASSERT_TRUE(c.verdict.accepted) << "the in-sample verdict should pass this cell: " << all_text(c.verdict);
+  EXPECT_GE(c.verdict.p_value, 1e-4);
+  held_out(p, c);
+  if (std::getenv("POINTCAL_PRINT_VERDICTS"))
+    std::printf("%s: %s\n", c.verdict.accepted ? "accepted" : "rejected", all_text(c.verdict).c_str());
+  EXPECT_FALSE(c.verdict.accepted) << all_text(c.verdict);
+  EXPECT_NE(c.verdict.rejection.find("records held out of the fit are predicted"), std::string::npos)
+      << c.verdict.rejection;
+  ASSERT_TRUE(c.verdict.held_out_p_value.has_value());
+  EXPECT_LT(*c.verdict.held_out_p_value, 1e-4);
 }
