@@ -671,6 +671,7 @@ void solve_from(const CalibrationProblem& problem, const SolverOptions& options,
   for (int k = 0; k < m; ++k)
     if (built.labels[k].rfind("delta_", 0) == 0) offset_col[std::stoi(built.labels[k].substr(6)) - 1] = k;
   if (covariance_ok) {
+    result.parameter_covariance = cov;
     for (int k = 0; k < m; ++k)
       if (!undetermined[static_cast<std::size_t>(k)]) result.parameters[k].sigma = std::sqrt(cov(k, k));
     for (int a = 0; a < m; ++a)

@@ -120,6 +120,87 @@ std::vector<std::optional<Evaluated>> evaluate(const CalibrationProblem& problem
   return out;
 }
 
+/// `fit` with its free parameter k moved by h (in the tangent the
+/// covariance is expressed in: offsets, T_base_fixture's rotation tangent of
+/// Ceres' quaternion manifold and translation, deviations by name).
+CalibrationResult moved(const CalibrationResult& fit, std::size_t k, double h) {
+  CalibrationResult r;
+  r.offsets_rad = fit.offsets_rad;
+  r.T_base_fixture = fit.T_base_fixture;
+  r.parameters = fit.parameters;
+  const std::string& name = fit.parameters[k].name;
+  const std::string pose = "T_base_fixture.";
+  if (name.rfind("delta_", 0) == 0) {
+    r.offsets_rad[std::stoi(name.substr(6)) - 1] += h;
+  } else if (name.rfind(pose, 0) == 0) {
+    const int axis = name[pose.size() + (name.find("rot_") == pose.size() ? 4 : 0)] - 'x';
+    if (name.find("rot_") == pose.size())
+      // Ceres' EigenQuaternionManifold: Plus(q, d) = [cos |d|, sin |d| d / |d|] * q, a
+      // rotation by 2 |d| about d, applied in the base frame.
+      r.T_base_fixture.linear() =
+          Eigen::AngleAxisd(2 * h, Eigen::Vector3d::Unit(axis)).toRotationMatrix() * fit.T_base_fixture.linear();
+    else
+      r.T_base_fixture.translation()[axis] += h;
+  } else {
+    r.parameters[k].value += h;
+  }
+  return r;
+}
+
+/// The held-out records of one fold under its fit: each one's raw residual,
+/// and the covariance of all of them together, C + J S J^T (C the noise model
+/// per record, J the residuals' Jacobian with respect to the fit's
+/// parameters by central differences, S the fit's parameter covariance): the
+/// prediction's own uncertainty. Without S (covariance not computed), C times
+/// prediction_inflation(fit).
+struct FoldPrediction {
+  std::vector<int> index;          ///< into the held-out records, those predicted
+  std::vector<Eigen::Index> row;   ///< their first row in r
+  Eigen::VectorXd r;
+  Eigen::MatrixXd covariance;
+  bool with_parameters = false;
+};
+
+FoldPrediction predict_fold(const CalibrationProblem& held_out, const CalibrationResult& fit) {
+  FoldPrediction f;
+  const auto base = evaluate(held_out, fit, true);
+  Eigen::Index rows = 0;
+  for (std::size_t j = 0; j < base.size(); ++j)
+    if (base[j]) {
+      f.index.push_back(static_cast<int>(j));
+      f.row.push_back(rows);
+      rows += base[j]->raw.size();
+    }
+  f.r.resize(rows);
+  f.covariance = Eigen::MatrixXd::Zero(rows, rows);
+  for (std::size_t k = 0; k < f.index.size(); ++k) {
+    const Evaluated& e = *base[static_cast<std::size_t>(f.index[k])];
+    f.r.segment(f.row[k], e.raw.size()) = e.raw;
+    f.covariance.block(f.row[k], f.row[k], e.raw.size(), e.raw.size()) = e.covariance;
+  }
+  const Eigen::Index m = static_cast<Eigen::Index>(fit.parameters.size());
+  if (fit.parameter_covariance.rows() != m || m == 0 || !fit.parameter_covariance.allFinite()) {
+    f.covariance *= prediction_inflation(fit);
+    return f;
+  }
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, m);
+  for (Eigen::Index c = 0; c < m; ++c) {
+    const std::string& name = fit.parameters[static_cast<std::size_t>(c)].name;
+    const double h = name.size() > 3 && name.compare(name.size() - 3, 3, "_mm") == 0 ? 1e-3 : 1e-5;
+    const auto plus = evaluate(held_out, moved(fit, static_cast<std::size_t>(c), h), false);
+    const auto minus = evaluate(held_out, moved(fit, static_cast<std::size_t>(c), -h), false);
+    for (std::size_t k = 0; k < f.index.size(); ++k) {
+      const auto& a = plus[static_cast<std::size_t>(f.index[k])];
+      const auto& b = minus[static_cast<std::size_t>(f.index[k])];
+      if (a && b && a->raw.size() == b->raw.size())
+        J.block(f.row[k], c, a->raw.size(), 1) = (a->raw - b->raw) / (2 * h);
+    }
+  }
+  f.covariance += J * fit.parameter_covariance * J.transpose();
+  f.with_parameters = true;
+  return f;
+}
+
 }  // namespace
 
 std::vector<std::optional<std::vector<PsdResidual>>> evaluate_records(const CalibrationProblem& problem,
@@ -128,24 +209,6 @@ std::vector<std::optional<std::vector<PsdResidual>>> evaluate_records(const Cali
   for (auto& e : evaluate(problem, result, false)) {
     if (e) out.emplace_back(std::move(e->psds));
     else out.emplace_back(std::nullopt);
-  }
-  return out;
-}
-
-std::vector<std::optional<double>> whitened_chi2_of_records(const CalibrationProblem& problem,
-                                                            const CalibrationResult& result) {
-  std::vector<std::optional<double>> out;
-  for (const auto& e : evaluate(problem, result, true)) {
-    if (!e) {
-      out.emplace_back(std::nullopt);
-      continue;
-    }
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(e->covariance);
-    if (ldlt.info() != Eigen::Success) {
-      out.emplace_back(std::nullopt);
-      continue;
-    }
-    out.emplace_back(e->raw.dot(ldlt.solve(e->raw)));
   }
   return out;
 }
@@ -202,9 +265,30 @@ CrossValidation cross_validate(const CalibrationProblem& problem, const SolverOp
     const CalibrationResult fit = calibrate(training, options);
     if (!fit.converged) cv.warnings.push_back("fold " + std::to_string(fold + 1) + " did not converge: " + fit.status);
     const auto residuals = evaluate_records(held_out, fit);
-    const auto whitened = whitened_chi2_of_records(held_out, fit);
-    const double inflation = prediction_inflation(fit);
-    cv.fold_inflation.push_back(inflation);
+    // The held-out test's share of this fold: r^T (C + J S J^T)^-1 r over its
+    // records together (their prediction errors are correlated through the
+    // fit), ~ chi-square(rows) when the noise model holds.
+    const FoldPrediction prediction = predict_fold(held_out, fit);
+    if (fit.converged && prediction.r.size() > 0) {
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(prediction.covariance);
+      if (ldlt.info() == Eigen::Success) {
+        cv.held_out_chi2 += prediction.r.dot(ldlt.solve(prediction.r));
+        cv.held_out_coordinates += static_cast<int>(prediction.r.size());
+        // How much the prediction's uncertainty adds to the noise: tr(C_noise^-1 C) / rows.
+        double noise_trace = 0;
+        const auto noise_only = evaluate(held_out, fit, true);
+        for (std::size_t k = 0; k < prediction.index.size(); ++k) {
+          const Evaluated& e = *noise_only[static_cast<std::size_t>(prediction.index[k])];
+          const Eigen::Index n_k = e.raw.size();
+          noise_trace += e.covariance.ldlt().solve(prediction.covariance.block(prediction.row[k], prediction.row[k], n_k, n_k)).trace();
+        }
+        cv.fold_inflation.push_back(noise_trace / static_cast<double>(prediction.r.size()));
+      } else {
+        cv.warnings.push_back("fold " + std::to_string(fold + 1) + ": the held-out prediction's covariance is not positive definite");
+      }
+    }
+    std::map<int, std::size_t> predicted_at;  // held-out index -> position in prediction
+    for (std::size_t k = 0; k < prediction.index.size(); ++k) predicted_at[prediction.index[k]] = k;
     for (std::size_t j = 0; j < held_index.size(); ++j) {
       HeldOutRecord& rec = cv.records[static_cast<std::size_t>(held_index[j])];
       rec.record_id = problem.records[static_cast<std::size_t>(held_index[j])].id;
@@ -219,10 +303,12 @@ CrossValidation cross_validate(const CalibrationProblem& problem, const SolverOp
       const int record_coordinates = 2 * static_cast<int>(residuals[j]->size());
       rec.rms_mm = record_coordinates ? std::sqrt(record_sq / record_coordinates) : 0.0;
       rec.coordinates = record_coordinates;
-      if (fit.converged && whitened[j]) {
-        rec.whitened_chi2 = *whitened[j] / inflation;
-        cv.held_out_chi2 += *rec.whitened_chi2;
-        cv.held_out_coordinates += record_coordinates;
+      const auto at = predicted_at.find(static_cast<int>(j));
+      if (fit.converged && at != predicted_at.end()) {
+        const Eigen::Index r0 = prediction.row[at->second], n_k = record_coordinates;
+        const Eigen::MatrixXd C = prediction.covariance.block(r0, r0, n_k, n_k);
+        const Eigen::VectorXd r = prediction.r.segment(r0, n_k);
+        rec.whitened_chi2 = r.dot(C.ldlt().solve(r));
       }
       sum_sq += record_sq;
       coordinates += record_coordinates;

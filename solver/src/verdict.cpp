@@ -295,8 +295,8 @@ void judge_held_out(const CrossValidation& validation, const VerdictOptions& opt
   verdict.notes.push_back("held out (" + std::to_string(validation.folds) + " folds): chi^2 = " +
                           format_number(t.chi2, 4) + " for " + std::to_string(t.dof) + " coordinates, " +
                           format_p(t.p_value) + " (rejected below " + format_number(options.fit_p_min, 2) +
-                          "; residuals whitened by the noise model and the folds' mean leverage, x" +
-                          format_number(t.mean_inflation, 3) + " in variance)");
+                          "; residuals whitened by the noise model and the fold fits' parameter uncertainty: predicted variance " +
+                          format_number(t.mean_inflation, 3) + " times the noise's)");
   if (!verdict.accepted || t.p_value >= options.fit_p_min) return;
   verdict.accepted = false;
   verdict.rejection =

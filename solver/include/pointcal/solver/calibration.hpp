@@ -120,6 +120,10 @@ struct CalibrationResult {
   std::vector<std::string> warnings;
   std::vector<int> downweighted_records;   ///< record ids with loss weight < 0.5
   Eigen::MatrixXd offset_correlation;      ///< joints x joints; NaN where not estimated
+  /// Covariance of `parameters` (their order; a rotation in the tangent of
+  /// Ceres' EigenQuaternionManifold at the estimate: exp of a half angle,
+  /// left-multiplied in the base frame); empty when not computed.
+  Eigen::MatrixXd parameter_covariance;
   std::vector<Correlation> strong_correlations;  ///< |rho| above the threshold, any parameters
   std::vector<std::string> parameter_names;      ///< columns of the Jacobian analysed
   Eigen::VectorXd singular_values;         ///< of the column-scaled whitened Jacobian, descending

@@ -15,11 +15,12 @@ struct HeldOutRecord {
   std::optional<double> rms_mm;  ///< RMS over the record's PSD coordinates, predicted by the
                                 ///< other folds; absent when they could not predict it
   int coordinates = 0;           ///< 2 per lit PSD (0 when not predicted)
-  /// Its predicted-minus-read residual whitened by its noise (PSD noise plus
-  /// the joint noise propagated, as the solver whitens in-sample records) and
-  /// divided by its fold's prediction_inflation: ~ chi-square(coordinates)
-  /// when the noise model holds. Absent when not predicted or the fold did
-  /// not converge.
+  /// Its predicted-minus-read residual whitened by the covariance of that
+  /// prediction: its noise (PSD noise plus the joint noise propagated, as the
+  /// solver whitens in-sample records) plus the fold fit's parameter
+  /// uncertainty propagated (J S J^T): ~ chi-square(coordinates) when the
+  /// noise model holds. Absent when not predicted or the fold did not
+  /// converge.
   std::optional<double> whitened_chi2;
 };
 
@@ -29,11 +30,16 @@ struct CrossValidation {
   std::optional<double> held_out_rms_mm;  ///< over every held-out coordinate; absent when none was predicted
   double in_sample_rms_mm = 0.0;       ///< the full calibration's own residual RMS, for comparison
   std::vector<std::string> warnings;   ///< folds that did not converge, records that could not be predicted
-  /// Sum of the records' whitened_chi2 and of their coordinates: the held-out
-  /// test's statistic and its degrees of freedom (solver::held_out_test).
+  /// The held-out test's statistic and its degrees of freedom
+  /// (solver::held_out_test): over the folds, r^T (C + J S J^T)^-1 r of each
+  /// fold's held-out records together (C their noise, J S J^T the fold fit's
+  /// parameter covariance S propagated; without S, C times
+  /// prediction_inflation), and their coordinates.
   double held_out_chi2 = 0.0;
   int held_out_coordinates = 0;
-  std::vector<double> fold_inflation;  ///< prediction_inflation of each fold's fit, in fold order
+  /// Per fold: how much larger than the noise alone its predictions'
+  /// variance is (tr(C^-1 (C + J S J^T)) / rows), in fold order.
+  std::vector<double> fold_inflation;
 };
 
 /// Splits the records into `folds` interleaved folds (record k into fold
@@ -52,17 +58,9 @@ CrossValidation cross_validate(const CalibrationProblem& problem, const SolverOp
 std::vector<std::optional<std::vector<PsdResidual>>> evaluate_records(const CalibrationProblem& problem,
                                                                       const CalibrationResult& result);
 
-/// Each record's |W r|^2 under the estimate in `result`: r as evaluate_records
-/// gives it, W^T W the inverse of its covariance under problem.noise (PSD
-/// noise sigma^2 / reads per reading plus sigma_q^2 J_q J_q^T, J_q the
-/// residual's Jacobian with respect to the joint readings at the estimate):
-/// the whitening the solver uses, without the estimate's own uncertainty.
-/// nullopt where evaluate_records has none.
-std::vector<std::optional<double>> whitened_chi2_of_records(const CalibrationProblem& problem,
-                                                            const CalibrationResult& result);
-
-/// How much larger than its noise a record the fit `fit` never saw is
-/// predicted, on average, from the fit's own parameter uncertainty: n / (n -
+/// The fallback of cross_validate when a fold fit has no parameter
+/// covariance: how much larger than its noise a record the fit `fit` never
+/// saw is predicted, on average, from the fit's own uncertainty: n / (n -
 /// p_data), n the fit's data coordinates and p_data the trace of the data's
 /// part of its hat matrix (each free parameter with a sigma counts 1, less
 /// (sigma / prior sigma)^2 where a prior holds it). The mean leverage of a

@@ -17,7 +17,7 @@
 ///   of the records set aside rejects.
 /// - records held out of the fit (k-fold cross-validation, run by the
 ///   calibrate job): their predicted-minus-read residuals whitened by the
-///   noise model and the fold fit's mean leverage, summed against
+///   noise model and the fold fit's parameter covariance, summed against
 ///   chi-square(their coordinates); a p-value below `fit_p_min` rejects a
 ///   fit that was otherwise accepted (judge_held_out).
 
@@ -101,7 +101,7 @@ struct HeldOutTest {
   int dof = 0;              ///< held-out coordinates predicted
   double p_value = 1.0;     ///< 1 when dof is 0
   double ratio = 1.0;       ///< sqrt(chi2 / dof): how many times the noise model the predictions miss by
-  double mean_inflation = 1.0;  ///< the folds' prediction_inflation, averaged
+  double mean_inflation = 1.0;  ///< the folds' fold_inflation (prediction variance / noise), averaged
 };
 HeldOutTest held_out_test(const CrossValidation& validation);
 
