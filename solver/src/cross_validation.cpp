@@ -1,9 +1,14 @@
 #include "pointcal/solver/cross_validation.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <memory>
 #include <stdexcept>
+
+#include <Eigen/Cholesky>
+#include <ceres/ceres.h>
 
 #include "pointcal/solver/chain_residual.hpp"
 #include "prepared_records.hpp"
@@ -18,8 +23,20 @@ double parameter_value(const std::map<std::string, double>& values, const std::s
 
 }  // namespace
 
-std::vector<std::optional<std::vector<PsdResidual>>> evaluate_records(const CalibrationProblem& problem,
-                                                                      const CalibrationResult& result) {
+namespace {
+
+/// One record evaluated at an estimate: its raw residuals and the covariance
+/// of that raw residual under the noise model (PSD noise sigma^2 / N plus the
+/// joint noise propagated through the Jacobian with respect to the readings,
+/// as calibrate() whitens it).
+struct Evaluated {
+  std::vector<PsdResidual> psds;
+  Eigen::VectorXd raw;
+  Eigen::MatrixXd covariance;
+};
+
+std::vector<std::optional<Evaluated>> evaluate(const CalibrationProblem& problem, const CalibrationResult& result,
+                                               bool with_covariance) {
   const int n = problem.robot.joint_count();
   if (result.offsets_rad.size() != n) {
     throw std::invalid_argument("evaluate records: the result has " + std::to_string(result.offsets_rad.size()) +
@@ -40,8 +57,9 @@ std::vector<std::optional<std::vector<PsdResidual>>> evaluate_records(const Cali
   const double translation[3] = {t.x(), t.y(), t.z()};
   const double laser[4] = {parameter_value(values, "laser.origin_e1_mm"), parameter_value(values, "laser.origin_e2_mm"),
                            parameter_value(values, "laser.tilt_e1_rad"), parameter_value(values, "laser.tilt_e2_rad")};
+  const double s_q2 = problem.noise.joint_rad * problem.noise.joint_rad;
 
-  std::vector<std::optional<std::vector<PsdResidual>>> out;
+  std::vector<std::optional<Evaluated>> out;
   out.reserve(problem.records.size());
   for (const auto& record : problem.records) {
     const auto it = by_id.find(record.id);
@@ -67,21 +85,154 @@ std::vector<std::optional<std::vector<PsdResidual>>> evaluate_records(const Cali
     blocks.push_back(translation);
     for (const auto& d : deviations) blocks.push_back(d.data());
     blocks.push_back(laser);
-    Eigen::VectorXd raw(rows);
-    if (!residual(blocks.data(), raw.data()) || !raw.allFinite()) {
+    Evaluated e;
+    e.raw.resize(rows);
+    bool ok = false;
+    if (with_covariance) {
+      // The Jacobian with respect to the offsets is the one with respect to
+      // the joint readings (theta = q + delta): auto-diff, as the solver's.
+      std::unique_ptr<ceres::CostFunction> cost(ChainResidual::Create(residual));
+      std::vector<double*> jacobians(blocks.size(), nullptr);
+      std::vector<Eigen::VectorXd> columns(static_cast<std::size_t>(n), Eigen::VectorXd(rows));
+      for (int i = 0; i < n; ++i) jacobians[static_cast<std::size_t>(i)] = columns[static_cast<std::size_t>(i)].data();
+      ok = cost->Evaluate(blocks.data(), e.raw.data(), jacobians.data());
+      if (ok) {
+        Eigen::MatrixXd J_q(rows, n);
+        for (int i = 0; i < n; ++i) J_q.col(i) = columns[static_cast<std::size_t>(i)];
+        e.covariance = p.psd_covariance(problem.noise.psd_mm) + s_q2 * J_q * J_q.transpose();
+        ok = J_q.allFinite();
+      }
+    } else {
+      ok = residual(blocks.data(), e.raw.data());
+    }
+    if (!ok || !e.raw.allFinite()) {
       out.emplace_back(std::nullopt);
       continue;
     }
-    std::vector<PsdResidual> psds;
     int row = 0;
     for (std::size_t k = 0; k < p.chain_psd.size(); ++k) {
       if (!p.lit[k]) continue;
-      psds.push_back({problem.fixture.psds[static_cast<std::size_t>(p.chain_psd[k])].id, raw.segment<2>(row)});
+      e.psds.push_back({problem.fixture.psds[static_cast<std::size_t>(p.chain_psd[k])].id, e.raw.segment<2>(row)});
       row += 2;
     }
-    out.emplace_back(std::move(psds));
+    out.emplace_back(std::move(e));
   }
   return out;
+}
+
+/// `fit` with its free parameter k moved by h (in the tangent the
+/// covariance is expressed in: offsets, T_base_fixture's rotation tangent of
+/// Ceres' quaternion manifold and translation, deviations by name).
+CalibrationResult moved(const CalibrationResult& fit, std::size_t k, double h) {
+  CalibrationResult r;
+  r.offsets_rad = fit.offsets_rad;
+  r.T_base_fixture = fit.T_base_fixture;
+  r.parameters = fit.parameters;
+  const std::string& name = fit.parameters[k].name;
+  const std::string pose = "T_base_fixture.";
+  if (name.rfind("delta_", 0) == 0) {
+    r.offsets_rad[std::stoi(name.substr(6)) - 1] += h;
+  } else if (name.rfind(pose, 0) == 0) {
+    const int axis = name[pose.size() + (name.find("rot_") == pose.size() ? 4 : 0)] - 'x';
+    if (name.find("rot_") == pose.size())
+      // Ceres' EigenQuaternionManifold: Plus(q, d) = [cos |d|, sin |d| d / |d|] * q, a
+      // rotation by 2 |d| about d, applied in the base frame.
+      r.T_base_fixture.linear() =
+          Eigen::AngleAxisd(2 * h, Eigen::Vector3d::Unit(axis)).toRotationMatrix() * fit.T_base_fixture.linear();
+    else
+      r.T_base_fixture.translation()[axis] += h;
+  } else {
+    r.parameters[k].value += h;
+  }
+  return r;
+}
+
+/// The held-out records of one fold under its fit: each one's raw residual,
+/// and the covariance of all of them together, C + J S J^T (C the noise model
+/// per record, J the residuals' Jacobian with respect to the fit's
+/// parameters by central differences, S the fit's parameter covariance): the
+/// prediction's own uncertainty. Without S (covariance not computed), C times
+/// prediction_inflation(fit).
+struct FoldPrediction {
+  std::vector<int> index;          ///< into the held-out records, those predicted
+  std::vector<Eigen::Index> row;   ///< their first row in r
+  Eigen::VectorXd r;
+  Eigen::MatrixXd covariance;
+  bool with_parameters = false;
+};
+
+FoldPrediction predict_fold(const CalibrationProblem& held_out, const CalibrationResult& fit) {
+  FoldPrediction f;
+  const auto base = evaluate(held_out, fit, true);
+  Eigen::Index rows = 0;
+  for (std::size_t j = 0; j < base.size(); ++j)
+    if (base[j]) {
+      f.index.push_back(static_cast<int>(j));
+      f.row.push_back(rows);
+      rows += base[j]->raw.size();
+    }
+  f.r.resize(rows);
+  f.covariance = Eigen::MatrixXd::Zero(rows, rows);
+  for (std::size_t k = 0; k < f.index.size(); ++k) {
+    const Evaluated& e = *base[static_cast<std::size_t>(f.index[k])];
+    f.r.segment(f.row[k], e.raw.size()) = e.raw;
+    f.covariance.block(f.row[k], f.row[k], e.raw.size(), e.raw.size()) = e.covariance;
+  }
+  const Eigen::Index m = static_cast<Eigen::Index>(fit.parameters.size());
+  if (fit.parameter_covariance.rows() != m || m == 0 || !fit.parameter_covariance.allFinite()) {
+    f.covariance *= prediction_inflation(fit);
+    return f;
+  }
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, m);
+  for (Eigen::Index c = 0; c < m; ++c) {
+    const std::string& name = fit.parameters[static_cast<std::size_t>(c)].name;
+    const double h = name.size() > 3 && name.compare(name.size() - 3, 3, "_mm") == 0 ? 1e-3 : 1e-5;
+    const auto plus = evaluate(held_out, moved(fit, static_cast<std::size_t>(c), h), false);
+    const auto minus = evaluate(held_out, moved(fit, static_cast<std::size_t>(c), -h), false);
+    for (std::size_t k = 0; k < f.index.size(); ++k) {
+      const auto& a = plus[static_cast<std::size_t>(f.index[k])];
+      const auto& b = minus[static_cast<std::size_t>(f.index[k])];
+      if (a && b && a->raw.size() == b->raw.size())
+        J.block(f.row[k], c, a->raw.size(), 1) = (a->raw - b->raw) / (2 * h);
+    }
+  }
+  f.covariance += J * fit.parameter_covariance * J.transpose();
+  f.with_parameters = true;
+  return f;
+}
+
+}  // namespace
+
+std::vector<std::optional<std::vector<PsdResidual>>> evaluate_records(const CalibrationProblem& problem,
+                                                                      const CalibrationResult& result) {
+  std::vector<std::optional<std::vector<PsdResidual>>> out;
+  for (auto& e : evaluate(problem, result, false)) {
+    if (e) out.emplace_back(std::move(e->psds));
+    else out.emplace_back(std::nullopt);
+  }
+  return out;
+}
+
+double prediction_inflation(const CalibrationResult& fit) {
+  // The hat matrix of the whitened (linearised) problem has trace p, the
+  // free parameters; a prior's pseudo-residual on parameter j takes
+  // sigma_j^2 / prior_j^2 of it, so the data's share is what is left. A
+  // parameter without a sigma is not determined by the data (null) and
+  // takes none. Data coordinates n: a new record from the same design has
+  // the mean leverage p_data / (n - p_data) (random design), so its
+  // predicted residual's variance is 1 + that = n / (n - p_data) times the
+  // noise.
+  double p_data = 0.0;
+  for (const NamedParameter& p : fit.parameters) {
+    if (!p.sigma) continue;
+    double share = 1.0;
+    if (p.prior_sigma && *p.prior_sigma > 0) share -= std::min(1.0, (*p.sigma / *p.prior_sigma) * (*p.sigma / *p.prior_sigma));
+    p_data += share;
+  }
+  double n = 0.0;
+  for (const RecordResidual& r : fit.records) n += 2.0 * static_cast<double>(r.psds.size());
+  if (n <= 0.0) return 1.0;
+  return n / std::max(1.0, n - p_data);
 }
 
 CrossValidation cross_validate(const CalibrationProblem& problem, const SolverOptions& options, int folds,
@@ -114,6 +265,30 @@ CrossValidation cross_validate(const CalibrationProblem& problem, const SolverOp
     const CalibrationResult fit = calibrate(training, options);
     if (!fit.converged) cv.warnings.push_back("fold " + std::to_string(fold + 1) + " did not converge: " + fit.status);
     const auto residuals = evaluate_records(held_out, fit);
+    // The held-out test's share of this fold: r^T (C + J S J^T)^-1 r over its
+    // records together (their prediction errors are correlated through the
+    // fit), ~ chi-square(rows) when the noise model holds.
+    const FoldPrediction prediction = predict_fold(held_out, fit);
+    if (fit.converged && prediction.r.size() > 0) {
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(prediction.covariance);
+      if (ldlt.info() == Eigen::Success) {
+        cv.held_out_chi2 += prediction.r.dot(ldlt.solve(prediction.r));
+        cv.held_out_coordinates += static_cast<int>(prediction.r.size());
+        // How much the prediction's uncertainty adds to the noise: tr(C_noise^-1 C) / rows.
+        double noise_trace = 0;
+        const auto noise_only = evaluate(held_out, fit, true);
+        for (std::size_t k = 0; k < prediction.index.size(); ++k) {
+          const Evaluated& e = *noise_only[static_cast<std::size_t>(prediction.index[k])];
+          const Eigen::Index n_k = e.raw.size();
+          noise_trace += e.covariance.ldlt().solve(prediction.covariance.block(prediction.row[k], prediction.row[k], n_k, n_k)).trace();
+        }
+        cv.fold_inflation.push_back(noise_trace / static_cast<double>(prediction.r.size()));
+      } else {
+        cv.warnings.push_back("fold " + std::to_string(fold + 1) + ": the held-out prediction's covariance is not positive definite");
+      }
+    }
+    std::map<int, std::size_t> predicted_at;  // held-out index -> position in prediction
+    for (std::size_t k = 0; k < prediction.index.size(); ++k) predicted_at[prediction.index[k]] = k;
     for (std::size_t j = 0; j < held_index.size(); ++j) {
       HeldOutRecord& rec = cv.records[static_cast<std::size_t>(held_index[j])];
       rec.record_id = problem.records[static_cast<std::size_t>(held_index[j])].id;
@@ -127,6 +302,14 @@ CrossValidation cross_validate(const CalibrationProblem& problem, const SolverOp
       for (const auto& r : *residuals[j]) record_sq += r.residual_mm.squaredNorm();
       const int record_coordinates = 2 * static_cast<int>(residuals[j]->size());
       rec.rms_mm = record_coordinates ? std::sqrt(record_sq / record_coordinates) : 0.0;
+      rec.coordinates = record_coordinates;
+      const auto at = predicted_at.find(static_cast<int>(j));
+      if (fit.converged && at != predicted_at.end()) {
+        const Eigen::Index r0 = prediction.row[at->second], n_k = record_coordinates;
+        const Eigen::MatrixXd C = prediction.covariance.block(r0, r0, n_k, n_k);
+        const Eigen::VectorXd r = prediction.r.segment(r0, n_k);
+        rec.whitened_chi2 = r.dot(C.ldlt().solve(r));
+      }
       sum_sq += record_sq;
       coordinates += record_coordinates;
     }
