@@ -159,18 +159,29 @@ TEST(ChiSquare, UpperTailMatchesClosedForms) {
   EXPECT_THROW(solver::chi_square_upper_tail(1, 0), std::invalid_argument);
 }
 
+namespace {
+
+// A clean cell of `seed`: the default world with its fixture and laser mount
+// off their drawings by errors drawn inside the declared tolerances.
+TrueWorld clean_cell_world(unsigned seed) {
+  TrueWorld world = test::default_world(seed);
+  world.fixture = test::perturbed_fixture(world.fixture, 1000 + seed);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> unit(0, 1);
+  world.laser.origin_flange_mm += 0.5 * Eigen::Vector3d(unit(rng), unit(rng), 0);
+  world.laser.direction_flange = (world.laser.direction_flange + 0.005 * Eigen::Vector3d(unit(rng), unit(rng), 0)).normalized();
+  return world;
+}
+
+}  // namespace
+
 // 200 cells with PSD and laser errors drawn inside their declared tolerances:
 // the family-wise levels (fit 1e-4, records 1e-3) allow about 0.1 % of
 // rejections; 2 of 200 would already be far out.
 TEST(SolverVerdict, CleanCellsInsideTheirTolerancesAreAccepted) {
   int rejected = 0, with_outliers = 0, worse = 0;
   for (unsigned seed = 1; seed <= 200; ++seed) {
-    TrueWorld world = test::default_world(seed);
-    world.fixture = test::perturbed_fixture(world.fixture, 1000 + seed);
-    std::mt19937 rng(seed);
-    std::normal_distribution<double> unit(0, 1);
-    world.laser.origin_flange_mm += 0.5 * Eigen::Vector3d(unit(rng), unit(rng), 0);
-    world.laser.direction_flange = (world.laser.direction_flange + 0.005 * Eigen::Vector3d(unit(rng), unit(rng), 0)).normalized();
+    const TrueWorld world = clean_cell_world(seed);
     const auto specs = test::random_pose_specs(world.fixture, {4, 4, 16}, seed);
     const auto c = solve(world, test::aligned_records(world, specs, kNoise, seed), test::dual_psd_fixture(),
                          test::default_laser(), false);
@@ -370,12 +381,7 @@ TEST(SolverVerdict, CleanCellsPredictTheirHeldOutRecordsWithinTheNoise) {
   int rejected = 0, below_1_percent = 0, in_sample_rejected = 0;
   double sum_reduced = 0, sum_inflation = 0;
   for (unsigned seed = 1; seed <= trials; ++seed) {
-    TrueWorld world = test::default_world(seed);
-    world.fixture = test::perturbed_fixture(world.fixture, 1000 + seed);
-    std::mt19937 rng(seed);
-    std::normal_distribution<double> unit(0, 1);
-    world.laser.origin_flange_mm += 0.5 * Eigen::Vector3d(unit(rng), unit(rng), 0);
-    world.laser.direction_flange = (world.laser.direction_flange + 0.005 * Eigen::Vector3d(unit(rng), unit(rng), 0)).normalized();
+    const TrueWorld world = clean_cell_world(seed);
     const auto specs = test::random_pose_specs(world.fixture, {4, 4, 16}, seed);
     const solver::CalibrationProblem p = problem_of(world, test::aligned_records(world, specs, kNoise, seed));
     solver::CheckedCalibration c = solver::calibrate_with_verdict(p, job_options());

@@ -65,13 +65,10 @@ datasets::UrBaseFrame ur_base_of(const ExportArgs& args, const kinematics::Robot
 
 std::string export_text(const ExportArgs& args, const datasets::ResultFile& result,
                         const kinematics::RobotModel& robot, const std::string& source) {
+  datasets::check_result_of_robot(result, robot);
   if (args.format == "yaml") return datasets::offsets_table_yaml(result, robot);
   if (args.format == "csv") return datasets::offsets_table_csv(result, robot);
   if (args.format == "abb") return datasets::abb_offsets_text(result, robot, source);
-  if (result.joint_offsets_rad.size() != robot.joint_count())
-    throw std::invalid_argument("the result has " + std::to_string(result.joint_offsets_rad.size()) +
-                                " joint offsets but the robot '" + robot.name + "' has " +
-                                std::to_string(robot.joint_count()) + " joints: this result is not of this robot");
   if (args.format == "urdf")
     return robot.urdf ? datasets::calibrated_urdf_of(robot, result.joint_offsets_rad)
                       : datasets::chain_urdf(robot, result.joint_offsets_rad);

@@ -108,23 +108,14 @@ th{background:#f2f2f2}td.l,th.l{text-align:left}.warn{color:#a40}.bad{color:#b00
 
 }  // namespace
 
-std::string report_html(const ReportInputs& in) {
-  require(in);
-  const auto& d = *in.dataset;
-  const auto& r = *in.result;
+namespace {
+
+// Offsets: value, sigma, identifiability (and the truth in simulation), gauges, correlations, warnings.
+void offsets_html(std::ostringstream& h, const ReportInputs& in) {
+  [[maybe_unused]] const auto& d = *in.dataset;
+  [[maybe_unused]] const auto& r = *in.result;
   const auto rows = offset_rows(in);
   const bool simulated = true_offsets(in).has_value();
-  std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>pointcal report: "
-    << html_escape(d.robot.name) << "</title>\n<style>" << kStyle << "</style></head><body>\n";
-  h << "<h1>Joint zero-offset calibration: " << html_escape(d.robot.name) << "</h1>\n<p class=\"note\">Dataset "
-    << html_escape(in.dataset_dir.string()) << (in.generated_at.empty() ? "" : " &middot; " + html_escape(in.generated_at))
-    << " &middot; method <b>" << html_escape(r.method) << "</b> &middot; "
-    << (r.converged ? "<span class=\"ok\">converged</span>" : "<span class=\"bad\">NOT converged</span>")
-    << " after " << r.iterations << " iterations</p>\n";
-  h << verdict_html(in.verdict);
-
-  // --- Offsets
   h << "<h2>Offsets</h2>\n<p>Add these to the controller's zero (true angle = reading + offset). "
        "&sigma; is 1-sigma from the covariance of the whitened problem.</p>\n<table><tr><th>joint</th>"
        "<th>offset [mrad]</th><th>&sigma; [mrad]</th><th>offset [deg]</th><th>&sigma; [deg]</th>"
@@ -170,8 +161,12 @@ std::string report_html(const ReportInputs& in) {
     for (const auto& w : r.warnings) h << "<li class=\"warn\">" << html_escape(w) << "</li>";
     h << "</ul>\n";
   }
+}
 
-  // --- Fit
+// Fit: records, residual, chi-square, condition, the fixture pose against vision and the truth.
+void fit_html(std::ostringstream& h, const ReportInputs& in) {
+  [[maybe_unused]] const auto& d = *in.dataset;
+  [[maybe_unused]] const auto& r = *in.result;
   h << "<h2>Fit</h2>\n<table><tr><th class=\"l\">records used</th><td>" << r.records_used
     << "</td></tr><tr><th class=\"l\">residual RMS at the PSDs</th><td>" << fmt("%.3f", r.residual_rms_mm * kUm)
     << " &micro;m</td></tr><tr><th class=\"l\">&chi;&sup2; / dof</th><td>" << fmt("%.2f", r.chi2) << " / " << r.dof
@@ -191,8 +186,12 @@ std::string report_html(const ReportInputs& in) {
   }
   h << "</table>\n<p class=\"note\">&chi;&sup2;/dof near 1 means the noise model (PSD and joint-reading noise) "
        "explains the residuals; well above 1, the model or the data has an error the &sigma; do not cover.</p>\n";
+}
 
-  // --- Residuals per record and PSD
+// Residuals per record and PSD, and the alignment of each pose.
+void records_html(std::ostringstream& h, const ReportInputs& in) {
+  [[maybe_unused]] const auto& d = *in.dataset;
+  [[maybe_unused]] const auto& r = *in.result;
   {
     std::vector<std::string> labels;
     std::vector<double> values;
@@ -263,8 +262,12 @@ std::string report_html(const ReportInputs& in) {
       h << "</table>\n";
     }
   }
+}
 
-  // --- Validation
+// Held-out validation and the predicted (and, in simulation, true) tool-point accuracy.
+void validation_html(std::ostringstream& h, const ReportInputs& in) {
+  [[maybe_unused]] const auto& d = *in.dataset;
+  [[maybe_unused]] const auto& r = *in.result;
   h << "<h2>Validation on held-out records</h2>\n";
   if (in.validation) {
     const auto& v = *in.validation;
@@ -319,6 +322,27 @@ std::string report_html(const ReportInputs& in) {
   } else {
     h << "<p>Not computed.</p>\n";
   }
+}
+}  // namespace
+
+std::string report_html(const ReportInputs& in) {
+  require(in);
+  const auto& d = *in.dataset;
+  const auto& r = *in.result;
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>pointcal report: "
+    << html_escape(d.robot.name) << "</title>\n<style>" << kStyle << "</style></head><body>\n";
+  h << "<h1>Joint zero-offset calibration: " << html_escape(d.robot.name) << "</h1>\n<p class=\"note\">Dataset "
+    << html_escape(in.dataset_dir.string()) << (in.generated_at.empty() ? "" : " &middot; " + html_escape(in.generated_at))
+    << " &middot; method <b>" << html_escape(r.method) << "</b> &middot; "
+    << (r.converged ? "<span class=\"ok\">converged</span>" : "<span class=\"bad\">NOT converged</span>")
+    << " after " << r.iterations << " iterations</p>\n";
+  h << verdict_html(in.verdict);
+
+  offsets_html(h, in);
+  fit_html(h, in);
+  records_html(h, in);
+  validation_html(h, in);
 
   // --- Images
   if (in.vision) {
@@ -414,11 +438,11 @@ std::string terminal_summary(const ReportInputs& in) {
         << "/" << fmt("%.4f", in.accuracy->registered->p95_mm) << "/" << fmt("%.4f", in.accuracy->registered->max_mm);
     s << "\n";
   }
-  if (!handover_lines(in).empty()) {  // the reports list each format; here one line and the frames to re-teach
+  if (const auto handover = handover_lines(in); !handover.empty()) {  // the reports list each format; here one line
     if (in.dataset->robot.urdf) s << "next: " << (in.out_dir / "calibrated.urdf").string() << " replaces " << in.dataset->robot.urdf->file << "\n";
     s << "next: for the controller, pointcal export " << in.out_dir.string()
       << " --format urdf|ur|abb|csv|yaml --out FILE (docs/EXPORT.md)\n";
-    s << "next: " << handover_lines(in).back() << "\n";
+    s << "next: " << handover.back() << "\n";  // the frames to re-teach
   }
   return s.str();
 }

@@ -16,16 +16,6 @@ namespace {
 constexpr double kPi = 3.141592653589793;
 constexpr double kDegPerRad = 180.0 / kPi;
 
-void check_sizes(const ResultFile& result, const kinematics::RobotModel& robot) {
-  const auto n = static_cast<std::size_t>(robot.joint_count());
-  if (static_cast<std::size_t>(result.joint_offsets_rad.size()) != n || result.joint_offsets_sigma_rad.size() != n ||
-      result.identifiable.size() != n) {
-    throw std::invalid_argument("the result has " + std::to_string(result.joint_offsets_rad.size()) +
-                                " joint offsets but the robot '" + robot.name + "' has " + std::to_string(n) +
-                                " joints: this result is not of this robot");
-  }
-}
-
 std::string joint_name(const kinematics::RobotModel& robot, std::size_t i) {
   const std::string& name = robot.joints[i].name;
   return name.empty() ? "joint_" + std::to_string(i + 1) : name;
@@ -71,8 +61,18 @@ std::string why_not_determined(const ResultFile& result, std::size_t i) {
 
 }  // namespace
 
+void check_result_of_robot(const ResultFile& result, const kinematics::RobotModel& robot) {
+  const auto n = static_cast<std::size_t>(robot.joint_count());
+  if (static_cast<std::size_t>(result.joint_offsets_rad.size()) != n || result.joint_offsets_sigma_rad.size() != n ||
+      result.identifiable.size() != n) {
+    throw std::invalid_argument("the result has " + std::to_string(result.joint_offsets_rad.size()) +
+                                " joint offsets but the robot '" + robot.name + "' has " + std::to_string(n) +
+                                " joints: this result is not of this robot");
+  }
+}
+
 std::string offsets_table_yaml(const ResultFile& result, const kinematics::RobotModel& robot) {
-  check_sizes(result, robot);
+  check_result_of_robot(result, robot);
   YAML::Emitter out;
   out.SetNullFormat(YAML::LowerNull);
   out << YAML::BeginMap;
@@ -110,7 +110,7 @@ std::string offsets_table_yaml(const ResultFile& result, const kinematics::Robot
 }
 
 std::string offsets_table_csv(const ResultFile& result, const kinematics::RobotModel& robot) {
-  check_sizes(result, robot);
+  check_result_of_robot(result, robot);
   std::ostringstream out;
   out << "# pointcal joint offsets (" << result.status
       << "): true joint angle = controller reading + offset; empty sigma: not estimated\n";
@@ -221,10 +221,10 @@ std::string ur_kinematics_yaml(const kinematics::RobotModel& robot, const Eigen:
     const double values[6] = {xyz.x(), xyz.y(), xyz.z(), rpy.x(), rpy.y(), rpy.z()};
     static const char* const kKeys[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
     for (int k = 0; k < 6; ++k) {
-      const double v = values[k] == 0.0 ? 0.0 : values[k];
+      const std::string text = yaml_double(values[k] == 0.0 ? 0.0 : values[k]);  // no "-0.0"
       yaml << YAML::Key << kKeys[k] << YAML::Value;
-      emit_double(yaml, v);
-      for (char c : yaml_double(v)) hash = (hash ^ static_cast<unsigned char>(c)) * 1099511628211ULL;
+      emit_node(yaml, YAML::Node(text));  // what yaml_double_node holds
+      for (char c : text) hash = (hash ^ static_cast<unsigned char>(c)) * 1099511628211ULL;
     }
     yaml << YAML::EndMap;
   }
@@ -237,7 +237,7 @@ std::string ur_kinematics_yaml(const kinematics::RobotModel& robot, const Eigen:
 }
 
 std::string abb_offsets_text(const ResultFile& result, const kinematics::RobotModel& robot, const std::string& source) {
-  check_sizes(result, robot);
+  check_result_of_robot(result, robot);
   std::ostringstream out;
   char line[64];
   out << "pointcal joint offsets for the controller of '" << robot.name << "'\n"

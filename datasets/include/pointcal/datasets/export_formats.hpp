@@ -14,6 +14,10 @@
 
 namespace pointcal::datasets {
 
+/// Throws std::invalid_argument when the result's joint count (offsets,
+/// sigmas, identifiable) is not the robot's: the result is of another robot.
+void check_result_of_robot(const ResultFile& result, const kinematics::RobotModel& robot);
+
 /// The plain table as YAML (`format: pointcal-offsets`): per joint its
 /// offset (rad and degrees), 1-sigma (null where not estimated) and whether
 /// the data determined it. Throws std::invalid_argument when the result's
