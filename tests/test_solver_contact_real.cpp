@@ -17,6 +17,14 @@
 #include "pointcal/datasets/contact_import.hpp"
 #include "pointcal/datasets/section_files.hpp"
 #include "pointcal/solver/contact_calibration.hpp"
+#include "pointcal/datasets/calibrated_urdf.hpp"
+#include "pointcal/datasets/urdf_robot.hpp"
+
+#ifdef POINTCAL_HAVE_KDL_PARSER
+#include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/tree.hpp>
+#include <kdl_parser/kdl_parser.hpp>
+#endif
 
 namespace {
 
@@ -136,5 +144,112 @@ TEST(ContactRealPanda, FitOnePlacementJudgeOnTheOthers) {
   EXPECT_LE(best_sum, held_sum);
   EXPECT_LT(held_sum, ball_sum);    // the offsets add to the ball centre held out
 }
+
+}  // namespace
+
+namespace {
+
+#ifdef POINTCAL_HAVE_KDL_PARSER
+// The ball (tip link) of a calibrated.urdf at raw readings, by KDL.
+struct UrdfBall {
+  KDL::Chain chain;
+  explicit UrdfBall(const std::string& text) {
+    KDL::Tree tree;
+    if (!kdl_parser::treeFromString(text, tree) || !tree.getChain("panda_link0", "ball_link", chain))
+      throw std::runtime_error("calibrated.urdf: no chain panda_link0 -> ball_link");
+  }
+  Eigen::Vector3d operator()(const Eigen::VectorXd& q) const {
+    KDL::ChainFkSolverPos_recursive fk(chain);
+    KDL::JntArray jq(chain.getNrOfJoints());
+    for (unsigned i = 0; i < jq.rows(); ++i) jq(i) = q[i];
+    KDL::Frame f;
+    fk.JntToCart(jq, f);
+    return 1000.0 * Eigen::Vector3d(f.p.x(), f.p.y(), f.p.z());
+  }
+};
+
+pointcal::test::PlacementScore urdf_score(const pointcal::datasets::Dataset& dataset, const std::string& group,
+                                          const UrdfBall& ball) {
+  std::map<std::string, std::vector<Eigen::Vector3d>> balls;
+  for (const auto& record : dataset.records) {
+    const auto& socket = dataset.contact->sockets[dataset.contact->socket_index(record.target)];
+    if (socket.group == group) balls[socket.id].push_back(ball(record.joints));
+  }
+  std::vector<std::vector<Eigen::Vector3d>> per_socket;
+  for (auto& [id, list] : balls) per_socket.push_back(list);
+  return pointcal::test::score_placement(per_socket, 50.0);
+}
+
+// `--model full` and `--model offsets` (default priors of calibrate: 1 mm,
+// 0.005 rad) on each placement alone, the robot read from MUKCa's own URDF,
+// judged on the other eight through the calibrated.urdf each writes, read by
+// KDL (nothing of the solver's model). Prints docs/CONTACT.md's second table.
+TEST(ContactRealPanda, FullModelJudgedThroughCalibratedUrdf) {
+  const fs::path urdf = fs::path(data_dir()).parent_path() / "urdf" / "panda.urdf";
+  if (!fs::is_directory(data_dir()) || !fs::exists(urdf)) GTEST_SKIP() << "no recordings at " << data_dir();
+  const auto robot = pointcal::datasets::read_urdf_robot(urdf, "panda_link0", "ball_link", "Franka Panda");
+  pointcal::datasets::ContactImportOptions import;
+  import.tool_tolerance_mm = 10.0;
+  import.socket_distance_mm = 50.0;
+  import.joint_noise_rad = 1.0e-4;
+  import.contact_noise_mm = 0.05;
+  const auto dataset = pointcal::datasets::import_contact_folder(data_dir(), robot, import);
+  std::vector<std::string> groups;
+  for (const auto& s : dataset.contact->sockets)
+    if (groups.empty() || groups.back() != s.group) groups.push_back(s.group);
+  auto fit = [&](const std::vector<std::string>& g, bool full) {
+    auto problem = problem_of(dataset, g);
+    pointcal::solver::ContactOptions options;
+    options.full_model = full;
+    if (full) {
+      problem.link_tolerance_mm = 1.0;
+      problem.link_tolerance_rad = 0.005;
+    }
+    const auto r = pointcal::solver::calibrate_contacts(problem, options);
+    EXPECT_TRUE(r.converged) << (full ? "full " : "offsets ") << g.front();
+    return std::pair{r, UrdfBall(pointcal::datasets::calibrated_urdf_of(robot, r.offsets_rad, r.origin_corrections,
+                                                                        r.tool_point_tip_mm))};
+  };
+  const UrdfBall nominal(pointcal::datasets::calibrated_urdf_of(robot, Eigen::VectorXd::Zero(7)));
+  std::printf("\n| fitted on | nominal | offsets train | offsets held out | full train | full held out | "
+              "full reduced chi2 | distance error held out: offsets / full |\n|---|---|---|---|---|---|---|---|\n");
+  double sums[5] = {0, 0, 0, 0, 0};
+  int full_worse = 0;
+  for (const std::string& train : groups) {
+    const auto [offsets, offsets_ball] = fit({train}, false);
+    const auto [full, full_ball] = fit({train}, true);
+    double held[2] = {0, 0}, distance[2] = {0, 0};
+    for (const std::string& other : groups) {
+      if (other == train) continue;
+      const auto a = urdf_score(dataset, other, offsets_ball), b = urdf_score(dataset, other, full_ball);
+      held[0] += a.consistency_mm / 8.0;
+      held[1] += b.consistency_mm / 8.0;
+      distance[0] += a.distance_error_mm / 8.0;
+      distance[1] += b.distance_error_mm / 8.0;
+    }
+    const double row[5] = {urdf_score(dataset, train, nominal).consistency_mm,
+                           urdf_score(dataset, train, offsets_ball).consistency_mm, held[0],
+                           urdf_score(dataset, train, full_ball).consistency_mm, held[1]};
+    for (int k = 0; k < 5; ++k) sums[k] += row[k] / 9.0;
+    full_worse += held[1] > held[0];
+    std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %.3f / %.3f |\n", train.c_str(), row[0], row[1], row[2],
+                row[3], row[4], full.reduced_chi2, distance[0], distance[1]);
+    // The solver's own scatter of the training sockets is the KDL chain's: calibrated.urdf is the fitted model.
+    double scatter = 0;
+    int records = 0;
+    for (const auto& s : full.sockets) scatter += s.mean_distance_mm * s.records, records += s.records;
+    EXPECT_NEAR(scatter / records, row[3], 1e-6) << train;
+  }
+  std::printf("| **mean** | %.3f | %.3f | %.3f | %.3f | %.3f | | |\n", sums[0], sums[1], sums[2], sums[3], sums[4]);
+  const auto [all, all_ball] = fit(groups, true);
+  double in_sample = 0;
+  for (const std::string& g : groups) in_sample += urdf_score(dataset, g, all_ball).consistency_mm / 9.0;
+  std::printf("full model fitted on all nine placements, in sample: %.3f mm, reduced chi2 %.2f; "
+              "full held out worse than offsets on %d of 9 placements\n", in_sample, all.reduced_chi2, full_worse);
+  EXPECT_LT(sums[4], sums[2]);  // the full model generalises better than the offsets on this arm
+  EXPECT_LT(sums[3], sums[1]);
+  EXPECT_LT(in_sample, 0.5);
+}
+#endif
 
 }  // namespace

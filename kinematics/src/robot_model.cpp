@@ -203,4 +203,27 @@ ZAxisChain z_axis_chain(const RobotModel& model, const Eigen::VectorXd& offsets_
   return out;
 }
 
+RobotModel with_origin_corrections(const RobotModel& model, const std::vector<Eigen::Isometry3d>& corrections) {
+  if (static_cast<int>(corrections.size()) != model.joint_count())
+    throw std::invalid_argument("robot '" + model.name + "': expected " + std::to_string(model.joint_count()) +
+                                " origin corrections, got " + std::to_string(corrections.size()));
+  RobotModel out = to_general_chain(model);
+  for (std::size_t i = 0; i < out.joints.size(); ++i) {
+    JointDh& j = out.joints[i];
+    j.origin_translation_mm += j.origin_rotation * corrections[i].translation();
+    j.origin_rotation = j.origin_rotation * corrections[i].linear();
+  }
+  return out;
+}
+
+std::pair<Eigen::Vector3d, Eigen::Vector3d> axis_perpendiculars(const Eigen::Vector3d& axis) {
+  const Eigen::Vector3d a = axis.normalized();
+  Eigen::Index least = 0;
+  a.cwiseAbs().minCoeff(&least);
+  Eigen::Vector3d e = Eigen::Vector3d::Unit(least);
+  if (std::abs(a.z()) > 1.0 - 1e-12) e = Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d u = (e - e.dot(a) * a).normalized();
+  return {u, a.cross(u)};
+}
+
 }  // namespace pointcal::kinematics

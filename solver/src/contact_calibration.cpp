@@ -7,11 +7,14 @@
 #include "pointcal/solver/contact_calibration.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
+#include <Eigen/QR>
 #include <Eigen/SVD>
 
 #include "pointcal/kinematics/forward_kinematics.hpp"
@@ -20,22 +23,38 @@
 namespace pointcal::solver {
 namespace {
 
+constexpr int kLinkComponents = 5;  // x, y, z (mm), tilt_u, tilt_v (rad)
+constexpr const char* kLinkComponentNames[kLinkComponents] = {"x", "y", "z", "tilt_u", "tilt_v"};
+using LinkFree = std::vector<std::array<bool, kLinkComponents>>;  // per joint; empty: offsets model
+
 struct State {
   Eigen::VectorXd delta_rad;
   Eigen::Vector3d tool_tip_mm;
   std::vector<Eigen::Vector3d> sockets_base_mm;
+  std::vector<Eigen::Isometry3d> corrections;  // per joint E_i; empty: the offsets model
 };
+
+// The model the state stands for: the robot, or its general chain with the origin corrections.
+kinematics::RobotModel model_of(const ContactProblem& problem, const State& state) {
+  return state.corrections.empty() ? problem.robot : kinematics::with_origin_corrections(problem.robot, state.corrections);
+}
 
 // Which unknowns are free and where they sit in the parameter vector.
 struct Layout {
   std::vector<int> offset_col;  // per joint, -1 when held
+  std::vector<std::array<int, kLinkComponents>> link_col;  // per joint (full model), -1 when held
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> tilt_axes;  // per joint u, v (full model)
   int tool_col = -1;            // first of 3, -1 when the ball centre is exact
   int socket_col = 0;           // first of 3 * socket count
   int size = 0;
   std::vector<std::string> names;
 };
 
-Layout make_layout(const ContactProblem& problem, const std::vector<bool>& offset_free) {
+std::string link_name(int joint, int component) {
+  return "origin_" + std::to_string(joint + 1) + "." + kLinkComponentNames[component];
+}
+
+Layout make_layout(const ContactProblem& problem, const std::vector<bool>& offset_free, const LinkFree& link_free = {}) {
   Layout layout;
   const int n = problem.robot.joint_count();
   layout.offset_col.assign(static_cast<std::size_t>(n), -1);
@@ -43,6 +62,18 @@ Layout make_layout(const ContactProblem& problem, const std::vector<bool>& offse
     if (!offset_free[i]) continue;
     layout.offset_col[i] = layout.size++;
     layout.names.push_back("delta_" + std::to_string(i + 1));
+  }
+  if (!link_free.empty()) {
+    const kinematics::RobotModel general = kinematics::to_general_chain(problem.robot);
+    for (int i = 0; i < n; ++i) {
+      layout.tilt_axes.push_back(kinematics::axis_perpendiculars(general.joints[static_cast<std::size_t>(i)].axis));
+      std::array<int, kLinkComponents> cols;
+      for (int k = 0; k < kLinkComponents; ++k) {
+        cols[k] = link_free[i][k] ? layout.size++ : -1;
+        if (cols[k] >= 0) layout.names.push_back(link_name(i, k));
+      }
+      layout.link_col.push_back(cols);
+    }
   }
   if (problem.tool_tolerance_mm) {
     layout.tool_col = layout.size;
@@ -60,6 +91,17 @@ Layout make_layout(const ContactProblem& problem, const std::vector<bool>& offse
 void apply_step(const Layout& layout, const Eigen::VectorXd& dx, State& state) {
   for (std::size_t i = 0; i < layout.offset_col.size(); ++i)
     if (layout.offset_col[i] >= 0) state.delta_rad[static_cast<Eigen::Index>(i)] += dx[layout.offset_col[i]];
+  for (std::size_t i = 0; i < layout.link_col.size(); ++i) {
+    const auto& cols = layout.link_col[i];
+    Eigen::Vector3d dt = Eigen::Vector3d::Zero(), dw = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k)
+      if (cols[k] >= 0) dt[k] = dx[cols[k]];
+    if (cols[3] >= 0) dw += dx[cols[3]] * layout.tilt_axes[i].first;
+    if (cols[4] >= 0) dw += dx[cols[4]] * layout.tilt_axes[i].second;
+    Eigen::Isometry3d& E = state.corrections[i];  // E <- E * (rotation dw, translation dt)
+    E.translation() += E.linear() * dt;
+    if (dw.norm() > 0) E.linear() = E.linear() * Eigen::AngleAxisd(dw.norm(), dw.normalized()).toRotationMatrix();
+  }
   if (layout.tool_col >= 0) state.tool_tip_mm += dx.segment<3>(layout.tool_col);
   for (std::size_t k = 0; k < state.sockets_base_mm.size(); ++k)
     state.sockets_base_mm[k] += dx.segment<3>(layout.socket_col + 3 * static_cast<int>(k));
@@ -70,7 +112,27 @@ struct BallAt {
   Eigen::Vector3d position_mm;
   Eigen::Matrix3d R_base_tip;
   Eigen::MatrixXd d_position_d_theta;
+  Eigen::MatrixXd d_position_d_link;  // 3 x 5n (full model): right increments of each E_i
 };
+
+BallAt ball_at(const kinematics::RobotModel& robot, const Eigen::VectorXd& joints, const Eigen::Vector3d& tool_tip_mm);
+
+// d(ball)/d(E_i increments) of a general chain: joint i's origin frame O_i in
+// the base frame moves the ball by R_Oi dt (translation) and (R_Oi w) x (p - o_Oi).
+Eigen::MatrixXd link_derivatives(const kinematics::RobotModel& general, const Eigen::VectorXd& joints,
+                                 const Eigen::Vector3d& ball_mm, const Layout& layout) {
+  const std::vector<Eigen::Isometry3d> frames = kinematics::link_frames(general, joints);
+  Eigen::MatrixXd d(3, kLinkComponents * general.joint_count());
+  for (int i = 0; i < general.joint_count(); ++i) {
+    const kinematics::JointDh& j = general.joints[static_cast<std::size_t>(i)];
+    const Eigen::Matrix3d R = frames[static_cast<std::size_t>(i)].linear() * j.origin_rotation;
+    const Eigen::Vector3d o = frames[static_cast<std::size_t>(i)] * j.origin_translation_mm;
+    d.block<3, 3>(0, kLinkComponents * i) = R;
+    d.col(kLinkComponents * i + 3) = (R * layout.tilt_axes[static_cast<std::size_t>(i)].first).cross(ball_mm - o);
+    d.col(kLinkComponents * i + 4) = (R * layout.tilt_axes[static_cast<std::size_t>(i)].second).cross(ball_mm - o);
+  }
+  return d;
+}
 
 BallAt ball_at(const kinematics::RobotModel& robot, const Eigen::VectorXd& joints, const Eigen::Vector3d& tool_tip_mm) {
   const Eigen::Isometry3d T_base_flange = kinematics::flange_pose(robot, joints);
@@ -91,8 +153,9 @@ std::vector<Eigen::Matrix3d> record_weights(const ContactProblem& problem, const
   weights.reserve(problem.records.size());
   const double s_q2 = problem.joint_noise_rad * problem.joint_noise_rad;
   const double s_c2 = problem.contact_noise_mm * problem.contact_noise_mm;
+  const kinematics::RobotModel model = model_of(problem, state);
   for (const ContactRecord& record : problem.records) {
-    const BallAt ball = ball_at(problem.robot, record.joints_q_rad + state.delta_rad, state.tool_tip_mm);
+    const BallAt ball = ball_at(model, record.joints_q_rad + state.delta_rad, state.tool_tip_mm);
     const Eigen::Matrix3d covariance =
         s_c2 * Eigen::Matrix3d::Identity() + s_q2 * ball.d_position_d_theta * ball.d_position_d_theta.transpose();
     weights.push_back(Eigen::LLT<Eigen::Matrix3d>(covariance.inverse()).matrixL().transpose());
@@ -106,9 +169,42 @@ struct Linearised {
   double cost() const { return 0.5 * residual.squaredNorm(); }
 };
 
-int row_count(const ContactProblem& problem, bool priors) {
+// The free link parameters that carry a prior (a tolerance was given for their kind).
+int link_prior_rows(const ContactProblem& problem, const Layout& layout) {
+  int rows = 0;
+  for (const auto& cols : layout.link_col)
+    for (int k = 0; k < kLinkComponents; ++k)
+      if (cols[k] >= 0 && (k < 3 ? problem.link_tolerance_mm : problem.link_tolerance_rad)) ++rows;
+  return rows;
+}
+
+int row_count(const ContactProblem& problem, const Layout& layout, bool priors) {
   return 3 * static_cast<int>(problem.records.size()) + static_cast<int>(problem.distances.size()) +
-         (priors && problem.tool_tolerance_mm ? 3 : 0);
+         (priors && problem.tool_tolerance_mm ? 3 : 0) + (priors ? link_prior_rows(problem, layout) : 0);
+}
+
+// The link priors: (E_i's translation component, or its tilt) / tolerance.
+void add_link_priors(const ContactProblem& problem, const Layout& layout, const State& state, int row, Linearised& out) {
+  for (std::size_t i = 0; i < layout.link_col.size(); ++i) {
+    const auto& cols = layout.link_col[i];
+    const Eigen::Isometry3d& E = state.corrections[i];
+    const Eigen::AngleAxisd turn(E.linear());
+    const Eigen::Vector3d w = turn.angle() * turn.axis();
+    for (int k = 0; k < kLinkComponents; ++k) {
+      const std::optional<double>& tolerance = k < 3 ? problem.link_tolerance_mm : problem.link_tolerance_rad;
+      if (cols[k] < 0 || !tolerance) continue;
+      if (k < 3) {
+        out.residual[row] = E.translation()[k] / *tolerance;
+        for (int m = 0; m < 3; ++m)  // d t / d(increment) = R_E
+          if (cols[m] >= 0) out.jacobian(row, cols[m]) = E.linear()(k, m) / *tolerance;
+      } else {
+        const Eigen::Vector3d& axis = k == 3 ? layout.tilt_axes[i].first : layout.tilt_axes[i].second;
+        out.residual[row] = w.dot(axis) / *tolerance;
+        out.jacobian(row, cols[k]) = 1.0 / *tolerance;  // first order at small tilts
+      }
+      ++row;
+    }
+  }
 }
 
 // Whitened residuals and their Jacobian in the free parameters; without
@@ -116,17 +212,26 @@ int row_count(const ContactProblem& problem, bool priors) {
 Linearised linearise(const ContactProblem& problem, const Layout& layout, const State& state,
                      const std::vector<Eigen::Matrix3d>& weights, bool priors) {
   Linearised out;
-  out.residual = Eigen::VectorXd::Zero(row_count(problem, priors));
+  out.residual = Eigen::VectorXd::Zero(row_count(problem, layout, priors));
   out.jacobian = Eigen::MatrixXd::Zero(out.residual.size(), layout.size);
   const int n = problem.robot.joint_count();
+  const kinematics::RobotModel model = model_of(problem, state);
   int row = 0;
   for (std::size_t r = 0; r < problem.records.size(); ++r) {
     const ContactRecord& record = problem.records[r];
-    const BallAt ball = ball_at(problem.robot, record.joints_q_rad + state.delta_rad, state.tool_tip_mm);
+    const Eigen::VectorXd joints = record.joints_q_rad + state.delta_rad;
+    const BallAt ball = ball_at(model, joints, state.tool_tip_mm);
     const Eigen::Matrix3d& W = weights[r];
     out.residual.segment<3>(row) = W * (state.sockets_base_mm[record.socket] - ball.position_mm);
     for (int i = 0; i < n; ++i)
       if (layout.offset_col[i] >= 0) out.jacobian.block<3, 1>(row, layout.offset_col[i]) = -W * ball.d_position_d_theta.col(i);
+    if (!layout.link_col.empty()) {
+      const Eigen::MatrixXd d_link = link_derivatives(model, joints, ball.position_mm, layout);
+      for (int i = 0; i < n; ++i)
+        for (int k = 0; k < kLinkComponents; ++k)
+          if (const int c = layout.link_col[i][k]; c >= 0)
+            out.jacobian.block<3, 1>(row, c) = -W * d_link.col(kLinkComponents * i + k);
+    }
     if (layout.tool_col >= 0) out.jacobian.block<3, 3>(row, layout.tool_col) = -W * ball.R_base_tip;
     out.jacobian.block<3, 3>(row, layout.socket_col + 3 * record.socket) = W;
     row += 3;
@@ -144,7 +249,9 @@ Linearised linearise(const ContactProblem& problem, const Layout& layout, const 
     out.residual.segment<3>(row) = (state.tool_tip_mm - problem.tool_point_tip_mm) / *problem.tool_tolerance_mm;
     if (layout.tool_col >= 0)
       out.jacobian.block<3, 3>(row, layout.tool_col) = Eigen::Matrix3d::Identity() / *problem.tool_tolerance_mm;
+    row += 3;
   }
+  if (priors) add_link_priors(problem, layout, state, row, out);
   return out;
 }
 
@@ -228,10 +335,11 @@ std::string describe_direction(const Eigen::VectorXd& v, const std::vector<std::
 // order residual / reach), at these readings as null.
 ContactProblem consistent_problem(const ContactProblem& problem, const State& state) {
   ContactProblem consistent = problem;
+  const kinematics::RobotModel model = model_of(problem, state);
   for (ContactRecord& record : consistent.records) {
     Eigen::VectorXd theta = record.joints_q_rad + state.delta_rad;
     for (int it = 0; it < 8; ++it) {
-      const BallAt ball = ball_at(problem.robot, theta, state.tool_tip_mm);
+      const BallAt ball = ball_at(model, theta, state.tool_tip_mm);
       const Eigen::Vector3d error = state.sockets_base_mm[record.socket] - ball.position_mm;
       if (error.norm() < 1e-12) break;
       const Eigen::MatrixXd& J = ball.d_position_d_theta;
@@ -322,8 +430,9 @@ void summarise_fit(const ContactProblem& problem, const State& state, ContactRes
   const std::size_t sockets = problem.socket_names.size();
   std::vector<std::vector<Eigen::Vector3d>> balls(sockets);
   double sum_squares = 0.0;
+  const kinematics::RobotModel model = model_of(problem, state);
   for (const ContactRecord& record : problem.records) {
-    const Eigen::Vector3d ball = ball_position(problem.robot, record.joints_q_rad, state.delta_rad, state.tool_tip_mm);
+    const Eigen::Vector3d ball = kinematics::flange_pose(model, record.joints_q_rad, state.delta_rad) * state.tool_tip_mm;
     result.record_residuals_mm.push_back(ball - state.sockets_base_mm[record.socket]);
     sum_squares += result.record_residuals_mm.back().squaredNorm();
     balls[record.socket].push_back(ball);
@@ -355,6 +464,8 @@ void analyse_solution(const ContactProblem& problem, const ContactOptions& optio
                       const State& state, const std::vector<Eigen::Matrix3d>& weights, ContactResult& result) {
   const Linearised full = linearise(problem, layout, state, weights, true);
   result.chi2 = full.residual.squaredNorm();
+  for (std::size_t r = 0; r < problem.records.size(); ++r)
+    result.record_chi2.push_back(full.residual.segment<3>(3 * static_cast<Eigen::Index>(r)).squaredNorm());
   result.dof = static_cast<int>(full.residual.size()) - layout.size;
   result.reduced_chi2 = result.dof > 0 ? result.chi2 / result.dof : 0.0;
   result.parameter_names = layout.names;
@@ -362,16 +473,19 @@ void analyse_solution(const ContactProblem& problem, const ContactOptions& optio
   const ScaledSvd data_svd = scaled_svd(linearise(consistent, layout, state, weights, false).jacobian);
   result.singular_values = data_svd.singular_values;
   const double smax = data_svd.singular_values.size() ? data_svd.singular_values[0] : 0.0;
-  std::vector<std::string> weak(problem.robot.joint_count());
+  std::vector<std::string> weak_column(static_cast<std::size_t>(layout.size));  // per column, empty: well determined
   for (Eigen::Index k = data_svd.singular_values.size() - 1; k >= 0; --k) {
     const double relative = smax > 0 ? data_svd.singular_values[k] / smax : 0.0;
     if (relative >= options.weak_tolerance) break;
     const std::string text = describe_direction(data_svd.V.col(k), layout.names);
     result.warnings.push_back("weak direction (relative singular value " + std::to_string(relative) + "): " + text);
-    for (std::size_t i = 0; i < layout.offset_col.size(); ++i)
-      if (layout.offset_col[i] >= 0 && std::abs(data_svd.V(layout.offset_col[i], k)) > 0.3)
-        weak[i] = "weakly determined by the data (relative singular value " + std::to_string(relative) + " along " + text + ")";
+    for (int c = 0; c < layout.size; ++c)
+      if (std::abs(data_svd.V(c, k)) > 0.3)
+        weak_column[c] = "weakly determined by the data (relative singular value " + std::to_string(relative) + " along " + text + ")";
   }
+  std::vector<std::string> weak(problem.robot.joint_count());
+  for (std::size_t i = 0; i < layout.offset_col.size(); ++i)
+    if (layout.offset_col[i] >= 0) weak[i] = weak_column[layout.offset_col[i]];
   const Eigen::MatrixXd normal = full.jacobian.transpose() * full.jacobian;
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(normal, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const bool full_rank = svd.singularValues().size() == 0 ||
@@ -391,10 +505,133 @@ void analyse_solution(const ContactProblem& problem, const ContactOptions& optio
     for (std::size_t k = 0; k < result.sockets.size(); ++k)
       result.sockets[k].position_sigma_mm =
           result.covariance.diagonal().segment<3>(layout.socket_col + 3 * static_cast<int>(k)).cwiseSqrt();
+  for (LinkParameter& p : result.link_parameters) {
+    const int c = layout.link_col[static_cast<std::size_t>(p.joint)][p.component];
+    if (c < 0) continue;
+    const std::string& w = weak_column[c];
+    if (full_rank) p.sigma = std::sqrt(result.covariance(c, c));
+    p.identifiable = full_rank && w.empty();
+    p.identifiability = !full_rank ? "covariance failed (rank deficient)" : w.empty() ? "identified" : w;
+    // A sigma close to its prior's: the estimate is the prior's, not the data's.
+    const std::optional<double>& prior = p.component < 3 ? problem.link_tolerance_mm : problem.link_tolerance_rad;
+    if (p.identifiable && prior && *p.sigma > 0.7 * *prior) {
+      p.identifiable = false;
+      char text[160];
+      std::snprintf(text, sizeof text, "mostly its prior: sigma %.3g against the prior's %.3g (the data say little)",
+                    *p.sigma, *prior);
+      p.identifiability = text;
+    }
+  }
   if (result.reduced_chi2 > 4.0)
-    result.warnings.push_back("reduced chi2 " + std::to_string(result.reduced_chi2) +
-                              ": the model (offsets and ball centre) or the stated noise does not explain the data; "
-                              "sigma is the stated noise's and too small");
+    result.warnings.push_back("reduced chi2 " + std::to_string(result.reduced_chi2) + ": the model (" +
+                              (layout.link_col.empty() ? "offsets and ball centre" : "offsets, link errors and ball centre") +
+                              ") or the stated noise does not explain the data; sigma is the stated noise's and too small");
+}
+
+// Full model: which parameters the data determine. The columns of the
+// column-scaled data Jacobian (at the consistent postures, priors excluded)
+// are taken in order -- socket positions, ball centre, offsets, then each
+// joint's origin errors -- and a column is kept when it lies farther than
+// dependence_tolerance from the span of the columns kept before it: an
+// ordered QR whose kept columns are the base parameters, preferring the
+// offsets to the link errors that could stand in for them. The rest are held
+// at 0, each named with the kept parameters it is a combination of.
+void select_full_model(const ContactProblem& problem, const ContactOptions& options, const State& state,
+                       std::vector<bool>& offset_free, LinkFree& link_free, ContactResult& result) {
+  const int n = problem.robot.joint_count();
+  const Layout all = make_layout(problem, offset_free, link_free);
+  const ContactProblem consistent = consistent_problem(problem, state);
+  Eigen::MatrixXd J = linearise(consistent, all, state, record_weights(consistent, state), false).jacobian;
+  for (Eigen::Index c = 0; c < J.cols(); ++c)
+    if (J.col(c).norm() > 0) J.col(c).normalize();
+  std::vector<int> order;
+  for (int c = all.socket_col; c < all.size; ++c) order.push_back(c);
+  if (all.tool_col >= 0)
+    for (int c = all.tool_col; c < all.tool_col + 3; ++c) order.push_back(c);
+  for (int c : all.offset_col)
+    if (c >= 0) order.push_back(c);
+  for (const auto& cols : all.link_col)
+    for (int c : cols) order.push_back(c);
+  std::vector<Eigen::VectorXd> basis;
+  std::vector<int> kept, held;
+  for (int c : order) {
+    Eigen::VectorXd v = J.col(c);
+    for (int pass = 0; pass < 2; ++pass)
+      for (const Eigen::VectorXd& b : basis) v -= b.dot(v) * b;
+    if (v.norm() > options.dependence_tolerance) {
+      basis.push_back(v.normalized());
+      kept.push_back(c);
+    } else {
+      held.push_back(c);
+    }
+  }
+  Eigen::MatrixXd J_kept(J.rows(), static_cast<Eigen::Index>(kept.size()));
+  for (std::size_t k = 0; k < kept.size(); ++k) J_kept.col(static_cast<Eigen::Index>(k)) = J.col(kept[k]);
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(J_kept);
+  for (int c : held) {
+    const Eigen::VectorXd x = qr.solve(Eigen::VectorXd(J.col(c)));
+    Eigen::VectorXd direction = Eigen::VectorXd::Zero(all.size);
+    direction[c] = 1.0;
+    for (std::size_t k = 0; k < kept.size(); ++k) direction[kept[k]] = -x[static_cast<Eigen::Index>(k)];
+    const std::string text = describe_direction(direction.normalized(), all.names);
+    for (int i = 0; i < n; ++i) {
+      if (all.offset_col[i] == c) {
+        offset_free[i] = false;
+        result.gauges.push_back("delta_" + std::to_string(i + 1));
+        result.identifiability[i] = "gauge: the data cannot tell it from the other parameters of the null direction " +
+                                    text + "; held at 0";
+      }
+      for (int k = 0; k < kLinkComponents; ++k)
+        if (all.link_col[i][k] == c) {
+          link_free[i][k] = false;
+          result.link_parameters[static_cast<std::size_t>(kLinkComponents * i + k)].identifiability =
+              "not determined by the data (null direction " + text + "); held at 0";
+        }
+    }
+  }
+}
+
+// A turn about joint i's own axis left in E_i (second order in its tilts) is
+// the joint offset: moved there (exact: E Rot(a, -phi) Rot(a, theta + phi) =
+// E Rot(a, theta)), so that E_i holds translation and tilt only. Not for a
+// held offset, which stays 0.
+void move_twists_into_offsets(const kinematics::RobotModel& robot, const std::vector<bool>& offset_free, State& state) {
+  const kinematics::RobotModel general = kinematics::to_general_chain(robot);
+  for (std::size_t i = 0; i < state.corrections.size(); ++i) {
+    if (!offset_free[i]) continue;
+    const Eigen::Vector3d& a = general.joints[i].axis;
+    const Eigen::Quaterniond q(state.corrections[i].linear());
+    const double phi = 2.0 * std::atan2(q.vec().dot(a), q.w());
+    state.corrections[i].linear() = state.corrections[i].linear() * Eigen::AngleAxisd(-phi, a).toRotationMatrix();
+    state.delta_rad[static_cast<Eigen::Index>(i)] += phi;
+  }
+}
+
+// The values of the origin errors at the solution (translation; tilt = the rotation vector on u, v).
+void fill_link_values(const Layout& layout, const State& state, ContactResult& result) {
+  for (LinkParameter& p : result.link_parameters) {
+    const Eigen::Isometry3d& E = state.corrections[static_cast<std::size_t>(p.joint)];
+    if (p.component < 3) {
+      p.value = E.translation()[p.component];
+      continue;
+    }
+    const Eigen::AngleAxisd turn(E.linear());
+    const auto& axes = layout.tilt_axes[static_cast<std::size_t>(p.joint)];
+    p.value = (turn.angle() * turn.axis()).dot(p.component == 3 ? axes.first : axes.second);
+  }
+}
+
+std::vector<LinkParameter> link_parameter_list(int joints) {
+  std::vector<LinkParameter> list;
+  for (int i = 0; i < joints; ++i)
+    for (int k = 0; k < kLinkComponents; ++k) {
+      LinkParameter p;
+      p.name = link_name(i, k);
+      p.joint = i;
+      p.component = k;
+      list.push_back(p);
+    }
+  return list;
 }
 
 }  // namespace
@@ -418,9 +655,17 @@ ContactResult calibrate_contacts(const ContactProblem& problem, const ContactOpt
     result.identifiability[j] = "held at 0 (asked)";
   }
   State state = initial_state(problem);
-  for (int round = 0; round < n && hold_one_gauge(problem, options, state, offset_free, result); ++round) {
+  LinkFree link_free;
+  if (options.full_model) {
+    state.corrections.assign(static_cast<std::size_t>(n), Eigen::Isometry3d::Identity());
+    link_free.assign(static_cast<std::size_t>(n), {true, true, true, true, true});
+    result.link_parameters = link_parameter_list(n);
+    select_full_model(problem, options, state, offset_free, link_free, result);
+  } else {
+    for (int round = 0; round < n && hold_one_gauge(problem, options, state, offset_free, result); ++round) {
+    }
   }
-  const Layout layout = make_layout(problem, offset_free);
+  const Layout layout = make_layout(problem, offset_free, link_free);
   std::vector<Eigen::Matrix3d> weights;
   SolveOutcome outcome;
   for (int pass = 0; pass < std::max(1, options.weight_updates); ++pass) {
@@ -430,11 +675,20 @@ ContactResult calibrate_contacts(const ContactProblem& problem, const ContactOpt
   }
   result.converged = outcome.converged;
   result.status = outcome.converged ? "converged" : "not converged within the iteration limit";
+  if (options.full_model) move_twists_into_offsets(problem.robot, offset_free, state);
   result.offsets_rad = state.delta_rad;
   result.tool_point_tip_mm = state.tool_tip_mm;
+  result.origin_corrections =
+      options.full_model ? state.corrections : std::vector<Eigen::Isometry3d>(static_cast<std::size_t>(n), Eigen::Isometry3d::Identity());
   summarise_fit(problem, state, result);
   analyse_solution(problem, options, layout, state, weights, result);
+  if (options.full_model) fill_link_values(layout, state, result);
   return result;
+}
+
+kinematics::RobotModel calibrated_model(const kinematics::RobotModel& robot, const ContactResult& result) {
+  if (result.link_parameters.empty()) return robot;
+  return kinematics::with_origin_corrections(robot, result.origin_corrections);
 }
 
 }  // namespace pointcal::solver

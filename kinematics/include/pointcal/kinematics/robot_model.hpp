@@ -5,6 +5,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -102,6 +103,19 @@ struct ZAxisChain {
 };
 /// Throws std::invalid_argument when offsets_rad has not one entry per joint or is not finite.
 ZAxisChain z_axis_chain(const RobotModel& model, const Eigen::VectorXd& offsets_rad);
+
+/// The arm as a general chain (to_general_chain) with joint i's origin
+/// corrected on the right: T_origin_i' = T_origin_i * corrections[i], i.e. a
+/// small rigid error of joint i's frame expressed in that frame (before the
+/// joint turns about its axis). The form of a whole-model calibration
+/// (`--model full`): per joint the translation and the two tilts of the axis,
+/// the turn about the axis being the joint offset. Throws
+/// std::invalid_argument when there is not one correction per joint.
+RobotModel with_origin_corrections(const RobotModel& model, const std::vector<Eigen::Isometry3d>& corrections);
+
+/// Two unit vectors u, v with (u, v, axis) a right-handed orthonormal frame:
+/// the directions about which a joint axis tilts. For axis = +-z, u = x.
+std::pair<Eigen::Vector3d, Eigen::Vector3d> axis_perpendiculars(const Eigen::Vector3d& axis);
 
 /// Rotation by `angle_rad` about the unit vector `axis` (Rodrigues).
 template <typename T>

@@ -68,6 +68,11 @@ struct ContactProblem {
   double joint_noise_rad = 1.0e-4;      ///< 1-sigma per joint reading, > 0 or 0
   double contact_noise_mm = 0.05;       ///< ball play in the socket, 1-sigma per axis, > 0
   double distance_sigma_mm = 0.05;      ///< 1-sigma of every known distance, > 0
+  /// `--model full` only: 1-sigma priors of each joint origin's error, per
+  /// translation component (mm) and per tilt of the axis (rad); absent: no
+  /// prior (the data alone decide, the parameters they cannot determine held).
+  std::optional<double> link_tolerance_mm;
+  std::optional<double> link_tolerance_rad;
 };
 
 struct ContactOptions {
@@ -76,6 +81,29 @@ struct ContactOptions {
   int max_iterations = 100;       ///< Levenberg-Marquardt iterations per pass
   double null_tolerance = 1e-8;   ///< relative singular value below which a direction is null
   double weak_tolerance = 1e-4;   ///< relative singular value below which it is reported weak
+  /// `--model full`: besides the offsets, every joint origin's error (three
+  /// translations and two tilts of the axis, in that joint's frame), the ones
+  /// the data determine (see select_full_model in the source) free.
+  bool full_model = false;
+  /// Full model: a parameter whose scaled data-Jacobian column lies within
+  /// this (relative) distance of the span of the columns kept before it is
+  /// not determined by the data and held at 0.
+  double dependence_tolerance = 1e-6;
+};
+
+/// One error of a joint's origin frame (`--model full`): T_origin_i' =
+/// T_origin_i * E_i, E_i = (translation (x, y, z) mm in joint i's origin
+/// frame, rotation by tilt_u u + tilt_v v rad), u, v =
+/// kinematics::axis_perpendiculars(axis_i). The turn about the axis itself is
+/// the joint offset delta_i.
+struct LinkParameter {
+  std::string name;   ///< origin_<i>.x|y|z|tilt_u|tilt_v (i from 1)
+  int joint = 0;      ///< 0-based
+  int component = 0;  ///< 0..2 translation x, y, z (mm); 3, 4 tilt about u, v (rad)
+  double value = 0.0;
+  std::optional<double> sigma;  ///< nullopt where held
+  bool identifiable = false;
+  std::string identifiability;  ///< in words: identified, weak, or why it is held
 };
 
 /// How well one socket's postures agree at the solution.
@@ -108,6 +136,7 @@ struct ContactResult {
   std::vector<SocketScatter> sockets;
   std::vector<DistanceError> distances;
   std::vector<Eigen::Vector3d> record_residuals_mm;  ///< ball - s_k per record, base frame
+  std::vector<double> record_chi2;                   ///< per record |W (s_k - ball)|^2 (3 coordinates)
   double residual_rms_mm = 0.0;  ///< RMS over records of |ball - s_k|
   double chi2 = 0.0;             ///< whitened, data and priors
   int dof = 0;
@@ -116,6 +145,11 @@ struct ContactResult {
   Eigen::MatrixXd covariance;                ///< of the free parameters
   Eigen::VectorXd singular_values;           ///< column-scaled whitened data Jacobian, descending
   std::vector<std::string> warnings;
+  /// Full model only (empty otherwise): every joint origin's five errors.
+  std::vector<LinkParameter> link_parameters;
+  /// Per joint E_i (identity for `--model offsets`), so that the calibrated
+  /// FK is kinematics::with_origin_corrections(robot, E) at q + offsets.
+  std::vector<Eigen::Isometry3d> origin_corrections;
 };
 
 /// Solves the problem. Throws std::invalid_argument for misuse: no records,
@@ -124,8 +158,13 @@ struct ContactResult {
 ContactResult calibrate_contacts(const ContactProblem& problem, const ContactOptions& options = {});
 
 /// The ball centre in the base frame at readings q with offsets delta and
-/// ball centre `tool_point_tip_mm` (the model this solver fits).
+/// ball centre `tool_point_tip_mm` (the offsets model).
 Eigen::Vector3d ball_position(const kinematics::RobotModel& robot, const Eigen::VectorXd& q,
                               const Eigen::VectorXd& delta, const Eigen::Vector3d& tool_point_tip_mm);
+
+/// The calibrated model of a result: the robot with the result's origin
+/// corrections (a general chain for `--model full`, the robot itself for
+/// `--model offsets`), to be evaluated at q + result.offsets_rad.
+kinematics::RobotModel calibrated_model(const kinematics::RobotModel& robot, const ContactResult& result);
 
 }  // namespace pointcal::solver

@@ -1,0 +1,69 @@
+// The verdict on contact fits (solver/contact_verdict.hpp) against simulated
+// truth: a posture whose ball was not seated is set aside and named, the
+// others' fit accepted and unchanged within its sigma; a misfit the model
+// cannot explain (link errors fitted with offsets only) is rejected in words.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "contact_simulation.hpp"
+#include "pointcal/datasets/section_files.hpp"
+#include "pointcal/kinematics/robot_model.hpp"
+#include "pointcal/solver/contact_verdict.hpp"
+
+namespace {
+
+pointcal::kinematics::RobotModel panda() {
+  return pointcal::datasets::load_robot_file(POINTCAL_SOURCE_DIR "/data/robots/panda-mdh.yaml");
+}
+
+std::vector<Eigen::VectorXd> postures() {
+  std::vector<Eigen::VectorXd> q(2, Eigen::VectorXd(7));
+  q[0] << 0.2, -0.3, 0.1, -2.3, 0.1, 1.8, 0.4;
+  q[1] << -0.6, 0.2, -0.3, -1.9, 0.3, 2.2, -0.5;
+  return q;
+}
+
+TEST(ContactVerdict, APostureNotSeatedIsSetAsideAndNamed) {
+  auto sim = pointcal::test::simulate_contacts(panda(), Eigen::Vector3d::Zero(), 3e-5, 0.03, 0.05, postures(), 21);
+  sim.problem.tool_tolerance_mm = 5.0;
+  const auto clean = pointcal::solver::calibrate_contacts_with_verdict(sim.problem);
+  ASSERT_TRUE(clean.accepted) << clean.rejection;
+  EXPECT_TRUE(clean.outliers.empty());
+  // Record 17's ball 0.6 mm off its socket: joint 4 read 1 mrad off (about 0.5 mm at the ball).
+  auto bad = sim.problem;
+  bad.records[17].joints_q_rad[3] += 1.5e-3;
+  const auto checked = pointcal::solver::calibrate_contacts_with_verdict(bad);
+  ASSERT_TRUE(checked.accepted) << checked.rejection;
+  ASSERT_EQ(checked.outliers.size(), 1u);
+  EXPECT_EQ(checked.outliers[0].record_id, bad.records[17].record_id);
+  EXPECT_NE(checked.outliers[0].reason.find("not seated"), std::string::npos) << checked.outliers[0].reason;
+  EXPECT_EQ(checked.problem.records.size(), bad.records.size() - 1);
+  for (int i = 1; i < 6; ++i)  // the fit without it is the clean one, well within sigma
+    EXPECT_LT(std::abs(checked.result.offsets_rad[i] - clean.result.offsets_rad[i]),
+              0.5 * *clean.result.offsets_sigma_rad[i]);
+}
+
+TEST(ContactVerdict, LinkErrorsFittedWithOffsetsOnlyAreRejectedInWords) {
+  const auto nominal = panda();
+  std::vector<Eigen::Isometry3d> E(7, Eigen::Isometry3d::Identity());
+  E[2].translation() = Eigen::Vector3d(0.8, 0.0, -0.5);
+  E[4].linear() = Eigen::AngleAxisd(3e-3, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  auto sim = pointcal::test::simulate_contacts(pointcal::kinematics::with_origin_corrections(nominal, E),
+                                               Eigen::Vector3d::Zero(), 3e-5, 0.03, 0.05, postures(), 22);
+  sim.problem.robot = nominal;
+  sim.problem.tool_tolerance_mm = 5.0;
+  const auto offsets = pointcal::solver::calibrate_contacts_with_verdict(sim.problem);
+  EXPECT_FALSE(offsets.accepted);
+  EXPECT_TRUE(offsets.rejection.find("systematic") != std::string::npos ||
+              offsets.rejection.find("--model full") != std::string::npos)
+      << offsets.rejection;
+  pointcal::solver::ContactOptions full;
+  full.full_model = true;
+  sim.problem.link_tolerance_mm = 1.0;
+  sim.problem.link_tolerance_rad = 5e-3;
+  const auto fitted = pointcal::solver::calibrate_contacts_with_verdict(sim.problem, full);
+  EXPECT_TRUE(fitted.accepted) << fitted.rejection;
+}
+
+}  // namespace
