@@ -312,19 +312,7 @@ void write_outputs(CalibrationJob& job, const std::filesystem::path& dataset_dir
     outputs.insert(outputs.begin(),
                    {out_dir / "calibrated.urdf", datasets::calibrated_urdf_of(job.dataset.robot, job.result.offsets_rad)});
   job.summary = terminal_summary(inputs);
-  std::error_code error;
-  const bool out_dir_existed = std::filesystem::exists(out_dir, error);
-  std::filesystem::create_directories(out_dir, error);
-  if (error) throw datasets::FileError(out_dir.string(), "", "cannot create the output directory: " + error.message());
-  std::size_t written = 0;
-  try {
-    for (; written < outputs.size(); ++written)
-      datasets::write_file_atomically(outputs[written].first, outputs[written].second);
-  } catch (...) {
-    for (std::size_t k = 0; k < written; ++k) std::filesystem::remove(outputs[k].first, error);
-    if (!out_dir_existed) std::filesystem::remove(out_dir, error);  // only if empty
-    throw;
-  }
+  datasets::write_output_set(out_dir, outputs);
 }
 
 }  // namespace

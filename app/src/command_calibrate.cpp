@@ -36,6 +36,8 @@ struct CalibrateArgs {
   std::string model = "offsets";  // CONTRACT.md §7 (1.1)
   std::optional<double> contact_noise_mm;
   double distance_sigma_mm = 0.05;
+  std::optional<double> link_tolerance_mm;
+  std::optional<double> link_tolerance_rad;
 };
 
 // A contact (ball-in-socket) dataset (CONTRACT.md §5b): its own job (contact_job.hpp).
@@ -45,6 +47,8 @@ int run_contact(const CalibrateArgs& args) {
   options.joint_noise_rad = args.joint_noise_rad;
   options.contact_noise_mm = args.contact_noise_mm;
   options.distance_sigma_mm = args.distance_sigma_mm;
+  if (args.link_tolerance_mm) options.link_tolerance_mm = *args.link_tolerance_mm;
+  if (args.link_tolerance_rad) options.link_tolerance_rad = *args.link_tolerance_rad;
   const std::filesystem::path dir = args.dataset_dir;
   const std::filesystem::path out = args.out_dir.empty() ? dir : std::filesystem::path(args.out_dir);
   const ContactJob job = run_contact_job(dir, out, options);
@@ -75,10 +79,13 @@ int run(const CalibrateArgs& args) {
   check_option(args.bound_rad, "--bound", 0.0, false, "rad");
   check_option(args.contact_noise_mm, "--contact-noise", 0.0, false, "mm");
   check_option(args.distance_sigma_mm, "--distance-sigma", 0.0, false, "mm");
+  check_option(args.link_tolerance_mm, "--link-tolerance-mm", 0.0, true, "mm");
+  check_option(args.link_tolerance_rad, "--link-tolerance-rad", 0.0, true, "rad");
   if (args.model != "offsets" && args.model != "full")
     throw std::invalid_argument("--model: expected offsets or full, got '" + args.model + "'");
   if (is_contact_dataset(args.dataset_dir)) return run_contact(args);
-  if (args.model != "offsets") throw std::invalid_argument("--model full is not built yet (use offsets)");
+  if (args.model != "offsets")
+    throw std::invalid_argument("--model full is built for contact (ball-in-socket) datasets only; for PSD datasets use offsets");
   if (args.folds < 0 || args.folds == 1)
     throw std::invalid_argument("--folds: expected 0 (none) or a count >= 2, got " + std::to_string(args.folds));
   CalibrationJobOptions options;
@@ -143,6 +150,10 @@ const RegisterCommand registration{"calibrate", 30, [](CLI::App& app) {
   cmd->add_option("--folds", args->folds, "k of the k-fold validation in the report (0: none)")->capture_default_str();
   cmd->add_option("--model", args->model, "offsets (joint zero offsets; contact data: plus the ball centre) or full")
       ->capture_default_str();
+  cmd->add_option("--link-tolerance-mm", args->link_tolerance_mm,
+                  "Contact data, --model full: 1-sigma prior of each joint origin's translation error, mm (default 1; 0: none)");
+  cmd->add_option("--link-tolerance-rad", args->link_tolerance_rad,
+                  "Contact data, --model full: 1-sigma prior of each joint axis's tilt, rad (default 0.005; 0: none)");
   cmd->add_option("--contact-noise", args->contact_noise_mm, "Contact data: ball play 1-sigma in mm (overrides noise.contact_mm)");
   cmd->add_option("--distance-sigma", args->distance_sigma_mm, "Contact data: 1-sigma of the known socket distances, mm")
       ->capture_default_str();

@@ -95,6 +95,10 @@ int run(const ExportArgs& args) {
               << result.rejection.value_or("no reason given") << "): nothing may be exported from it\n";
     return kExitRejected;
   }
+  if (result.extra.count("link_parameters"))
+    throw datasets::FileError(result_path.string(), "link_parameters",
+                              "a --model full result: its joint origin errors do not fit a joint-offset format; use the "
+                              "calibrated.urdf that calibrate wrote beside result.yaml");
   const auto [robot, source] = robot_of(args, result, result_path);
   const std::string text = export_text(args, result, robot, result_path.string());
   datasets::write_file_atomically(args.out, text);

@@ -5,6 +5,7 @@
 
 #include "pointcal/datasets/yaml_scalars.hpp"
 #include "pointcal/solver/chi_square.hpp"
+#include "pointcal/solver/contact_verdict.hpp"
 #include "pointcal/solver/verdict.hpp"
 
 #include <charconv>
@@ -16,7 +17,10 @@
 #include <yaml-cpp/yaml.h>
 
 #include "pointcal/app/calibration_job.hpp"
+#include "pointcal/app/contact_report.hpp"
 #include "pointcal/datasets/atomic_file.hpp"
+#include "pointcal/datasets/calibrated_urdf.hpp"
+#include "pointcal/datasets/export_formats.hpp"
 #include "pointcal/datasets/file_error.hpp"
 #include "pointcal/datasets/result_file.hpp"
 
@@ -38,6 +42,23 @@ YAML::Node strings(const std::vector<std::string>& list) {
   return node;
 }
 
+// `--model full`: every joint origin's error, {name, joint, value, sigma, identifiable, identifiability}.
+YAML::Node link_parameters_node(const std::vector<solver::LinkParameter>& parameters) {
+  YAML::Node list(YAML::NodeType::Sequence);
+  for (const solver::LinkParameter& p : parameters) {
+    YAML::Node entry;
+    entry["name"] = p.name;
+    entry["joint"] = p.joint + 1;
+    entry["unit"] = p.component < 3 ? "mm" : "rad";
+    entry["value"] = number(p.value);
+    entry["sigma"] = p.sigma ? number(*p.sigma) : YAML::Node(YAML::NodeType::Null);
+    entry["identifiable"] = p.identifiable;
+    entry["identifiability"] = datasets::yaml_string_node(p.identifiability);
+    list.push_back(entry);
+  }
+  return list;
+}
+
 datasets::ResultFile result_file_of(const solver::ContactResult& r, int records, const std::string& rejection) {
   datasets::ResultFile f;
   f.joint_offsets_rad = r.offsets_rad;
@@ -45,7 +66,7 @@ datasets::ResultFile result_file_of(const solver::ContactResult& r, int records,
   f.identifiable = r.identifiable;
   f.residual_rms_mm = r.residual_rms_mm;  // at the sockets: RMS of |ball - socket|
   f.records_used = records;
-  f.method = "offsets";
+  f.method = r.link_parameters.empty() ? "offsets" : "full";
   f.extra["constraint"] = "contact";
   f.status = rejection.empty() ? "accepted" : "rejected";
   if (!rejection.empty()) f.rejection = rejection;
@@ -78,6 +99,7 @@ datasets::ResultFile result_file_of(const solver::ContactResult& r, int records,
     distances.push_back(entry);
   }
   f.extra["distance_errors"] = distances;
+  if (!r.link_parameters.empty()) f.extra["link_parameters"] = link_parameters_node(r.link_parameters);
   return f;
 }
 
@@ -85,7 +107,9 @@ std::string summary_of(const ContactJob& job) {
   const solver::ContactResult& r = job.result;
   std::ostringstream out;
   char line[1024];
-  out << "contact calibration (--model offsets): " << job.problem.records.size() << " records, "
+  out << "contact calibration (--model " << (r.link_parameters.empty() ? "offsets" : "full")
+      << "): " << job.problem.records.size() << " records"
+      << (job.outliers.empty() ? std::string() : " (" + std::to_string(job.outliers.size()) + " set aside)") << ", "
       << job.problem.socket_names.size() << " sockets, " << r.status << ", reduced chi2 " << r.reduced_chi2 << "\n";
   for (int i = 0; i < static_cast<int>(r.offsets_rad.size()); ++i) {
     if (r.offsets_sigma_rad[i]) {
@@ -96,6 +120,17 @@ std::string summary_of(const ContactJob& job) {
     }
     out << line;
   }
+  int held = 0;
+  for (const solver::LinkParameter& p : r.link_parameters) {
+    if (!p.sigma) {
+      ++held;
+      continue;
+    }
+    std::snprintf(line, sizeof line, "  %-16s = %+.4f %s  sigma %.4f  %s\n", p.name.c_str(), p.value,
+                  p.component < 3 ? "mm " : "rad", *p.sigma, p.identifiability.c_str());
+    out << line;
+  }
+  if (held > 0) out << "  " << held << " origin errors held at 0: the data cannot tell them from the others (result.yaml link_parameters says which)\n";
   const Eigen::Vector3d& c = r.tool_point_tip_mm;
   std::snprintf(line, sizeof line, "  ball centre (tip frame) [%.3f, %.3f, %.3f] mm%s\n", c.x(), c.y(), c.z(),
                 r.tool_point_sigma_mm ? "" : " (exact, not estimated)");
@@ -111,26 +146,19 @@ std::string summary_of(const ContactJob& job) {
                   d.socket_b.c_str(), d.estimated_mm, d.nominal_mm, d.estimated_mm - d.nominal_mm);
     out << line;
   }
+  for (const solver::SetAside& o : job.outliers) out << "  set aside: record " << o.record_id << ": " << o.reason << "\n";
   for (const std::string& w : r.warnings) out << "  warning: " << w << "\n";
   return out.str();
 }
 
-// The verdict of docs/VERDICT.md on a contact fit: not converged, or a chi2
-// the noise model cannot explain (p < 1e-4), is rejected, in words.
-std::string contact_rejection(const solver::ContactResult& r) {
-  if (!r.converged) return "the solve did not converge: " + r.status;
-  const solver::VerdictOptions levels;
-  if (r.dof <= 0) return "";
-  const double p = solver::chi_square_upper_tail(std::max(0.0, r.chi2), r.dof);
-  if (p >= levels.fit_p_min) return "";
-  char text[320];
-  std::snprintf(text, sizeof text,
-                "the fit does not agree with the noise model: chi^2/dof %.3g for %d degrees of freedom (p = %.1e); "
-                "the postures of a socket scatter %.3g times what the joint and contact noise allow: the arm's "
-                "geometry differs from its model beyond the joint offsets and the ball centre (link lengths, joint "
-                "axes), or the noise is larger than stated",
-                r.reduced_chi2, r.dof, p, std::sqrt(std::max(r.reduced_chi2, 0.0)));
-  return text;
+// calibrated.urdf of an accepted contact fit: the input URDF with every
+// estimate folded in, or (DH/MDH robot) the generated URDF of the calibrated
+// chain with the flange moved to the ball centre. Its tip link is the ball.
+std::string calibrated_urdf_of(const kinematics::RobotModel& robot, const solver::ContactResult& r) {
+  if (robot.urdf) return datasets::calibrated_urdf_of(robot, r.offsets_rad, r.origin_corrections, r.tool_point_tip_mm);
+  kinematics::RobotModel model = solver::calibrated_model(robot, r);
+  model.T_linkN_flange.translate(r.tool_point_tip_mm);
+  return datasets::chain_urdf(model, r.offsets_rad);
 }
 
 }  // namespace
@@ -164,10 +192,14 @@ solver::ContactProblem contact_problem_from_dataset(const datasets::Dataset& dat
   return problem;
 }
 
+
 ContactJob run_contact_job(const std::filesystem::path& dataset_dir, const std::filesystem::path& out_dir,
                            const ContactJobOptions& options) {
-  if (options.model != "offsets")
-    throw std::invalid_argument("--model: '" + options.model + "' is not built for contact data (use offsets)");
+  if (options.model != "offsets" && options.model != "full")
+    throw std::invalid_argument("--model: expected offsets or full, got '" + options.model + "'");
+  if (!(options.link_tolerance_mm >= 0.0 && std::isfinite(options.link_tolerance_mm)) ||
+      !(options.link_tolerance_rad >= 0.0 && std::isfinite(options.link_tolerance_rad)))
+    throw std::invalid_argument("--link-tolerance-mm / --link-tolerance-rad: expected finite numbers >= 0");
   datasets::check_output_directory(out_dir);
   ContactJob job;
   job.dataset = datasets::read_dataset(dataset_dir);
@@ -177,16 +209,33 @@ ContactJob run_contact_job(const std::filesystem::path& dataset_dir, const std::
       !options.contact_noise_mm)
     throw datasets::FileError(file, "noise.contact_mm", "expected a ball play > 0 mm to weight the records");
   job.problem = contact_problem_from_dataset(job.dataset, options);
-  job.result = solver::calibrate_contacts(job.problem, options.solver);
-  job.rejection = contact_rejection(job.result);
-  std::error_code error;
-  std::filesystem::create_directories(out_dir, error);
-  if (error) throw datasets::FileError(out_dir.string(), "", "cannot create the output directory: " + error.message());
+  solver::ContactOptions solver_options = options.solver;
+  if (options.model == "full") {
+    solver_options.full_model = true;
+    if (options.link_tolerance_mm > 0) job.problem.link_tolerance_mm = options.link_tolerance_mm;
+    if (options.link_tolerance_rad > 0) job.problem.link_tolerance_rad = options.link_tolerance_rad;
+  }
+  const solver::CheckedContacts checked = solver::calibrate_contacts_with_verdict(job.problem, solver_options);
+  job.result = checked.result;
+  job.rejection = checked.rejection;
+  job.outliers = checked.outliers;
   job.result_path = out_dir / "result.yaml";
-  datasets::ResultFile result_file = result_file_of(job.result, static_cast<int>(job.problem.records.size()), job.rejection);
+  datasets::ResultFile result_file = result_file_of(job.result, static_cast<int>(checked.problem.records.size()), job.rejection);
+  for (const solver::SetAside& o : checked.outliers) result_file.outliers.push_back({o.record_id, o.reason});
   result_file.extra["dataset"] = datasets::yaml_string_node(dataset_path_from(out_dir, dataset_dir));
-  datasets::write_result_file(job.result_path, result_file);
+  std::vector<std::pair<std::filesystem::path, std::string>> outputs;
+  if (job.accepted()) {  // never for a rejected result, which nothing may apply
+    job.calibrated_urdf_path = out_dir / "calibrated.urdf";
+    outputs.push_back({job.calibrated_urdf_path, calibrated_urdf_of(job.dataset.robot, job.result)});
+  }
+  const std::vector<ReportSection> sections = contact_report_sections(job, dataset_dir);
+  const std::string title = "Contact calibration: " + job.dataset.robot.name;
+  outputs.push_back({out_dir / "report.md", sections_markdown(title, sections)});
+  outputs.push_back({out_dir / "report.html", sections_html(title, sections)});
+  outputs.push_back({job.result_path, datasets::result_to_yaml(result_file)});
+  datasets::write_output_set(out_dir, outputs);
   job.summary = summary_of(job);
+  if (job.accepted()) job.summary += "wrote " + job.calibrated_urdf_path.string() + " (its tip link is the ball centre)\n";
   return job;
 }
 

@@ -99,7 +99,7 @@ double rotation_angle_deg(const Eigen::Matrix3d& R) {
   return Eigen::AngleAxisd(R).angle() * kDeg;
 }
 
-const char* kStyle = R"(body{font-family:Helvetica,Arial,sans-serif;max-width:1000px;margin:24px auto;color:#222;line-height:1.4}
+const char* const kStyle = R"(body{font-family:Helvetica,Arial,sans-serif;max-width:1000px;margin:24px auto;color:#222;line-height:1.4}
 h1{font-size:22px;margin-bottom:4px}h2{font-size:17px;border-bottom:1px solid #ccc;padding-bottom:3px;margin-top:28px}
 table{border-collapse:collapse;margin:8px 0;font-size:13px}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}
 th{background:#f2f2f2}td.l,th.l{text-align:left}.warn{color:#a40}.bad{color:#b00;font-weight:bold}.ok{color:#070}
@@ -546,5 +546,7 @@ std::string report_markdown(const ReportInputs& in) {
     << "\n- records: " << d.records.size() << "\n- frames: " << d.frames.size() << "\n";
   return m.str();
 }
+
+const char* report_style() { return kStyle; }
 
 }  // namespace pointcal::app

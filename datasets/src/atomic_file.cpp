@@ -97,4 +97,20 @@ void check_output_directory(const std::filesystem::path& dir) {
   }
 }
 
+void write_output_set(const std::filesystem::path& out_dir,
+                      const std::vector<std::pair<std::filesystem::path, std::string>>& outputs) {
+  std::error_code error;
+  const bool out_dir_existed = std::filesystem::exists(out_dir, error);
+  std::filesystem::create_directories(out_dir, error);
+  if (error) throw FileError(out_dir.string(), "", "cannot create the output directory: " + error.message());
+  std::size_t written = 0;
+  try {
+    for (; written < outputs.size(); ++written) write_file_atomically(outputs[written].first, outputs[written].second);
+  } catch (...) {
+    for (std::size_t k = 0; k < written; ++k) std::filesystem::remove(outputs[k].first, error);
+    if (!out_dir_existed) std::filesystem::remove(out_dir, error);  // only if empty
+    throw;
+  }
+}
+
 }  // namespace pointcal::datasets

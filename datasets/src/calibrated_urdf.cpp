@@ -1,6 +1,8 @@
 #include "pointcal/datasets/calibrated_urdf.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <cstdio>
 #include <fstream>
 #include <regex>
@@ -96,30 +98,73 @@ std::string format_triple(const Eigen::Vector3d& v) {
   return buffer;
 }
 
-/// Rewrites (in `text`) the origin of the joint `joint` turned by `offset_rad` about its axis.
-void fold_offset(std::string& text, const std::string& file, const kinematics::JointDh& joint, double offset_rad) {
+/// The joint element whose `<child link="...">` is `child`, outside comments.
+std::string joint_with_child(const std::string& text, const std::string& child, const std::vector<Range>& comments,
+                             const std::string& file) {
+  for (std::size_t at = find_tag(text, "joint", 0, text.size(), comments); at != std::string::npos;
+       at = find_tag(text, "joint", at + 1, text.size(), comments)) {
+    const std::size_t tag_end = text.find('>', at);
+    const std::size_t close = tag_end == std::string::npos ? std::string::npos : text.find("</joint>", tag_end);
+    if (close == std::string::npos) break;
+    const std::size_t child_tag = find_tag(text, "child", tag_end, close, comments);
+    if (child_tag == std::string::npos) continue;
+    const auto link = attribute(text.substr(child_tag, text.find('>', child_tag) - child_tag), "link");
+    const auto name = attribute(text.substr(at, tag_end - at), "name");
+    const auto type = attribute(text.substr(at, tag_end - at), "type");
+    if (!link || link->first != child || !name) continue;
+    if (!type || type->first != "fixed")
+      throw FileError(file, "joint '" + name->first + "'",
+                      "moves the tip link '" + child + "': the ball centre can be folded only into a fixed joint's "
+                      "origin (add a fixed joint to a tool link and name that link as tip_link)");
+    return name->first;
+  }
+  throw FileError(file, "link '" + child + "'", "no joint has it as its child");
+}
+
+/// Rewrites (in `text`) the origin of joint `name`: origin' = origin * P.
+/// Only the attributes that change are rewritten: rpy when P turns, xyz when
+/// it moves the origin (an absent attribute is added, an absent element added).
+void fold_into_origin(std::string& text, const std::string& file, const std::string& name, const Eigen::Isometry3d& P) {
   const std::vector<Range> comments = comments_of(text);
-  const JointElement element = find_joint(text, joint.name, comments, file);
-  const std::string where = "joint '" + joint.name + "'.origin";
-  const Eigen::Matrix3d turn = Eigen::AngleAxisd(offset_rad, joint.axis).toRotationMatrix();
+  const JointElement element = find_joint(text, name, comments, file);
+  const std::string where = "joint '" + name + "'.origin";
+  const bool turns = !P.linear().isIdentity(0.0), moves = !P.translation().isZero(0.0);
   const std::size_t origin = find_tag(text, "origin", element.start_tag.end, element.element.end, comments);
   if (origin == std::string::npos) {  // URDF default origin: identity
-    const std::string added = "<origin xyz=\"0 0 0\" rpy=\"" + format_triple(kinematics::rpy_from_rotation(turn)) + "\"/>";
+    const std::string added = "<origin xyz=\"" + format_triple(P.translation() / 1000.0) + "\" rpy=\"" +
+                              format_triple(kinematics::rpy_from_rotation(P.linear())) + "\"/>";
     text.insert(element.start_tag.end, added);
     return;
   }
   const std::size_t tag_end = text.find('>', origin);
   const std::string tag_text = text.substr(origin, tag_end - origin);
   const auto rpy = attribute(tag_text, "rpy");
+  const auto xyz = attribute(tag_text, "xyz");
   const Eigen::Vector3d rpy_old = rpy ? parse_triple(rpy->first, file, where + ".rpy") : Eigen::Vector3d::Zero();
-  if (const auto xyz = attribute(tag_text, "xyz")) parse_triple(xyz->first, file, where + ".xyz");  // must be readable
-  const Eigen::Matrix3d R_new = kinematics::rotation_from_rpy(rpy_old) * turn;
+  const Eigen::Vector3d xyz_old = xyz ? parse_triple(xyz->first, file, where + ".xyz") : Eigen::Vector3d::Zero();
+  const Eigen::Matrix3d R_old = kinematics::rotation_from_rpy(rpy_old);
+  const Eigen::Matrix3d R_new = R_old * P.linear();
   const Eigen::Vector3d rpy_new = kinematics::rpy_from_rotation(R_new);
   if ((kinematics::rotation_from_rpy(rpy_new) - R_new).norm() > 1e-13) throw std::logic_error("calibrated_urdf: rpy round trip lost digits");
-  if (rpy) {
-    text.replace(origin + rpy->second.begin, rpy->second.end - rpy->second.begin, format_triple(rpy_new));
-  } else {
-    text.insert(origin + std::string("<origin").size(), " rpy=\"" + format_triple(rpy_new) + "\"");
+  const Eigen::Vector3d xyz_new = xyz_old + R_old * P.translation() / 1000.0;  // URDF metres, pointcal mm
+  // Rewrite the later attribute first so that the earlier one's position holds.
+  struct Edit {
+    std::optional<std::pair<std::string, Range>> attribute;
+    const char* key;
+    std::string value;
+    bool wanted;
+  };
+  std::vector<Edit> edits{{rpy, "rpy", format_triple(rpy_new), turns}, {xyz, "xyz", format_triple(xyz_new), moves}};
+  std::sort(edits.begin(), edits.end(), [](const Edit& a, const Edit& b) {
+    return (a.attribute ? a.attribute->second.begin : 0) > (b.attribute ? b.attribute->second.begin : 0);
+  });
+  for (const Edit& e : edits) {
+    if (!e.wanted) continue;
+    if (e.attribute) {
+      text.replace(origin + e.attribute->second.begin, e.attribute->second.end - e.attribute->second.begin, e.value);
+    } else {
+      text.insert(origin + std::string("<origin").size(), std::string(" ") + e.key + "=\"" + e.value + "\"");
+    }
   }
 }
 
@@ -127,27 +172,53 @@ void fold_offset(std::string& text, const std::string& file, const kinematics::J
 
 std::string calibrated_urdf_text(const std::string& urdf_text, const std::string& file,
                                  const kinematics::RobotModel& robot, const Eigen::VectorXd& offsets_rad) {
+  return calibrated_urdf_text(urdf_text, file, robot, offsets_rad, {}, std::nullopt);
+}
+
+std::string calibrated_urdf_text(const std::string& urdf_text, const std::string& file,
+                                 const kinematics::RobotModel& robot, const Eigen::VectorXd& offsets_rad,
+                                 const std::vector<Eigen::Isometry3d>& origin_corrections,
+                                 const std::optional<Eigen::Vector3d>& tool_point_tip_mm) {
   if (offsets_rad.size() != robot.joint_count()) {
     throw std::invalid_argument("calibrated_urdf: " + std::to_string(offsets_rad.size()) + " offsets for " +
                                 std::to_string(robot.joint_count()) + " joints");
   }
   if (!offsets_rad.allFinite()) throw std::invalid_argument("calibrated_urdf: an offset is not finite");
+  if (!origin_corrections.empty() && static_cast<int>(origin_corrections.size()) != robot.joint_count())
+    throw std::invalid_argument("calibrated_urdf: expected one origin correction per joint");
+  for (const Eigen::Isometry3d& E : origin_corrections)
+    if (!E.matrix().allFinite()) throw std::invalid_argument("calibrated_urdf: an origin correction is not finite");
+  if (tool_point_tip_mm && !tool_point_tip_mm->allFinite()) throw std::invalid_argument("calibrated_urdf: the tool point is not finite");
   std::string text = urdf_text;
   for (int i = 0; i < robot.joint_count(); ++i) {
     const kinematics::JointDh& joint = robot.joints[static_cast<std::size_t>(i)];
     if (joint.name.empty()) throw std::invalid_argument("calibrated_urdf: joint " + std::to_string(i + 1) + " has no name");
-    if (offsets_rad[i] != 0.0) fold_offset(text, file, joint, offsets_rad[i]);
+    Eigen::Isometry3d P = origin_corrections.empty() ? Eigen::Isometry3d::Identity() : origin_corrections[static_cast<std::size_t>(i)];
+    if (offsets_rad[i] != 0.0) P.linear() = P.linear() * Eigen::AngleAxisd(offsets_rad[i], joint.axis).toRotationMatrix();
+    if (!P.matrix().isIdentity(0.0)) fold_into_origin(text, file, joint.name, P);
+  }
+  if (tool_point_tip_mm && !tool_point_tip_mm->isZero(0.0)) {
+    if (!robot.urdf) throw std::invalid_argument("calibrated_urdf: the robot was not read from a URDF (no tip link)");
+    Eigen::Isometry3d shift = Eigen::Isometry3d::Identity();
+    shift.translation() = *tool_point_tip_mm;
+    fold_into_origin(text, file, joint_with_child(text, robot.urdf->tip_link, comments_of(text), file), shift);
   }
   return text;
 }
 
-std::string calibrated_urdf_of(const kinematics::RobotModel& robot, const Eigen::VectorXd& offsets_rad) {
+std::string calibrated_urdf_of(const kinematics::RobotModel& robot, const Eigen::VectorXd& offsets_rad,
+                               const std::vector<Eigen::Isometry3d>& origin_corrections,
+                               const std::optional<Eigen::Vector3d>& tool_point_tip_mm) {
   if (!robot.urdf) throw std::invalid_argument("calibrated_urdf: robot '" + robot.name + "' was not read from a URDF");
   std::ifstream in(robot.urdf->file, std::ios::binary);
   if (!in) throw FileError(robot.urdf->file, "", "cannot open the URDF file");
   std::ostringstream text;
   text << in.rdbuf();
-  return calibrated_urdf_text(text.str(), robot.urdf->file, robot, offsets_rad);
+  return calibrated_urdf_text(text.str(), robot.urdf->file, robot, offsets_rad, origin_corrections, tool_point_tip_mm);
+}
+
+std::string calibrated_urdf_of(const kinematics::RobotModel& robot, const Eigen::VectorXd& offsets_rad) {
+  return calibrated_urdf_of(robot, offsets_rad, {}, std::nullopt);
 }
 
 }  // namespace pointcal::datasets

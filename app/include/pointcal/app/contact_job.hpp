@@ -11,11 +11,16 @@
 
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/solver/contact_calibration.hpp"
+#include "pointcal/solver/verdict.hpp"
 
 namespace pointcal::app {
 
 struct ContactJobOptions {
-  std::string model = "offsets";           ///< only "offsets" is built for contact data
+  std::string model = "offsets";           ///< "offsets" or "full" (every joint origin's error as well)
+  /// `--model full`: 1-sigma priors of each joint origin's error (translation
+  /// per axis, tilt of the axis); 0 drops that prior.
+  double link_tolerance_mm = 1.0;
+  double link_tolerance_rad = 0.005;
   std::optional<double> joint_noise_rad;   ///< overrides noise.joint_rad
   std::optional<double> contact_noise_mm;  ///< overrides noise.contact_mm
   double distance_sigma_mm = 0.05;         ///< 1-sigma of each known socket distance
@@ -27,8 +32,10 @@ struct ContactJob {
   solver::ContactProblem problem;
   solver::ContactResult result;
   std::string rejection;  ///< empty when accepted (docs/VERDICT.md: not converged, or chi2 p < 1e-4)
+  std::vector<solver::SetAside> outliers;  ///< postures set aside (solver/contact_verdict.hpp)
   bool accepted() const { return rejection.empty(); }
   std::filesystem::path result_path;
+  std::filesystem::path calibrated_urdf_path;  ///< empty when not written (rejected)
   std::string summary;  ///< the terminal summary
 };
 
@@ -44,9 +51,12 @@ bool is_contact_dataset(const std::filesystem::path& dataset_dir);
 /// The solver's problem from a contact dataset (noise: dataset, defaults, overrides).
 solver::ContactProblem contact_problem_from_dataset(const datasets::Dataset& dataset, const ContactJobOptions& options);
 
-/// Reads, solves, writes out_dir/result.yaml. Throws FileError / invalid_argument
-/// on bad input; a solve that does not converge writes result.yaml with
-/// `status: rejected` (the caller exits 3).
+/// Reads, solves, writes out_dir/result.yaml and, when accepted,
+/// out_dir/calibrated.urdf (the input URDF with the offsets, the origin
+/// errors and the ball centre folded in; for a DH/MDH robot a generated URDF
+/// of the calibrated chain). Throws FileError / invalid_argument on bad
+/// input; a rejected fit writes result.yaml with `status: rejected` (the
+/// caller exits 3) and no calibrated.urdf.
 ContactJob run_contact_job(const std::filesystem::path& dataset_dir, const std::filesystem::path& out_dir,
                            const ContactJobOptions& options);
 

@@ -46,6 +46,9 @@ std::vector<std::string> handover_lines(const ReportInputs& inputs);
 std::string report_html(const ReportInputs& inputs);
 std::string report_markdown(const ReportInputs& inputs);
 
+/// The reports' stylesheet (inline in every HTML page pointcal writes).
+const char* report_style();
+
 /// The terminal summary `calibrate` and `demo` print.
 std::string terminal_summary(const ReportInputs& inputs);
 

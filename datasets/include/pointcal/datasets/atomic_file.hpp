@@ -4,7 +4,10 @@
 
 #include <filesystem>
 #include <functional>
+#include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 namespace pointcal::datasets {
 
@@ -23,5 +26,12 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view c
 /// works for minutes (and leaves nothing behind when it refuses).
 /// Throws FileError naming `dir`.
 void check_output_directory(const std::filesystem::path& dir);
+
+/// A command's set of output files: `out_dir` is created, then each file is
+/// written atomically in the given order (put the one that says the run is
+/// complete, result.yaml, last); a failure part way removes the files this
+/// call wrote (and out_dir when it made it), so no partial set is left.
+void write_output_set(const std::filesystem::path& out_dir,
+                      const std::vector<std::pair<std::filesystem::path, std::string>>& outputs);
 
 }  // namespace pointcal::datasets

@@ -13,9 +13,12 @@
 /// offset is exactly 0 (held fixed or not estimated).
 
 #include <filesystem>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "pointcal/kinematics/robot_model.hpp"
 
@@ -33,5 +36,20 @@ std::string calibrated_urdf_text(const std::string& urdf_text, const std::string
 /// Throws std::invalid_argument when the model was not read from a URDF,
 /// FileError when the file cannot be read.
 std::string calibrated_urdf_of(const kinematics::RobotModel& robot, const Eigen::VectorXd& offsets_rad);
+
+/// The whole-model form (`--model full`, contact data): joint i's origin
+/// becomes origin * E_i * Rot(axis, delta_i) (E_i = origin_corrections[i],
+/// translation in mm, written in metres; both xyz and rpy rewritten where
+/// they change; empty: no corrections), and with `tool_point_tip_mm` the
+/// fixed joint into the tip link moves by it (origin * Trans(c)), so that
+/// the tip link sits at the ball centre. Throws FileError when the tip link
+/// is the child of a moving joint (there is no fixed origin to fold into).
+std::string calibrated_urdf_text(const std::string& urdf_text, const std::string& file,
+                                 const kinematics::RobotModel& robot, const Eigen::VectorXd& offsets_rad,
+                                 const std::vector<Eigen::Isometry3d>& origin_corrections,
+                                 const std::optional<Eigen::Vector3d>& tool_point_tip_mm);
+std::string calibrated_urdf_of(const kinematics::RobotModel& robot, const Eigen::VectorXd& offsets_rad,
+                               const std::vector<Eigen::Isometry3d>& origin_corrections,
+                               const std::optional<Eigen::Vector3d>& tool_point_tip_mm);
 
 }  // namespace pointcal::datasets
