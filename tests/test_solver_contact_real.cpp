@@ -17,6 +17,7 @@
 #include "pointcal/datasets/contact_import.hpp"
 #include "pointcal/datasets/section_files.hpp"
 #include "pointcal/solver/contact_calibration.hpp"
+#include "pointcal/solver/contact_verdict.hpp"
 #include "pointcal/datasets/calibrated_urdf.hpp"
 #include "pointcal/datasets/urdf_robot.hpp"
 
@@ -246,6 +247,27 @@ TEST(ContactRealPanda, FullModelJudgedThroughCalibratedUrdf) {
   for (const std::string& g : groups) in_sample += urdf_score(dataset, g, all_ball).consistency_mm / 9.0;
   std::printf("full model fitted on all nine placements, in sample: %.3f mm, reduced chi2 %.2f; "
               "full held out worse than offsets on %d of 9 placements\n", in_sample, all.reduced_chi2, full_worse);
+  // All placements, as `pointcal calibrate` judges them at 0.15 mm play:
+  // postures set aside, then each placement left out in turn (the job's
+  // held-out comparison), on the kept postures and on all of them.
+  auto every = problem_of(dataset, groups);
+  every.contact_noise_mm = 0.15;
+  every.link_tolerance_mm = 1.0;
+  every.link_tolerance_rad = 0.005;
+  pointcal::solver::ContactOptions full_options;
+  full_options.full_model = true;
+  const auto checked = pointcal::solver::calibrate_contacts_with_verdict(every, full_options);
+  const auto kept = pointcal::solver::compare_held_out(checked.problem, full_options);
+  const auto raw = pointcal::solver::compare_held_out(every, full_options);
+  std::printf("all placements at 0.15 mm play: %s, %zu of %zu postures set aside, reduced chi2 %.2f; leave one "
+              "placement out (%d folds): full %.3f mm, offsets %.3f mm on the kept postures; full %.3f mm, offsets "
+              "%.3f mm on all postures (none set aside)\n",
+              checked.accepted ? "accepted" : "rejected", checked.outliers.size(), every.records.size(),
+              checked.result.reduced_chi2, kept.folds, kept.full_mm, kept.offsets_mm, raw.full_mm, raw.offsets_mm);
+  EXPECT_TRUE(checked.accepted) << checked.rejection;
+  EXPECT_EQ(kept.scheme, "placements");
+  EXPECT_LT(kept.full_mm, 0.35);
+  EXPECT_LT(raw.full_mm, raw.offsets_mm);
   EXPECT_LT(sums[4], sums[2]);  // the full model generalises better than the offsets on this arm
   EXPECT_LT(sums[3], sums[1]);
   EXPECT_LT(in_sample, 0.5);

@@ -24,6 +24,20 @@ std::vector<Eigen::VectorXd> postures() {
   return q;
 }
 
+// A Panda whose joint 3 origin is 0.9 mm off and joint 5 axis tilted 3 mrad,
+// recorded as a user would: the problem carries the nominal model.
+pointcal::test::SimulatedContacts link_error_session(unsigned seed) {
+  const auto nominal = panda();
+  std::vector<Eigen::Isometry3d> E(7, Eigen::Isometry3d::Identity());
+  E[2].translation() = Eigen::Vector3d(0.8, 0.0, -0.5);
+  E[4].linear() = Eigen::AngleAxisd(3e-3, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  auto sim = pointcal::test::simulate_contacts(pointcal::kinematics::with_origin_corrections(nominal, E),
+                                               Eigen::Vector3d::Zero(), 3e-5, 0.03, 0.05, postures(), seed);
+  sim.problem.robot = nominal;
+  sim.problem.tool_tolerance_mm = 5.0;
+  return sim;
+}
+
 TEST(ContactVerdict, APostureNotSeatedIsSetAsideAndNamed) {
   auto sim = pointcal::test::simulate_contacts(panda(), Eigen::Vector3d::Zero(), 3e-5, 0.03, 0.05, postures(), 21);
   sim.problem.tool_tolerance_mm = 5.0;
@@ -45,14 +59,7 @@ TEST(ContactVerdict, APostureNotSeatedIsSetAsideAndNamed) {
 }
 
 TEST(ContactVerdict, LinkErrorsFittedWithOffsetsOnlyAreRejectedInWords) {
-  const auto nominal = panda();
-  std::vector<Eigen::Isometry3d> E(7, Eigen::Isometry3d::Identity());
-  E[2].translation() = Eigen::Vector3d(0.8, 0.0, -0.5);
-  E[4].linear() = Eigen::AngleAxisd(3e-3, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  auto sim = pointcal::test::simulate_contacts(pointcal::kinematics::with_origin_corrections(nominal, E),
-                                               Eigen::Vector3d::Zero(), 3e-5, 0.03, 0.05, postures(), 22);
-  sim.problem.robot = nominal;
-  sim.problem.tool_tolerance_mm = 5.0;
+  auto sim = link_error_session(22);
   const auto offsets = pointcal::solver::calibrate_contacts_with_verdict(sim.problem);
   EXPECT_FALSE(offsets.accepted);
   EXPECT_TRUE(offsets.rejection.find("systematic") != std::string::npos ||
@@ -64,6 +71,39 @@ TEST(ContactVerdict, LinkErrorsFittedWithOffsetsOnlyAreRejectedInWords) {
   sim.problem.link_tolerance_rad = 5e-3;
   const auto fitted = pointcal::solver::calibrate_contacts_with_verdict(sim.problem, full);
   EXPECT_TRUE(fitted.accepted) << fitted.rejection;
+}
+
+}  // namespace
+
+namespace {
+
+// Full against offsets on what neither saw: with link errors the full model
+// wins; on an arm as drawn, few postures and no priors, its extra
+// parameters follow the noise and it loses (the job then rejects it).
+TEST(ContactVerdict, HeldOutComparisonPicksTheModelTheDataSupport) {
+  const auto nominal = panda();
+  auto sim = link_error_session(23);
+  sim.problem.link_tolerance_mm = 1.0;
+  sim.problem.link_tolerance_rad = 5e-3;
+  pointcal::solver::ContactOptions full;
+  full.full_model = true;
+  const auto by_postures = pointcal::solver::compare_held_out(sim.problem, full);
+  EXPECT_EQ(by_postures.scheme, "postures");
+  EXPECT_EQ(by_postures.folds, 5);
+  EXPECT_FALSE(by_postures.full_is_worse()) << by_postures.full_mm << " vs " << by_postures.offsets_mm;
+  for (std::size_t k = 0; k < sim.problem.socket_names.size(); ++k)
+    sim.problem.socket_groups.push_back(sim.problem.socket_names[k].substr(0, 2));  // "p0", "p1", "p2"
+  const auto by_placements = pointcal::solver::compare_held_out(sim.problem, full);
+  EXPECT_EQ(by_placements.scheme, "placements");
+  EXPECT_EQ(by_placements.folds, 3);
+  EXPECT_LT(by_placements.full_mm, 0.5 * by_placements.offsets_mm);
+
+  // As drawn, 8 postures per socket, 0.1 mm play, no priors: the full model overfits.
+  auto few = pointcal::test::simulate_contacts(nominal, Eigen::Vector3d::Zero(), 1e-4, 0.1, 0.05, postures(), 24,
+                                               {2, 8, 50.0, 0.3, 2e-3, 2.0});
+  few.problem.tool_tolerance_mm = 5.0;
+  const auto overfit = pointcal::solver::compare_held_out(few.problem, full);
+  EXPECT_TRUE(overfit.full_is_worse()) << overfit.full_mm << " vs " << overfit.offsets_mm;
 }
 
 }  // namespace

@@ -146,9 +146,30 @@ std::string summary_of(const ContactJob& job) {
                   d.socket_b.c_str(), d.estimated_mm, d.nominal_mm, d.estimated_mm - d.nominal_mm);
     out << line;
   }
+  if (job.held_out) {
+    std::snprintf(line, sizeof line, "  held out (%d %s folds): full %.3f mm, offsets %.3f mm\n", job.held_out->folds,
+                  job.held_out->scheme.c_str(), job.held_out->full_mm, job.held_out->offsets_mm);
+    out << line;
+  }
   for (const solver::SetAside& o : job.outliers) out << "  set aside: record " << o.record_id << ": " << o.reason << "\n";
   for (const std::string& w : r.warnings) out << "  warning: " << w << "\n";
   return out.str();
+}
+
+// `--model full` must not predict what it did not see worse than the
+// offsets alone (an arm too noisy for its many parameters): compared on
+// held-out placements or postures; worse rejects, in words.
+void judge_full_against_offsets(const solver::ContactProblem& problem, const solver::ContactOptions& options,
+                                ContactJob& job) {
+  job.held_out = solver::compare_held_out(problem, options);
+  if (!job.held_out->full_is_worse()) return;
+  char text[480];
+  std::snprintf(text, sizeof text,
+                "the full model predicts what it was not fitted on worse than the joint offsets alone (held out, %d "
+                "%s folds: full %.3f mm, offsets %.3f mm): its link errors follow the noise of these data, not the "
+                "arm; use --model offsets, or record postures at more placements",
+                job.held_out->folds, job.held_out->scheme.c_str(), job.held_out->full_mm, job.held_out->offsets_mm);
+  job.rejection = text;
 }
 
 // calibrated.urdf of an accepted contact fit: the input URDF with every
@@ -179,7 +200,10 @@ solver::ContactProblem contact_problem_from_dataset(const datasets::Dataset& dat
   problem.robot = dataset.robot;
   problem.tool_point_tip_mm = contact.tool_point_tip_mm;
   problem.tool_tolerance_mm = contact.tool_tolerance_mm;
-  for (const auto& socket : contact.sockets) problem.socket_names.push_back(socket.id);
+  for (const auto& socket : contact.sockets) {
+    problem.socket_names.push_back(socket.id);
+    problem.socket_groups.push_back(socket.group);
+  }
   for (const auto& record : dataset.records)
     problem.records.push_back({record.id, contact.socket_index(record.target), record.joints});
   for (const auto& d : contact.distances)
@@ -219,9 +243,18 @@ ContactJob run_contact_job(const std::filesystem::path& dataset_dir, const std::
   job.result = checked.result;
   job.rejection = checked.rejection;
   job.outliers = checked.outliers;
+  if (options.model == "full" && job.accepted()) judge_full_against_offsets(checked.problem, solver_options, job);
   job.result_path = out_dir / "result.yaml";
   datasets::ResultFile result_file = result_file_of(job.result, static_cast<int>(checked.problem.records.size()), job.rejection);
   for (const solver::SetAside& o : checked.outliers) result_file.outliers.push_back({o.record_id, o.reason});
+  if (job.held_out) {
+    YAML::Node held;
+    held["scheme"] = job.held_out->scheme;
+    held["folds"] = job.held_out->folds;
+    held["full_mm"] = number(job.held_out->full_mm);
+    held["offsets_mm"] = number(job.held_out->offsets_mm);
+    result_file.extra["held_out_comparison"] = held;
+  }
   result_file.extra["dataset"] = datasets::yaml_string_node(dataset_path_from(out_dir, dataset_dir));
   std::vector<std::pair<std::filesystem::path, std::string>> outputs;
   if (job.accepted()) {  // never for a rejected result, which nothing may apply

@@ -31,6 +31,11 @@ ReportSection verdict_section(const ContactJob& job, const std::filesystem::path
        << " (" << r.dof << " degrees of freedom); noise: joints " << fmt("%.3g", job.problem.joint_noise_rad)
        << " rad, ball play " << fmt("%.3g", job.problem.contact_noise_mm) << " mm.";
   s.paragraphs.push_back(text.str());
+  if (job.held_out)
+    s.paragraphs.push_back("Held out (" + std::to_string(job.held_out->folds) + " " + job.held_out->scheme +
+                           " folds, mean distance of the balls the fit did not see): full " +
+                           fmt("%.3f", job.held_out->full_mm) + " mm, offsets " + fmt("%.3f", job.held_out->offsets_mm) +
+                           " mm" + (job.held_out->full_is_worse() ? ": the full model is worse and is rejected." : "."));
   return s;
 }
 

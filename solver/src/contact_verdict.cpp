@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <map>
 
+#include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/solver/chi_square.hpp"
 
 namespace pointcal::solver {
@@ -37,7 +38,115 @@ std::string misfit_rejection(const ContactResult& r, double p) {
   return text;
 }
 
+// The problem restricted to the records `keep` says, with the sockets that
+// keep no record dropped (indices and distances remapped).
+ContactProblem subset(const ContactProblem& problem, const std::vector<bool>& keep) {
+  std::vector<int> count(problem.socket_names.size(), 0);
+  for (std::size_t r = 0; r < problem.records.size(); ++r)
+    if (keep[r]) ++count[static_cast<std::size_t>(problem.records[r].socket)];
+  ContactProblem out = problem;
+  out.socket_names.clear();
+  out.socket_groups.clear();
+  out.records.clear();
+  out.distances.clear();
+  std::vector<int> index(problem.socket_names.size(), -1);
+  for (std::size_t k = 0; k < problem.socket_names.size(); ++k) {
+    if (count[k] == 0) continue;
+    index[k] = static_cast<int>(out.socket_names.size());
+    out.socket_names.push_back(problem.socket_names[k]);
+    if (!problem.socket_groups.empty()) out.socket_groups.push_back(problem.socket_groups[k]);
+  }
+  for (std::size_t r = 0; r < problem.records.size(); ++r)
+    if (keep[r]) {
+      out.records.push_back(problem.records[r]);
+      out.records.back().socket = index[static_cast<std::size_t>(problem.records[r].socket)];
+    }
+  for (const ContactDistance& d : problem.distances)
+    if (index[static_cast<std::size_t>(d.socket_a)] >= 0 && index[static_cast<std::size_t>(d.socket_b)] >= 0)
+      out.distances.push_back({index[static_cast<std::size_t>(d.socket_a)], index[static_cast<std::size_t>(d.socket_b)], d.distance_mm});
+  return out;
+}
+
+Eigen::Vector3d ball_of(const ContactResult& fit, const kinematics::RobotModel& model, const ContactRecord& record) {
+  return kinematics::flange_pose(model, record.joints_q_rad, fit.offsets_rad) * fit.tool_point_tip_mm;
+}
+
+// Leave one placement out: the mean distance of its balls from their own per-socket mean.
+double held_out_placement(const ContactProblem& problem, const std::vector<bool>& train, const ContactOptions& options) {
+  const ContactProblem fit_problem = subset(problem, train);
+  const ContactResult fit = calibrate_contacts(fit_problem, options);
+  const kinematics::RobotModel model = calibrated_model(problem.robot, fit);
+  std::map<int, std::vector<Eigen::Vector3d>> balls;
+  for (std::size_t r = 0; r < problem.records.size(); ++r)
+    if (!train[r]) balls[problem.records[r].socket].push_back(ball_of(fit, model, problem.records[r]));
+  double sum = 0.0;
+  int count = 0;
+  for (const auto& [socket, list] : balls) {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector3d& b : list) mean += b / static_cast<double>(list.size());
+    for (const Eigen::Vector3d& b : list) sum += (b - mean).norm(), ++count;
+  }
+  return count ? sum / count : 0.0;
+}
+
+// k-fold over postures: the mean distance of the left-out balls from their socket as the fold's fit placed it.
+double held_out_postures(const ContactProblem& problem, const std::vector<bool>& train, const ContactOptions& options) {
+  const ContactProblem fit_problem = subset(problem, train);
+  const ContactResult fit = calibrate_contacts(fit_problem, options);
+  const kinematics::RobotModel model = calibrated_model(problem.robot, fit);
+  double sum = 0.0;
+  int count = 0;
+  for (std::size_t r = 0; r < problem.records.size(); ++r) {
+    if (train[r]) continue;
+    const std::string& name = problem.socket_names[static_cast<std::size_t>(problem.records[r].socket)];
+    const auto it = std::find(fit_problem.socket_names.begin(), fit_problem.socket_names.end(), name);
+    const Eigen::Vector3d& socket = fit.sockets[static_cast<std::size_t>(it - fit_problem.socket_names.begin())].position_base_mm;
+    sum += (ball_of(fit, model, problem.records[r]) - socket).norm();
+    ++count;
+  }
+  return count ? sum / count : 0.0;
+}
+
 }  // namespace
+
+ContactHeldOut compare_held_out(const ContactProblem& problem, const ContactOptions& full_options, int folds) {
+  ContactOptions offsets_options = full_options;
+  offsets_options.full_model = false;
+  ContactHeldOut out;
+  std::vector<std::string> groups;
+  for (const std::string& g : problem.socket_groups)
+    if (std::find(groups.begin(), groups.end(), g) == groups.end()) groups.push_back(g);
+  std::vector<std::vector<bool>> trains;
+  if (groups.size() >= 3 && problem.socket_groups.size() == problem.socket_names.size()) {
+    out.scheme = "placements";
+    for (const std::string& g : groups) {
+      std::vector<bool> train;
+      for (const ContactRecord& r : problem.records) train.push_back(problem.socket_groups[static_cast<std::size_t>(r.socket)] != g);
+      trains.push_back(train);
+    }
+  } else {
+    out.scheme = "postures";
+    std::vector<int> seen(problem.socket_names.size(), 0);
+    std::vector<int> fold_of;
+    for (const ContactRecord& r : problem.records) fold_of.push_back(seen[static_cast<std::size_t>(r.socket)]++ % folds);
+    for (std::size_t k = 0; k < seen.size(); ++k)
+      if (seen[k] < 2) throw std::invalid_argument("held-out comparison: socket '" + problem.socket_names[k] + "' has fewer than 2 postures");
+    for (int f = 0; f < folds; ++f) {
+      std::vector<bool> train;
+      for (int v : fold_of) train.push_back(v != f);
+      trains.push_back(train);
+    }
+  }
+  for (const std::vector<bool>& train : trains) {
+    const bool by_placement = out.scheme == "placements";
+    out.full_mm += (by_placement ? held_out_placement(problem, train, full_options) : held_out_postures(problem, train, full_options));
+    out.offsets_mm += (by_placement ? held_out_placement(problem, train, offsets_options) : held_out_postures(problem, train, offsets_options));
+  }
+  out.folds = static_cast<int>(trains.size());
+  out.full_mm /= out.folds;
+  out.offsets_mm /= out.folds;
+  return out;
+}
 
 CheckedContacts calibrate_contacts_with_verdict(const ContactProblem& problem, const ContactOptions& options,
                                                 const VerdictOptions& verdict_options) {

@@ -11,6 +11,7 @@
 
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/solver/contact_calibration.hpp"
+#include "pointcal/solver/contact_verdict.hpp"
 #include "pointcal/solver/verdict.hpp"
 
 namespace pointcal::app {
@@ -33,6 +34,8 @@ struct ContactJob {
   solver::ContactResult result;
   std::string rejection;  ///< empty when accepted (docs/VERDICT.md: not converged, or chi2 p < 1e-4)
   std::vector<solver::SetAside> outliers;  ///< postures set aside (solver/contact_verdict.hpp)
+  /// `--model full`, accepted by the fit's verdict: full against offsets held out (worse rejects).
+  std::optional<solver::ContactHeldOut> held_out;
   bool accepted() const { return rejection.empty(); }
   std::filesystem::path result_path;
   std::filesystem::path calibrated_urdf_path;  ///< empty when not written (rejected)

@@ -63,6 +63,8 @@ struct ContactProblem {
   Eigen::Vector3d tool_point_tip_mm = Eigen::Vector3d::Zero();  ///< nominal ball centre
   std::optional<double> tool_tolerance_mm;  ///< prior 1-sigma per axis; absent: exact
   std::vector<std::string> socket_names;
+  /// Per socket its placement (the block it belongs to), or empty: unknown.
+  std::vector<std::string> socket_groups;
   std::vector<ContactRecord> records;
   std::vector<ContactDistance> distances;
   double joint_noise_rad = 1.0e-4;      ///< 1-sigma per joint reading, > 0 or 0

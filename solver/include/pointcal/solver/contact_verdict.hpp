@@ -35,4 +35,23 @@ struct CheckedContacts {
 CheckedContacts calibrate_contacts_with_verdict(const ContactProblem& problem, const ContactOptions& options = {},
                                                 const VerdictOptions& verdict_options = {});
 
+/// `--model full` against `--model offsets` on what neither fit saw. With
+/// three placements or more (ContactProblem::socket_groups): each placement
+/// left out in turn, scored by the recordings' metric (mean distance of its
+/// balls from their own per-socket mean, under the model fitted on the
+/// others). Otherwise k-fold over the postures (every k-th posture of each
+/// socket left out), scored by the mean distance of the left-out balls from
+/// their socket as the fold's fit placed it.
+struct ContactHeldOut {
+  std::string scheme;       ///< "placements" or "postures"
+  int folds = 0;            ///< fits per model
+  double full_mm = 0.0;     ///< mean held-out distance, full model
+  double offsets_mm = 0.0;  ///< the same, offsets model
+  bool full_is_worse() const { return full_mm > offsets_mm; }
+};
+
+/// Throws std::invalid_argument when a fold leaves a socket without postures
+/// (k-fold with fewer than 2 postures in a socket).
+ContactHeldOut compare_held_out(const ContactProblem& problem, const ContactOptions& full_options, int folds = 5);
+
 }  // namespace pointcal::solver
