@@ -89,11 +89,11 @@ TEST(OriginCorrections, TheChainIsOriginTimesCorrectionThenTheTurn) {
 
 // The simulated arm: the nominal Panda with `E` on its origins; the problem
 // carries the NOMINAL model, as a user's would.
-pointcal::test::SimulatedContacts simulate_full(const std::vector<Eigen::Isometry3d>& E, unsigned seed, int placements,
+pointcal::test::SimulatedContacts simulate_full(const RobotModel& nominal, const std::vector<Eigen::VectorXd>& postures,
+                                                const std::vector<Eigen::Isometry3d>& E, unsigned seed, int placements,
                                                 double link_mm, double link_rad) {
-  const RobotModel nominal = panda();
   const RobotModel truth = pointcal::kinematics::with_origin_corrections(nominal, E);
-  auto sim = pointcal::test::simulate_contacts(truth, Eigen::Vector3d::Zero(), 2e-5, 0.02, 0.05, panda_postures(), seed,
+  auto sim = pointcal::test::simulate_contacts(truth, Eigen::Vector3d::Zero(), 2e-5, 0.02, 0.05, postures, seed,
                                                {placements, 30, 50.0, 0.35, 2e-3, 2.0});
   sim.problem.robot = nominal;
   sim.problem.tool_tolerance_mm = 5.0;
@@ -108,9 +108,15 @@ pointcal::solver::ContactOptions full_options() {
   return options;
 }
 
+pointcal::test::SimulatedContacts simulate_full(const std::vector<Eigen::Isometry3d>& E, unsigned seed, int placements,
+                                                double link_mm, double link_rad) {
+  return simulate_full(panda(), panda_postures(), E, seed, placements, link_mm, link_rad);
+}
+
 // The parameters the data determine, from a solve on an arm as drawn.
-std::vector<bool> kept_parameters() {
-  const auto sim = simulate_full(std::vector<Eigen::Isometry3d>(7, Eigen::Isometry3d::Identity()), 1, 3, 0.3, 1e-3);
+std::vector<bool> kept_parameters(const RobotModel& robot, const std::vector<Eigen::VectorXd>& postures) {
+  const auto n = static_cast<std::size_t>(robot.joint_count());
+  const auto sim = simulate_full(robot, postures, std::vector<Eigen::Isometry3d>(n, Eigen::Isometry3d::Identity()), 1, 3, 0.3, 1e-3);
   const auto result = pointcal::solver::calibrate_contacts(sim.problem, full_options());
   std::vector<bool> kept;
   for (const auto& p : result.link_parameters) kept.push_back(p.sigma.has_value());
@@ -119,11 +125,12 @@ std::vector<bool> kept_parameters() {
 
 // A truth in the kept parameters only (the held ones are combinations of
 // those kept, so a truth there would be absorbed and not comparable).
-std::vector<Eigen::Isometry3d> truth_in(const std::vector<bool>& kept, std::mt19937& rng, double mm, double rad) {
+std::vector<Eigen::Isometry3d> truth_in(const RobotModel& robot, const std::vector<bool>& kept, std::mt19937& rng,
+                                        double mm, double rad) {
   std::normal_distribution<double> unit(0.0, 1.0);
-  const RobotModel general = pointcal::kinematics::to_general_chain(panda());
-  std::vector<Eigen::Isometry3d> E(7, Eigen::Isometry3d::Identity());
-  for (int i = 0; i < 7; ++i) {
+  const RobotModel general = pointcal::kinematics::to_general_chain(robot);
+  std::vector<Eigen::Isometry3d> E(static_cast<std::size_t>(robot.joint_count()), Eigen::Isometry3d::Identity());
+  for (int i = 0; i < robot.joint_count(); ++i) {
     const auto [u, v] = pointcal::kinematics::axis_perpendiculars(general.joints[static_cast<std::size_t>(i)].axis);
     Eigen::Vector3d w = Eigen::Vector3d::Zero();
     for (int k = 0; k < 5; ++k) {
@@ -159,20 +166,24 @@ TEST(ContactFullModel, HoldsWhatTheDataCannotDetermineAndNamesIt) {
 
 // Monte Carlo of sigma: truth drawn from the priors (so the posterior sigma is
 // the honest one), every kept origin error, offset and ball-centre component.
-TEST(ContactFullModel, MonteCarloSigmaIsHonest) {
-  const std::vector<bool> kept = kept_parameters();
-  const RobotModel general = pointcal::kinematics::to_general_chain(panda());
+// Returns err / sigma of each; the first and last offsets are the gauges.
+std::vector<double> monte_carlo_z(const RobotModel& robot, const std::vector<Eigen::VectorXd>& postures, int trials) {
+  const std::vector<bool> kept = kept_parameters(robot, postures);
+  const RobotModel general = pointcal::kinematics::to_general_chain(robot);
+  const int n = robot.joint_count();
   std::mt19937 rng(42);
   std::vector<double> z;
-  const int trials = 200;
   for (int trial = 0; trial < trials; ++trial) {
-    const auto E = truth_in(kept, rng, 0.3, 1e-3);
-    const auto sim = simulate_full(E, 500 + trial, 3, 0.3, 1e-3);
+    const auto E = truth_in(robot, kept, rng, 0.3, 1e-3);
+    const auto sim = simulate_full(robot, postures, E, 500 + trial, 3, 0.3, 1e-3);
     const auto result = pointcal::solver::calibrate_contacts(sim.problem, full_options());
-    ASSERT_TRUE(result.converged) << "trial " << trial << ": " << result.status;
-    for (int i = 1; i < 6; ++i) z.push_back((result.offsets_rad[i] - sim.truth.offsets_rad[i]) / *result.offsets_sigma_rad[i]);
+    EXPECT_TRUE(result.converged) << "trial " << trial << ": " << result.status;
+    EXPECT_EQ(result.gauges, (std::vector<std::string>{"delta_1", "delta_" + std::to_string(n)})) << "trial " << trial;
+    if (!result.converged || result.gauges.size() != 2) continue;
+    for (int i = 1; i + 1 < n; ++i)
+      z.push_back((result.offsets_rad[i] - sim.truth.offsets_rad[i]) / *result.offsets_sigma_rad[i]);
     for (const auto& p : result.link_parameters) {
-      ASSERT_EQ(p.sigma.has_value(), kept[static_cast<std::size_t>(5 * p.joint + p.component)]) << p.name;
+      EXPECT_EQ(p.sigma.has_value(), kept[static_cast<std::size_t>(5 * p.joint + p.component)]) << p.name;
       if (!p.sigma) continue;
       const Eigen::Isometry3d& T = E[static_cast<std::size_t>(p.joint)];
       const auto [u, v] = pointcal::kinematics::axis_perpendiculars(general.joints[static_cast<std::size_t>(p.joint)].axis);
@@ -181,12 +192,16 @@ TEST(ContactFullModel, MonteCarloSigmaIsHonest) {
                                            : (turn.angle() * turn.axis()).dot(p.component == 3 ? u : v);
       z.push_back((p.value - truth) / *p.sigma);
     }
-    // With delta_7 held the ball centre takes the true turn about the last axis.
+    // With the last offset held the ball centre takes the true turn about the last axis.
     const Eigen::Isometry3d F = general.T_linkN_flange;
-    const Eigen::Vector3d tool_eq =
-        F.inverse() * (Eigen::AngleAxisd(sim.truth.offsets_rad[6], general.joints[6].axis) * (F * sim.truth.tool_point_tip_mm));
+    const Eigen::Vector3d tool_eq = F.inverse() * (Eigen::AngleAxisd(sim.truth.offsets_rad[n - 1], general.joints.back().axis) *
+                                                   (F * sim.truth.tool_point_tip_mm));
     for (int c = 0; c < 3; ++c) z.push_back((result.tool_point_tip_mm[c] - tool_eq[c]) / (*result.tool_point_sigma_mm)[c]);
   }
+  return z;
+}
+
+void expect_honest(const std::vector<double>& z, const char* arm, double rms_low, double rms_high, double share) {
   double sum2 = 0.0;
   int within3 = 0;
   for (double v : z) {
@@ -194,10 +209,26 @@ TEST(ContactFullModel, MonteCarloSigmaIsHonest) {
     within3 += std::abs(v) < 3.0;
   }
   const double rms = std::sqrt(sum2 / static_cast<double>(z.size()));
-  std::printf("%zu errors: RMS err/sigma %.3f, %.1f %% within 3 sigma\n", z.size(), rms, 100.0 * within3 / z.size());
-  EXPECT_GT(rms, 0.85);
-  EXPECT_LT(rms, 1.15);
-  EXPECT_GE(within3, static_cast<int>(0.98 * static_cast<double>(z.size())));
+  std::printf("%s: %zu errors, RMS err/sigma %.3f, %.1f %% within 3 sigma\n", arm, z.size(), rms,
+              100.0 * within3 / z.size());
+  EXPECT_GT(rms, rms_low);
+  EXPECT_LT(rms, rms_high);
+  EXPECT_GE(within3, static_cast<int>(share * static_cast<double>(z.size())));
+}
+
+TEST(ContactFullModel, MonteCarloSigmaIsHonest) {
+  expect_honest(monte_carlo_z(panda(), panda_postures(), 200), "Panda (MDH)", 0.9, 1.1, 0.98);
+}
+
+// A URDF chain whose joints turn about y and x (the IRB 120 as ROS-Industrial
+// describes it): the tilt directions and the ordered QR are not tied to z axes.
+TEST(ContactFullModel, MonteCarloOnAUrdfChainWithOtherAxes) {
+  const RobotModel irb = pointcal::datasets::load_robot_file(POINTCAL_SOURCE_DIR "/data/robots/irb120-urdf.yaml");
+  std::vector<Eigen::VectorXd> postures(3, Eigen::VectorXd(6));
+  postures[0] << 0.3, 0.2, 0.1, 0.5, 0.8, 0.2;
+  postures[1] << -0.5, 0.4, -0.2, -0.6, 1.0, -0.4;
+  postures[2] << 0.8, -0.1, 0.3, 0.3, -0.7, 0.9;
+  expect_honest(monte_carlo_z(irb, postures, 100), "IRB 120 (URDF)", 0.9, 1.1, 0.98);
 }
 
 // The README's metric on a placement the fit did not see: the full model

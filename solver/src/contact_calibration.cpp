@@ -668,6 +668,10 @@ ContactResult calibrate_contacts(const ContactProblem& problem, const ContactOpt
   const Layout layout = make_layout(problem, offset_free, link_free);
   std::vector<Eigen::Matrix3d> weights;
   SolveOutcome outcome;
+  if (options.full_model) {  // start the full model from the offsets' solution, not from the drawing
+    const Layout offsets_only = make_layout(problem, offset_free, LinkFree(link_free.size(), {false, false, false, false, false}));
+    result.iterations += levenberg_marquardt(problem, offsets_only, state, record_weights(problem, state), options.max_iterations).iterations;
+  }
   for (int pass = 0; pass < std::max(1, options.weight_updates); ++pass) {
     weights = record_weights(problem, state);
     outcome = levenberg_marquardt(problem, layout, state, weights, options.max_iterations);

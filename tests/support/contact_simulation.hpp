@@ -6,6 +6,7 @@
 // socket by Newton steps on the TRUE model (finite-difference Jacobian, not
 // the solver's), then the ball's play and the joint reading noise added.
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -94,10 +95,18 @@ inline SimulatedContacts simulate_contacts(const kinematics::RobotModel& robot, 
     for (int k = 0; k < 2; ++k) {
       const Eigen::Vector3d socket = sim.truth.sockets_base_mm[first + k];
       for (int r = 0; r < o.postures_per_socket; ++r) {
-        Eigen::VectorXd theta = theta0;
-        for (int i = 0; i < n; ++i) theta[i] += o.spread_rad * unit(rng);
-        const Eigen::Vector3d play = contact_noise_mm * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
-        theta = pull_onto(robot, theta, sim.truth.tool_point_tip_mm, socket + play);
+        Eigen::VectorXd theta;
+        // A draw the Newton steps cannot pull onto the socket (near a
+        // singularity, out of reach) is drawn again: a posture of this
+        // session must put the ball there.
+        for (int attempt = 0;; ++attempt) {
+          theta = theta0;
+          for (int i = 0; i < n; ++i) theta[i] += o.spread_rad * unit(rng);
+          const Eigen::Vector3d play = contact_noise_mm * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+          theta = pull_onto(robot, theta, sim.truth.tool_point_tip_mm, socket + play);
+          if ((true_ball(robot, theta, sim.truth.tool_point_tip_mm) - socket - play).norm() < 1e-6) break;
+          if (attempt == 50) throw std::runtime_error("simulate_contacts: no posture reaches socket " + p.socket_names[first + k]);
+        }
         Eigen::VectorXd reading = theta - sim.truth.offsets_rad;
         for (int i = 0; i < n; ++i) reading[i] += joint_noise_rad * unit(rng);
         p.records.push_back({id++, first + k, reading});
