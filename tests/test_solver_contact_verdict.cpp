@@ -58,6 +58,22 @@ TEST(ContactVerdict, APostureNotSeatedIsSetAsideAndNamed) {
               0.5 * *clean.result.offsets_sigma_rad[i]);
 }
 
+// Six consecutive postures of one socket off the same way (the block slid
+// for a while): set aside, and the warning names the run and the cause.
+TEST(ContactVerdict, ARunOfDisagreeingPosturesSaysTheBlockMoved) {
+  auto sim = pointcal::test::simulate_contacts(panda(), Eigen::Vector3d::Zero(), 3e-5, 0.03, 0.05, postures(), 25);
+  sim.problem.tool_tolerance_mm = 5.0;
+  for (int r = 10; r <= 15; ++r) sim.problem.records[static_cast<std::size_t>(r)].joints_q_rad[3] += 1.5e-3;
+  const auto checked = pointcal::solver::calibrate_contacts_with_verdict(sim.problem);
+  ASSERT_EQ(checked.outliers.size(), 6u) << checked.rejection;
+  std::string warning;
+  for (const auto& w : checked.result.warnings)
+    if (w.find("runs of consecutive records") != std::string::npos) warning = w;
+  EXPECT_NE(warning.find("(10-15)"), std::string::npos) << warning;
+  EXPECT_NE(warning.find("moved"), std::string::npos) << warning;
+  EXPECT_NE(warning.find(sim.problem.socket_names[0]), std::string::npos) << warning;
+}
+
 TEST(ContactVerdict, LinkErrorsFittedWithOffsetsOnlyAreRejectedInWords) {
   auto sim = link_error_session(22);
   const auto offsets = pointcal::solver::calibrate_contacts_with_verdict(sim.problem);

@@ -107,6 +107,42 @@ double held_out_postures(const ContactProblem& problem, const std::vector<bool>&
   return count ? sum / count : 0.0;
 }
 
+// Postures set aside in runs of consecutive records of one socket: the block
+// or the ball moved during the run (a clamp let go, the block was knocked),
+// which single bad seats do not explain. One warning per socket.
+std::vector<std::string> run_warnings(const ContactProblem& recorded, const std::vector<SetAside>& outliers) {
+  const ContactProblem& problem = recorded;  // every posture, the set-aside ones included
+  std::map<int, int> socket_of;  // record id -> socket
+  std::map<int, int> per_socket;
+  for (const ContactRecord& r : problem.records) {
+    socket_of[r.record_id] = r.socket;
+    ++per_socket[r.socket];
+  }
+  std::map<int, std::vector<int>> set_aside;  // socket -> ids, ascending
+  for (const SetAside& o : outliers) set_aside[socket_of[o.record_id]].push_back(o.record_id);
+  std::vector<std::string> warnings;
+  for (const auto& [socket, ids] : set_aside) {
+    std::string runs;
+    int in_runs = 0;
+    for (std::size_t a = 0; a < ids.size();) {
+      std::size_t b = a;
+      while (b + 1 < ids.size() && ids[b + 1] == ids[b] + 1) ++b;
+      if (b - a + 1 >= 4) {
+        runs += (runs.empty() ? "" : ", ") + std::to_string(ids[a]) + "-" + std::to_string(ids[b]);
+        in_runs += static_cast<int>(b - a + 1);
+      }
+      a = b + 1;
+    }
+    if (runs.empty()) continue;
+    warnings.push_back("socket " + problem.socket_names[static_cast<std::size_t>(socket)] + ": " + std::to_string(in_runs) +
+                       " of its " + std::to_string(per_socket[socket]) +
+                       " postures set aside in runs of consecutive records (" + runs +
+                       "): the block or the ball moved during those runs, which single bad seats do not explain; check "
+                       "its clamping and record that socket again");
+  }
+  return warnings;
+}
+
 }  // namespace
 
 ContactHeldOut compare_held_out(const ContactProblem& problem, const ContactOptions& full_options, int folds) {
@@ -156,14 +192,25 @@ CheckedContacts calibrate_contacts_with_verdict(const ContactProblem& problem, c
   const std::size_t postures = problem.records.size();
   const std::size_t limit = outlier_limit(verdict_options, postures);
   const double level = verdict_options.record_p_min / static_cast<double>(postures);
-  for (int round = 0; round < verdict_options.max_outlier_rounds && out.result.converged; ++round) {
+  // Each round sets aside the grossest of the flagged postures (chi2 at least
+  // half the worst's) and fits again: a few gross postures drag the fit and
+  // flag good ones beside them, which the refit clears.
+  while (out.result.converged && out.rejection.empty()) {
     std::vector<std::pair<std::size_t, double>> flagged;
+    double worst = 0.0;
     for (std::size_t r = 0; r < out.problem.records.size(); ++r) {
       const double p = chi_square_upper_tail(out.result.record_chi2[r], 3.0);
-      if (p < level) flagged.push_back({r, p});
+      if (p < level) {
+        flagged.push_back({r, p});
+        worst = std::max(worst, out.result.record_chi2[r]);
+      }
     }
     if (flagged.empty()) break;
-    if (out.outliers.size() + flagged.size() > limit) {
+    std::vector<bool> drop(out.problem.records.size(), false);
+    std::size_t gross = 0;
+    for (const auto& [r, p] : flagged)
+      if (out.result.record_chi2[r] >= 0.5 * worst) drop[r] = true, ++gross;
+    if (out.outliers.size() + gross > limit) {
       out.rejection = std::to_string(out.outliers.size() + flagged.size()) + " of " + std::to_string(postures) +
                       " postures disagree with the others beyond the noise (more than " +
                       std::to_string(static_cast<int>(100 * verdict_options.max_outlier_share)) +
@@ -171,17 +218,13 @@ CheckedContacts calibrate_contacts_with_verdict(const ContactProblem& problem, c
       break;
     }
     std::vector<ContactRecord> kept;
-    std::vector<bool> drop(out.problem.records.size(), false);
-    for (const auto& [r, p] : flagged) {
-      drop[r] = true;
-      out.outliers.push_back({out.problem.records[r].record_id, outlier_reason(out.problem, out.result, r, p)});
-    }
-    for (std::size_t r = 0; r < out.problem.records.size(); ++r)
-      if (!drop[r]) kept.push_back(out.problem.records[r]);
     std::map<int, int> per_socket;
-    for (const ContactRecord& record : kept) ++per_socket[record.socket];
-    for (std::size_t k = 0; k < out.problem.socket_names.size(); ++k)
-      if (per_socket[static_cast<int>(k)] < 3 && out.rejection.empty())
+    for (const auto& [r, p] : flagged)
+      if (drop[r]) out.outliers.push_back({out.problem.records[r].record_id, outlier_reason(out.problem, out.result, r, p)});
+    for (std::size_t r = 0; r < out.problem.records.size(); ++r)
+      if (!drop[r]) kept.push_back(out.problem.records[r]), ++per_socket[out.problem.records[r].socket];
+    for (std::size_t k = 0; k < out.problem.socket_names.size() && out.rejection.empty(); ++k)
+      if (per_socket[static_cast<int>(k)] < 3)
         out.rejection = "socket " + out.problem.socket_names[k] + " would keep fewer than 3 postures once its "
                         "disagreeing ones are set aside: record it again";
     if (!out.rejection.empty()) break;
@@ -190,6 +233,7 @@ CheckedContacts calibrate_contacts_with_verdict(const ContactProblem& problem, c
   }
   std::sort(out.outliers.begin(), out.outliers.end(),
             [](const SetAside& a, const SetAside& b) { return a.record_id < b.record_id; });
+  for (std::string& w : run_warnings(problem, out.outliers)) out.result.warnings.push_back(std::move(w));
   out.p_value = out.result.dof > 0 ? chi_square_upper_tail(std::max(0.0, out.result.chi2), out.result.dof) : 1.0;
   if (out.rejection.empty() && !out.result.converged) out.rejection = "the solve did not converge: " + out.result.status;
   if (out.rejection.empty() && out.p_value < verdict_options.fit_p_min) out.rejection = misfit_rejection(out.result, out.p_value);

@@ -6,10 +6,14 @@
 /// - each posture: its whitened residual |W (s_k - ball)|^2 against
 ///   chi-square(3); below record_p_min / postures (Bonferroni over the
 ///   dataset) it is an outlier (a ball not seated, a slip, a reading taken
-///   while moving). The flagged postures are set aside and the fit repeated,
-///   up to max_outlier_rounds times; more than max_outlier_share of the
+///   while moving). The grossest flagged postures (chi2 at least half the
+///   worst's) are set aside and the fit repeated until none is flagged (a
+///   few gross postures drag the fit and flag good ones, which the refit
+///   clears); more than max_outlier_share of the
 ///   postures set aside, or a socket left with fewer than 3, rejects (the
-///   misfit is systematic, not a few bad postures).
+///   misfit is systematic, not a few bad postures). Postures of one socket
+///   set aside in runs of 4 or more consecutive records get a warning: the
+///   block or the ball moved during the run.
 /// - the whole fit: not converged, or chi2 (data and priors) with a p-value
 ///   below fit_p_min against chi-square(dof), rejects.
 
