@@ -16,6 +16,7 @@
 #include "pointcal/datasets/calibrated_urdf.hpp"
 #include "pointcal/datasets/file_error.hpp"
 #include "pointcal/datasets/section_files.hpp"
+#include "pointcal/datasets/urdf_robot.hpp"
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/solver/contact_calibration.hpp"
 
@@ -301,12 +302,27 @@ TEST(ContactFullModel, CalibratedUrdfReadByKdlIsTheCalibratedModel) {
     const Eigen::Vector3d ball = pointcal::kinematics::flange_pose(model, q, result.offsets_rad) * result.tool_point_tip_mm;
     EXPECT_LT((kdl_mm - ball).norm(), 1e-9) << "trial " << trial;
   }
-  // A tip link moved by a revolute joint has no fixed origin to take the ball centre.
-  RobotModel moving = robot;
-  moving.urdf->tip_link = "link_6";
-  EXPECT_THROW(pointcal::datasets::calibrated_urdf_text(text, "x.urdf", moving, result.offsets_rad,
-                                                        result.origin_corrections, result.tool_point_tip_mm),
-               pointcal::datasets::FileError);
+  // A tip link moved by a revolute joint has no fixed origin to take the
+  // ball centre: a fixed joint to a new link <tip>_ball carries it.
+  const RobotModel moving = pointcal::datasets::read_urdf_robot(robot.urdf->file, robot.urdf->base_link, "link_6");
+  const std::string added = pointcal::datasets::calibrated_urdf_of(moving, result.offsets_rad, result.origin_corrections,
+                                                                   result.tool_point_tip_mm);
+  KDL::Tree added_tree;
+  ASSERT_TRUE(kdl_parser::treeFromString(added, added_tree));
+  KDL::Chain to_ball;
+  ASSERT_TRUE(added_tree.getChain(moving.urdf->base_link, pointcal::datasets::ball_link_name(moving), to_ball));
+  KDL::ChainFkSolverPos_recursive fk_ball(to_ball);
+  const RobotModel moving_model = pointcal::solver::calibrated_model(moving, result);
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::VectorXd q(6);
+    KDL::JntArray jq(6);
+    for (int i = 0; i < 6; ++i) jq(static_cast<unsigned>(i)) = q[i] = angle(rng);
+    KDL::Frame frame;
+    ASSERT_GE(fk_ball.JntToCart(jq, frame), 0);
+    const Eigen::Vector3d kdl_mm(frame.p.x() * 1000.0, frame.p.y() * 1000.0, frame.p.z() * 1000.0);
+    const Eigen::Vector3d ball = pointcal::kinematics::flange_pose(moving_model, q, result.offsets_rad) * result.tool_point_tip_mm;
+    EXPECT_LT((kdl_mm - ball).norm(), 1e-9) << "trial " << trial;
+  }
 }
 #endif
 

@@ -172,6 +172,16 @@ void judge_full_against_offsets(const solver::ContactProblem& problem, const sol
   job.rejection = text;
 }
 
+// The link of calibrated.urdf at the ball centre: the tip link when a fixed
+// joint carries it (or a generated URDF's flange), else the added <tip>_ball.
+std::string ball_link_of(const kinematics::RobotModel& robot) {
+  if (!robot.urdf) return "flange";
+  const std::string text = datasets::calibrated_urdf_of(robot, Eigen::VectorXd::Zero(robot.joint_count()), {},
+                                                        Eigen::Vector3d(1.0, 0.0, 0.0));
+  return text.find("<link name=\"" + datasets::ball_link_name(robot) + "\"") != std::string::npos
+             ? datasets::ball_link_name(robot) : robot.urdf->tip_link;
+}
+
 // calibrated.urdf of an accepted contact fit: the input URDF with every
 // estimate folded in, or (DH/MDH robot) the generated URDF of the calibrated
 // chain with the flange moved to the ball centre. Its tip link is the ball.
@@ -268,7 +278,8 @@ ContactJob run_contact_job(const std::filesystem::path& dataset_dir, const std::
   outputs.push_back({job.result_path, datasets::result_to_yaml(result_file)});
   datasets::write_output_set(out_dir, outputs);
   job.summary = summary_of(job);
-  if (job.accepted()) job.summary += "wrote " + job.calibrated_urdf_path.string() + " (its tip link is the ball centre)\n";
+  if (job.accepted())
+    job.summary += "wrote " + job.calibrated_urdf_path.string() + " (the ball centre is link '" + ball_link_of(job.dataset.robot) + "')\n";
   return job;
 }
 

@@ -98,9 +98,10 @@ std::string format_triple(const Eigen::Vector3d& v) {
   return buffer;
 }
 
-/// The joint element whose `<child link="...">` is `child`, outside comments.
-std::string joint_with_child(const std::string& text, const std::string& child, const std::vector<Range>& comments,
-                             const std::string& file) {
+/// The joint element whose `<child link="...">` is `child`, outside comments:
+/// its name and whether it is fixed.
+std::pair<std::string, bool> joint_with_child(const std::string& text, const std::string& child,
+                                              const std::vector<Range>& comments, const std::string& file) {
   for (std::size_t at = find_tag(text, "joint", 0, text.size(), comments); at != std::string::npos;
        at = find_tag(text, "joint", at + 1, text.size(), comments)) {
     const std::size_t tag_end = text.find('>', at);
@@ -112,13 +113,20 @@ std::string joint_with_child(const std::string& text, const std::string& child, 
     const auto name = attribute(text.substr(at, tag_end - at), "name");
     const auto type = attribute(text.substr(at, tag_end - at), "type");
     if (!link || link->first != child || !name) continue;
-    if (!type || type->first != "fixed")
-      throw FileError(file, "joint '" + name->first + "'",
-                      "moves the tip link '" + child + "': the ball centre can be folded only into a fixed joint's "
-                      "origin (add a fixed joint to a tool link and name that link as tip_link)");
-    return name->first;
+    return {name->first, type && type->first == "fixed"};
   }
   throw FileError(file, "link '" + child + "'", "no joint has it as its child");
+}
+
+/// Adds, before `</robot>`, a fixed joint from `parent` to a new link `child` at `xyz_mm`.
+void add_fixed_link(std::string& text, const std::string& file, const std::string& parent, const std::string& child,
+                    const Eigen::Vector3d& xyz_mm) {
+  const std::size_t end = text.rfind("</robot>");
+  if (end == std::string::npos) throw FileError(file, "robot", "no closing </robot> tag");
+  text.insert(end, "  <!-- pointcal: the estimated ball centre (the tip link is moved by a joint) -->\n"
+                   "  <joint name=\"" + child + "_joint\" type=\"fixed\">\n    <parent link=\"" + parent +
+                       "\"/>\n    <child link=\"" + child + "\"/>\n    <origin xyz=\"" + format_triple(xyz_mm / 1000.0) +
+                       "\" rpy=\"0 0 0\"/>\n  </joint>\n  <link name=\"" + child + "\"/>\n");
 }
 
 /// Rewrites (in `text`) the origin of joint `name`: origin' = origin * P.
@@ -201,7 +209,12 @@ std::string calibrated_urdf_text(const std::string& urdf_text, const std::string
     if (!robot.urdf) throw std::invalid_argument("calibrated_urdf: the robot was not read from a URDF (no tip link)");
     Eigen::Isometry3d shift = Eigen::Isometry3d::Identity();
     shift.translation() = *tool_point_tip_mm;
-    fold_into_origin(text, file, joint_with_child(text, robot.urdf->tip_link, comments_of(text), file), shift);
+    const auto [joint, fixed] = joint_with_child(text, robot.urdf->tip_link, comments_of(text), file);
+    if (fixed) {
+      fold_into_origin(text, file, joint, shift);
+    } else {
+      add_fixed_link(text, file, robot.urdf->tip_link, ball_link_name(robot), *tool_point_tip_mm);
+    }
   }
   return text;
 }
@@ -219,6 +232,10 @@ std::string calibrated_urdf_of(const kinematics::RobotModel& robot, const Eigen:
 
 std::string calibrated_urdf_of(const kinematics::RobotModel& robot, const Eigen::VectorXd& offsets_rad) {
   return calibrated_urdf_of(robot, offsets_rad, {}, std::nullopt);
+}
+
+std::string ball_link_name(const kinematics::RobotModel& robot) {
+  return robot.urdf ? robot.urdf->tip_link + "_ball" : std::string("flange");
 }
 
 }  // namespace pointcal::datasets

@@ -162,11 +162,15 @@ ContactHeldOut compare_held_out(const ContactProblem& problem, const ContactOpti
     }
   } else {
     out.scheme = "postures";
-    std::vector<int> seen(problem.socket_names.size(), 0);
+    // A socket with fewer than 2 postures stays in every fold's training
+    // (leaving its only posture out would leave nothing to place the socket by).
+    std::vector<int> total(problem.socket_names.size(), 0), seen(problem.socket_names.size(), 0);
+    for (const ContactRecord& r : problem.records) ++total[static_cast<std::size_t>(r.socket)];
     std::vector<int> fold_of;
-    for (const ContactRecord& r : problem.records) fold_of.push_back(seen[static_cast<std::size_t>(r.socket)]++ % folds);
-    for (std::size_t k = 0; k < seen.size(); ++k)
-      if (seen[k] < 2) throw std::invalid_argument("held-out comparison: socket '" + problem.socket_names[k] + "' has fewer than 2 postures");
+    for (const ContactRecord& r : problem.records) {
+      const auto k = static_cast<std::size_t>(r.socket);
+      fold_of.push_back(total[k] < 2 ? -1 : seen[k]++ % folds);
+    }
     for (int f = 0; f < folds; ++f) {
       std::vector<bool> train;
       for (int v : fold_of) train.push_back(v != f);

@@ -42,8 +42,9 @@ std::string calibrated_urdf_of(const kinematics::RobotModel& robot, const Eigen:
 /// translation in mm, written in metres; both xyz and rpy rewritten where
 /// they change; empty: no corrections), and with `tool_point_tip_mm` the
 /// fixed joint into the tip link moves by it (origin * Trans(c)), so that
-/// the tip link sits at the ball centre. Throws FileError when the tip link
-/// is the child of a moving joint (there is no fixed origin to fold into).
+/// the tip link sits at the ball centre; when a moving joint carries the
+/// tip link (no fixed origin to fold into) a fixed joint and a new link
+/// ball_link_name(robot) at c are added instead.
 std::string calibrated_urdf_text(const std::string& urdf_text, const std::string& file,
                                  const kinematics::RobotModel& robot, const Eigen::VectorXd& offsets_rad,
                                  const std::vector<Eigen::Isometry3d>& origin_corrections,
@@ -51,5 +52,9 @@ std::string calibrated_urdf_text(const std::string& urdf_text, const std::string
 std::string calibrated_urdf_of(const kinematics::RobotModel& robot, const Eigen::VectorXd& offsets_rad,
                                const std::vector<Eigen::Isometry3d>& origin_corrections,
                                const std::optional<Eigen::Vector3d>& tool_point_tip_mm);
+
+/// The link added for the ball centre when a moving joint carries the tip
+/// link: `<tip_link>_ball`.
+std::string ball_link_name(const kinematics::RobotModel& robot);
 
 }  // namespace pointcal::datasets

@@ -54,8 +54,7 @@ struct ContactHeldOut {
   bool full_is_worse() const { return full_mm > offsets_mm; }
 };
 
-/// Throws std::invalid_argument when a fold leaves a socket without postures
-/// (k-fold with fewer than 2 postures in a socket).
+/// A socket with a single posture stays in every fold's training.
 ContactHeldOut compare_held_out(const ContactProblem& problem, const ContactOptions& full_options, int folds = 5);
 
 }  // namespace pointcal::solver
