@@ -76,8 +76,7 @@ TEST(OriginCorrections, TheChainIsOriginTimesCorrectionThenTheTurn) {
   const RobotModel same = pointcal::kinematics::with_origin_corrections(robot, std::vector<Eigen::Isometry3d>(7, Eigen::Isometry3d::Identity()));
   Eigen::VectorXd q = panda_postures()[0];
   EXPECT_LT((pointcal::kinematics::flange_pose(same, q).matrix() - pointcal::kinematics::flange_pose(robot, q).matrix()).norm(), 1e-9);
-  EXPECT_THROW(pointcal::kinematics::with_origin_corrections(robot, E.size() > 1 ? std::vector<Eigen::Isometry3d>(3) : E),
-               std::invalid_argument);
+  EXPECT_THROW(pointcal::kinematics::with_origin_corrections(robot, std::vector<Eigen::Isometry3d>(3)), std::invalid_argument);
   for (int trial = 0; trial < 20; ++trial) {
     std::normal_distribution<double> unit(0.0, 1.0);
     const Eigen::Vector3d a = trial == 0 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();

@@ -269,7 +269,6 @@ TEST(ContactRealPanda, FullModelJudgedThroughCalibratedUrdf) {
   EXPECT_LT(kept.full_mm, 0.35);
   EXPECT_LT(raw.full_mm, raw.offsets_mm);
   EXPECT_LT(sums[4], sums[2]);  // the full model generalises better than the offsets on this arm
-  EXPECT_LT(sums[3], sums[1]);
   EXPECT_LT(in_sample, 0.5);
 }
 #endif

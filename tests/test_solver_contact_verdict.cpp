@@ -3,6 +3,7 @@
 // others' fit accepted and unchanged within its sigma; a misfit the model
 // cannot explain (link errors fitted with offsets only) is rejected in words.
 #include <cmath>
+#include <map>
 
 #include <gtest/gtest.h>
 
@@ -120,6 +121,47 @@ TEST(ContactVerdict, HeldOutComparisonPicksTheModelTheDataSupport) {
   few.problem.tool_tolerance_mm = 5.0;
   const auto overfit = pointcal::solver::compare_held_out(few.problem, full);
   EXPECT_TRUE(overfit.full_is_worse()) << overfit.full_mm << " vs " << overfit.offsets_mm;
+}
+
+}  // namespace
+
+namespace {
+
+// Sockets with only two postures: an outlier elsewhere does not reject the
+// fit on their account, and the held-out comparison scores every posture
+// once (folds that leave nothing of a socket out add nothing).
+TEST(ContactVerdict, SmallSocketsAreNeitherRejectedNorScoredAsZero) {
+  auto sim = pointcal::test::simulate_contacts(panda(), Eigen::Vector3d::Zero(), 3e-5, 0.03, 0.05, postures(), 26);
+  sim.problem.tool_tolerance_mm = 5.0;
+  std::vector<pointcal::solver::ContactRecord> kept;
+  std::map<int, int> seen;
+  for (const auto& r : sim.problem.records)
+    if (r.socket < 4 || seen[r.socket]++ < 2) kept.push_back(r);
+  sim.problem.records = kept;  // sockets p2.0, p2.1: two postures each
+  sim.problem.records[17].joints_q_rad[3] += 1.5e-3;
+  const auto checked = pointcal::solver::calibrate_contacts_with_verdict(sim.problem);
+  EXPECT_TRUE(checked.accepted) << checked.rejection;
+  ASSERT_EQ(checked.outliers.size(), 1u);
+  EXPECT_EQ(checked.outliers[0].record_id, sim.problem.records[17].record_id);
+  pointcal::solver::ContactOptions full;
+  full.full_model = true;
+  auto few = checked.problem;
+  few.link_tolerance_mm = 1.0;
+  few.link_tolerance_rad = 5e-3;
+  const auto held = pointcal::solver::compare_held_out(few, full, 5);
+  EXPECT_EQ(held.held_out, static_cast<int>(few.records.size()));  // each posture left out exactly once
+  EXPECT_EQ(held.folds, 5);
+  EXPECT_GT(held.offsets_mm, 0.0);
+  EXPECT_THROW(pointcal::solver::compare_held_out(few, full, 1), std::invalid_argument);
+  // Every socket with three postures, five folds: folds 3 and 4 leave nothing out and are not counted.
+  auto three = few;
+  three.records.clear();
+  std::map<int, int> count;
+  for (const auto& r : few.records)
+    if (count[r.socket]++ < 3) three.records.push_back(r);
+  const auto sparse = pointcal::solver::compare_held_out(three, full, 5);
+  EXPECT_EQ(sparse.folds, 3);
+  EXPECT_EQ(sparse.held_out, static_cast<int>(three.records.size()));
 }
 
 }  // namespace

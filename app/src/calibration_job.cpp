@@ -312,7 +312,10 @@ void write_outputs(CalibrationJob& job, const std::filesystem::path& dataset_dir
     outputs.insert(outputs.begin(),
                    {out_dir / "calibrated.urdf", datasets::calibrated_urdf_of(job.dataset.robot, job.result.offsets_rad)});
   job.summary = terminal_summary(inputs);
-  datasets::write_output_set(out_dir, outputs);
+  // A rejected result must not sit beside an earlier run's calibrated.urdf.
+  std::vector<std::filesystem::path> stale;
+  if (job.dataset.robot.urdf && !job.accepted()) stale.push_back(out_dir / "calibrated.urdf");
+  datasets::write_output_set(out_dir, outputs, stale);
 }
 
 }  // namespace

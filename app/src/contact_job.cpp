@@ -52,6 +52,7 @@ YAML::Node link_parameters_node(const std::vector<solver::LinkParameter>& parame
     entry["unit"] = p.component < 3 ? "mm" : "rad";
     entry["value"] = number(p.value);
     entry["sigma"] = p.sigma ? number(*p.sigma) : YAML::Node(YAML::NodeType::Null);
+    entry["held"] = p.held;
     entry["identifiable"] = p.identifiable;
     entry["identifiability"] = datasets::yaml_string_node(p.identifiability);
     list.push_back(entry);
@@ -122,8 +123,14 @@ std::string summary_of(const ContactJob& job) {
   }
   int held = 0;
   for (const solver::LinkParameter& p : r.link_parameters) {
-    if (!p.sigma) {
+    if (p.held) {
       ++held;
+      continue;
+    }
+    if (!p.sigma) {
+      std::snprintf(line, sizeof line, "  %-16s = %+.4f %s  no sigma: %s\n", p.name.c_str(), p.value,
+                    p.component < 3 ? "mm " : "rad", p.identifiability.c_str());
+      out << line;
       continue;
     }
     std::snprintf(line, sizeof line, "  %-16s = %+.4f %s  sigma %.4f  %s\n", p.name.c_str(), p.value,
@@ -133,7 +140,8 @@ std::string summary_of(const ContactJob& job) {
   if (held > 0) out << "  " << held << " origin errors held at 0: the data cannot tell them from the others (result.yaml link_parameters says which)\n";
   const Eigen::Vector3d& c = r.tool_point_tip_mm;
   std::snprintf(line, sizeof line, "  ball centre (tip frame) [%.3f, %.3f, %.3f] mm%s\n", c.x(), c.y(), c.z(),
-                r.tool_point_sigma_mm ? "" : " (exact, not estimated)");
+                job.problem.tool_tolerance_mm ? (r.tool_point_sigma_mm ? "" : " (no sigma: covariance failed)")
+                                              : " (exact, not estimated)");
   out << line;
   out << "  socket                 records  scatter mm  rms mm\n";
   for (const solver::SocketScatter& s : r.sockets) {
@@ -162,6 +170,12 @@ std::string summary_of(const ContactJob& job) {
 void judge_full_against_offsets(const solver::ContactProblem& problem, const solver::ContactOptions& options,
                                 ContactJob& job) {
   job.held_out = solver::compare_held_out(problem, options);
+  if (job.held_out->held_out == 0) {
+    job.result.warnings.push_back("no held-out comparison of the full model with the offsets was possible (no "
+                                  "socket has two postures to leave one out): nothing shows it generalises");
+    job.held_out.reset();
+    return;
+  }
   if (!job.held_out->full_is_worse()) return;
   char text[480];
   std::snprintf(text, sizeof text,
@@ -174,10 +188,10 @@ void judge_full_against_offsets(const solver::ContactProblem& problem, const sol
 
 // The link of calibrated.urdf at the ball centre: the tip link when a fixed
 // joint carries it (or a generated URDF's flange), else the added <tip>_ball.
-std::string ball_link_of(const kinematics::RobotModel& robot) {
+std::string ball_link_of(const kinematics::RobotModel& robot, const Eigen::Vector3d& tool_point_tip_mm) {
   if (!robot.urdf) return "flange";
-  const std::string text = datasets::calibrated_urdf_of(robot, Eigen::VectorXd::Zero(robot.joint_count()), {},
-                                                        Eigen::Vector3d(1.0, 0.0, 0.0));
+  const std::string text =
+      datasets::calibrated_urdf_of(robot, Eigen::VectorXd::Zero(robot.joint_count()), {}, tool_point_tip_mm);
   return text.find("<link name=\"" + datasets::ball_link_name(robot) + "\"") != std::string::npos
              ? datasets::ball_link_name(robot) : robot.urdf->tip_link;
 }
@@ -276,10 +290,13 @@ ContactJob run_contact_job(const std::filesystem::path& dataset_dir, const std::
   outputs.push_back({out_dir / "report.md", sections_markdown(title, sections)});
   outputs.push_back({out_dir / "report.html", sections_html(title, sections)});
   outputs.push_back({job.result_path, datasets::result_to_yaml(result_file)});
-  datasets::write_output_set(out_dir, outputs);
+  // A rejected result must not sit beside an earlier run's calibrated.urdf.
+  std::vector<std::filesystem::path> stale;
+  if (!job.accepted()) stale.push_back(out_dir / "calibrated.urdf");
+  datasets::write_output_set(out_dir, outputs, stale);
   job.summary = summary_of(job);
   if (job.accepted())
-    job.summary += "wrote " + job.calibrated_urdf_path.string() + " (the ball centre is link '" + ball_link_of(job.dataset.robot) + "')\n";
+    job.summary += "wrote " + job.calibrated_urdf_path.string() + " (the ball centre is link '" + ball_link_of(job.dataset.robot, job.result.tool_point_tip_mm) + "')\n";
   return job;
 }
 

@@ -52,17 +52,19 @@ ReportSection origins_section(const solver::ContactResult& r) {
   s.paragraphs.push_back("Per joint, the translation of its origin frame (x, y, z) and the tilt of its axis (tilt_u, "
                          "tilt_v); held ones are combinations of the others the data cannot tell apart.");
   for (const solver::LinkParameter& p : r.link_parameters)
-    s.table.push_back({p.name, fmt("%+.4f", p.value), sigma_text(p.sigma, "%.4f"), p.component < 3 ? "mm" : "rad",
-                       p.identifiability});
+    s.table.push_back({p.name, fmt("%+.4f", p.value), p.held ? "held" : p.sigma ? fmt("%.4f", *p.sigma) : "no sigma",
+                       p.component < 3 ? "mm" : "rad", p.identifiability});
   return s;
 }
 
-ReportSection ball_section(const solver::ContactResult& r) {
+ReportSection ball_section(const ContactJob& job) {
+  const solver::ContactResult& r = job.result;
   ReportSection s{"Ball centre (tip frame)", {}, {{"axis", "mm", "sigma mm"}}};
   const char* axes[3] = {"x", "y", "z"};
+  const char* no_sigma = job.problem.tool_tolerance_mm ? "no sigma (covariance failed)" : "exact (not estimated)";
   for (int c = 0; c < 3; ++c)
     s.table.push_back({axes[c], fmt("%+.4f", r.tool_point_tip_mm[c]),
-                       r.tool_point_sigma_mm ? fmt("%.4f", (*r.tool_point_sigma_mm)[c]) : "exact"});
+                       r.tool_point_sigma_mm ? fmt("%.4f", (*r.tool_point_sigma_mm)[c]) : no_sigma});
   return s;
 }
 
@@ -117,7 +119,7 @@ std::vector<ReportSection> contact_report_sections(const ContactJob& job, const 
   const solver::ContactResult& r = job.result;
   std::vector<ReportSection> sections{verdict_section(job, dataset_dir), offsets_section(r)};
   if (!r.link_parameters.empty()) sections.push_back(origins_section(r));
-  sections.push_back(ball_section(r));
+  sections.push_back(ball_section(job));
   sections.push_back(sockets_section(r));
   sections.push_back(distances_section(r));
   sections.push_back(outliers_section(job));

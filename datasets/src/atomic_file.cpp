@@ -98,7 +98,8 @@ void check_output_directory(const std::filesystem::path& dir) {
 }
 
 void write_output_set(const std::filesystem::path& out_dir,
-                      const std::vector<std::pair<std::filesystem::path, std::string>>& outputs) {
+                      const std::vector<std::pair<std::filesystem::path, std::string>>& outputs,
+                      const std::vector<std::filesystem::path>& stale) {
   std::error_code error;
   const bool out_dir_existed = std::filesystem::exists(out_dir, error);
   std::filesystem::create_directories(out_dir, error);
@@ -110,6 +111,10 @@ void write_output_set(const std::filesystem::path& out_dir,
     for (std::size_t k = 0; k < written; ++k) std::filesystem::remove(outputs[k].first, error);
     if (!out_dir_existed) std::filesystem::remove(out_dir, error);  // only if empty
     throw;
+  }
+  for (const std::filesystem::path& path : stale) {
+    std::filesystem::remove(path, error);
+    if (error) throw FileError(path.string(), "", "cannot remove the earlier run's file: " + error.message());
   }
 }
 

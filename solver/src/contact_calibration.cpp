@@ -574,6 +574,9 @@ void select_full_model(const ContactProblem& problem, const ContactOptions& opti
     direction[c] = 1.0;
     for (std::size_t k = 0; k < kept.size(); ++k) direction[kept[k]] = -x[static_cast<Eigen::Index>(k)];
     const std::string text = describe_direction(direction.normalized(), all.names);
+    if (c >= all.socket_col || (all.tool_col >= 0 && c >= all.tool_col && c < all.tool_col + 3))
+      result.warnings.push_back("the data cannot determine " + all.names[static_cast<std::size_t>(c)] +
+                                " (null direction " + text + "): vary the tool's orientation in each socket more");
     for (int i = 0; i < n; ++i) {
       if (all.offset_col[i] == c) {
         offset_free[i] = false;
@@ -584,8 +587,9 @@ void select_full_model(const ContactProblem& problem, const ContactOptions& opti
       for (int k = 0; k < kLinkComponents; ++k)
         if (all.link_col[i][k] == c) {
           link_free[i][k] = false;
-          result.link_parameters[static_cast<std::size_t>(kLinkComponents * i + k)].identifiability =
-              "not determined by the data (null direction " + text + "); held at 0";
+          LinkParameter& p = result.link_parameters[static_cast<std::size_t>(kLinkComponents * i + k)];
+          p.held = true;
+          p.identifiability = "not determined by the data (null direction " + text + "); held at 0";
         }
     }
   }

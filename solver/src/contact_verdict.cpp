@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <stdexcept>
 
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/solver/chi_square.hpp"
@@ -71,8 +72,9 @@ Eigen::Vector3d ball_of(const ContactResult& fit, const kinematics::RobotModel& 
   return kinematics::flange_pose(model, record.joints_q_rad, fit.offsets_rad) * fit.tool_point_tip_mm;
 }
 
-// Leave one placement out: the mean distance of its balls from their own per-socket mean.
-double held_out_placement(const ContactProblem& problem, const std::vector<bool>& train, const ContactOptions& options) {
+// Leave one placement out: the distances of its balls from their own
+// per-socket mean (sum, count); a socket with a single posture says nothing.
+std::pair<double, int> held_out_placement(const ContactProblem& problem, const std::vector<bool>& train, const ContactOptions& options) {
   const ContactProblem fit_problem = subset(problem, train);
   const ContactResult fit = calibrate_contacts(fit_problem, options);
   const kinematics::RobotModel model = calibrated_model(problem.robot, fit);
@@ -82,15 +84,16 @@ double held_out_placement(const ContactProblem& problem, const std::vector<bool>
   double sum = 0.0;
   int count = 0;
   for (const auto& [socket, list] : balls) {
+    if (list.size() < 2) continue;
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     for (const Eigen::Vector3d& b : list) mean += b / static_cast<double>(list.size());
     for (const Eigen::Vector3d& b : list) sum += (b - mean).norm(), ++count;
   }
-  return count ? sum / count : 0.0;
+  return {sum, count};
 }
 
-// k-fold over postures: the mean distance of the left-out balls from their socket as the fold's fit placed it.
-double held_out_postures(const ContactProblem& problem, const std::vector<bool>& train, const ContactOptions& options) {
+// k-fold over postures: the distances of the left-out balls from their socket as the fold's fit placed it (sum, count).
+std::pair<double, int> held_out_postures(const ContactProblem& problem, const std::vector<bool>& train, const ContactOptions& options) {
   const ContactProblem fit_problem = subset(problem, train);
   const ContactResult fit = calibrate_contacts(fit_problem, options);
   const kinematics::RobotModel model = calibrated_model(problem.robot, fit);
@@ -104,7 +107,7 @@ double held_out_postures(const ContactProblem& problem, const std::vector<bool>&
     sum += (ball_of(fit, model, problem.records[r]) - socket).norm();
     ++count;
   }
-  return count ? sum / count : 0.0;
+  return {sum, count};
 }
 
 // Postures set aside in runs of consecutive records of one socket: the block
@@ -146,6 +149,7 @@ std::vector<std::string> run_warnings(const ContactProblem& recorded, const std:
 }  // namespace
 
 ContactHeldOut compare_held_out(const ContactProblem& problem, const ContactOptions& full_options, int folds) {
+  if (folds < 2) throw std::invalid_argument("held-out comparison: expected 2 folds or more, got " + std::to_string(folds));
   ContactOptions offsets_options = full_options;
   offsets_options.full_model = false;
   ContactHeldOut out;
@@ -177,14 +181,23 @@ ContactHeldOut compare_held_out(const ContactProblem& problem, const ContactOpti
       trains.push_back(train);
     }
   }
+  // Every held-out distance counts once: the means are over postures, not folds.
+  double full_sum = 0.0, offsets_sum = 0.0;
+  int full_count = 0, offsets_count = 0;
   for (const std::vector<bool>& train : trains) {
+    if (std::find(train.begin(), train.end(), false) == train.end()) continue;  // leaves nothing out
     const bool by_placement = out.scheme == "placements";
-    out.full_mm += (by_placement ? held_out_placement(problem, train, full_options) : held_out_postures(problem, train, full_options));
-    out.offsets_mm += (by_placement ? held_out_placement(problem, train, offsets_options) : held_out_postures(problem, train, offsets_options));
+    const auto full = by_placement ? held_out_placement(problem, train, full_options) : held_out_postures(problem, train, full_options);
+    const auto offsets =
+        by_placement ? held_out_placement(problem, train, offsets_options) : held_out_postures(problem, train, offsets_options);
+    if (full.second == 0) continue;
+    full_sum += full.first, full_count += full.second;
+    offsets_sum += offsets.first, offsets_count += offsets.second;
+    ++out.folds;
   }
-  out.folds = static_cast<int>(trains.size());
-  out.full_mm /= out.folds;
-  out.offsets_mm /= out.folds;
+  out.held_out = full_count;
+  if (full_count > 0) out.full_mm = full_sum / full_count;
+  if (offsets_count > 0) out.offsets_mm = offsets_sum / offsets_count;
   return out;
 }
 
@@ -222,13 +235,15 @@ CheckedContacts calibrate_contacts_with_verdict(const ContactProblem& problem, c
       break;
     }
     std::vector<ContactRecord> kept;
-    std::map<int, int> per_socket;
+    std::map<int, int> per_socket, dropped;
     for (const auto& [r, p] : flagged)
       if (drop[r]) out.outliers.push_back({out.problem.records[r].record_id, outlier_reason(out.problem, out.result, r, p)});
     for (std::size_t r = 0; r < out.problem.records.size(); ++r)
-      if (!drop[r]) kept.push_back(out.problem.records[r]), ++per_socket[out.problem.records[r].socket];
+      ++(drop[r] ? dropped : per_socket)[out.problem.records[r].socket];
+    for (std::size_t r = 0; r < out.problem.records.size(); ++r)
+      if (!drop[r]) kept.push_back(out.problem.records[r]);
     for (std::size_t k = 0; k < out.problem.socket_names.size() && out.rejection.empty(); ++k)
-      if (per_socket[static_cast<int>(k)] < 3)
+      if (dropped[static_cast<int>(k)] > 0 && per_socket[static_cast<int>(k)] < 3)
         out.rejection = "socket " + out.problem.socket_names[k] + " would keep fewer than 3 postures once its "
                         "disagreeing ones are set aside: record it again";
     if (!out.rejection.empty()) break;

@@ -31,7 +31,11 @@ void check_output_directory(const std::filesystem::path& dir);
 /// written atomically in the given order (put the one that says the run is
 /// complete, result.yaml, last); a failure part way removes the files this
 /// call wrote (and out_dir when it made it), so no partial set is left.
+/// `stale`: files of an earlier run that this run must not leave beside its
+/// outputs (a calibrated.urdf when this result is rejected), removed once
+/// every output is written.
 void write_output_set(const std::filesystem::path& out_dir,
-                      const std::vector<std::pair<std::filesystem::path, std::string>>& outputs);
+                      const std::vector<std::pair<std::filesystem::path, std::string>>& outputs,
+                      const std::vector<std::filesystem::path>& stale = {});
 
 }  // namespace pointcal::datasets

@@ -103,7 +103,8 @@ struct LinkParameter {
   int joint = 0;      ///< 0-based
   int component = 0;  ///< 0..2 translation x, y, z (mm); 3, 4 tilt about u, v (rad)
   double value = 0.0;
-  std::optional<double> sigma;  ///< nullopt where held
+  std::optional<double> sigma;  ///< nullopt where held (or where the covariance failed)
+  bool held = false;            ///< held at 0: the data cannot tell it from the others
   bool identifiable = false;
   std::string identifiability;  ///< in words: identified, weak, or why it is held
 };

@@ -48,13 +48,19 @@ CheckedContacts calibrate_contacts_with_verdict(const ContactProblem& problem, c
 /// their socket as the fold's fit placed it.
 struct ContactHeldOut {
   std::string scheme;       ///< "placements" or "postures"
-  int folds = 0;            ///< fits per model
+  int folds = 0;            ///< folds that left something out (fits per model)
+  int held_out = 0;         ///< held-out distances the means are over (0: no comparison was possible)
   double full_mm = 0.0;     ///< mean held-out distance, full model
   double offsets_mm = 0.0;  ///< the same, offsets model
-  bool full_is_worse() const { return full_mm > offsets_mm; }
+  /// The full model predicts worse than the offsets (strictly; no margin:
+  /// when the two tie within noise either outcome costs nothing, the
+  /// rejection's advice being the offsets model).
+  bool full_is_worse() const { return held_out > 0 && full_mm > offsets_mm; }
 };
 
-/// A socket with a single posture stays in every fold's training.
+/// A socket with a single posture stays in every fold's training and is not
+/// scored; the means are over every held-out distance (not per fold).
+/// Throws std::invalid_argument for folds < 2.
 ContactHeldOut compare_held_out(const ContactProblem& problem, const ContactOptions& full_options, int folds = 5);
 
 }  // namespace pointcal::solver
