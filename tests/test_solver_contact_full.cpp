@@ -269,6 +269,32 @@ TEST(ContactFullModel, APlacementItDidNotSeeAgreesAsOffsetsCannot) {
 }
 
 #ifdef POINTCAL_HAVE_KDL_PARSER
+// The largest distance (mm) over `trials` random readings between the origin
+// of `link` in `urdf` (by KDL) and the calibrated model's ball.
+double kdl_ball_gap(const std::string& urdf, const RobotModel& robot, const std::string& link,
+                    const pointcal::solver::ContactResult& result, std::mt19937& rng, int trials) {
+  KDL::Tree tree;
+  EXPECT_TRUE(kdl_parser::treeFromString(urdf, tree));
+  KDL::Chain chain;
+  EXPECT_TRUE(tree.getChain(robot.urdf->base_link, link, chain)) << link;
+  KDL::ChainFkSolverPos_recursive fk(chain);
+  const RobotModel model = pointcal::solver::calibrated_model(robot, result);
+  std::uniform_real_distribution<double> angle(-1.5, 1.5);
+  const int n = robot.joint_count();
+  double worst = 0.0;
+  for (int trial = 0; trial < trials; ++trial) {
+    Eigen::VectorXd q(n);
+    KDL::JntArray jq(static_cast<unsigned>(n));
+    for (int i = 0; i < n; ++i) jq(static_cast<unsigned>(i)) = q[i] = angle(rng);
+    KDL::Frame frame;
+    if (fk.JntToCart(jq, frame) < 0) return 1e9;
+    const Eigen::Vector3d kdl_mm(frame.p.x() * 1000.0, frame.p.y() * 1000.0, frame.p.z() * 1000.0);
+    const Eigen::Vector3d ball = pointcal::kinematics::flange_pose(model, q, result.offsets_rad) * result.tool_point_tip_mm;
+    worst = std::max(worst, (kdl_mm - ball).norm());
+  }
+  return worst;
+}
+
 // calibrated.urdf of a full-model result, read back by kdl_parser: its FK to
 // the tip link with the raw readings is the calibrated model's ball.
 TEST(ContactFullModel, CalibratedUrdfReadByKdlIsTheCalibratedModel) {
@@ -284,44 +310,13 @@ TEST(ContactFullModel, CalibratedUrdfReadByKdlIsTheCalibratedModel) {
   result.tool_point_tip_mm = Eigen::Vector3d(1.5, -2.0, 30.0);
   const std::string text = pointcal::datasets::calibrated_urdf_of(robot, result.offsets_rad, result.origin_corrections,
                                                                   result.tool_point_tip_mm);
-  KDL::Tree tree;
-  ASSERT_TRUE(kdl_parser::treeFromString(text, tree));
-  KDL::Chain chain;
-  ASSERT_TRUE(tree.getChain(robot.urdf->base_link, robot.urdf->tip_link, chain));
-  KDL::ChainFkSolverPos_recursive fk(chain);
-  const RobotModel model = pointcal::solver::calibrated_model(robot, result);
-  std::uniform_real_distribution<double> angle(-1.5, 1.5);
-  for (int trial = 0; trial < 100; ++trial) {
-    Eigen::VectorXd q(6);
-    KDL::JntArray jq(6);
-    for (int i = 0; i < 6; ++i) jq(static_cast<unsigned>(i)) = q[i] = angle(rng);
-    KDL::Frame frame;
-    ASSERT_GE(fk.JntToCart(jq, frame), 0);
-    const Eigen::Vector3d kdl_mm(frame.p.x() * 1000.0, frame.p.y() * 1000.0, frame.p.z() * 1000.0);
-    const Eigen::Vector3d ball = pointcal::kinematics::flange_pose(model, q, result.offsets_rad) * result.tool_point_tip_mm;
-    EXPECT_LT((kdl_mm - ball).norm(), 1e-9) << "trial " << trial;
-  }
+  EXPECT_LT(kdl_ball_gap(text, robot, robot.urdf->tip_link, result, rng, 100), 1e-9);
   // A tip link moved by a revolute joint has no fixed origin to take the
   // ball centre: a fixed joint to a new link <tip>_ball carries it.
   const RobotModel moving = pointcal::datasets::read_urdf_robot(robot.urdf->file, robot.urdf->base_link, "link_6");
   const std::string added = pointcal::datasets::calibrated_urdf_of(moving, result.offsets_rad, result.origin_corrections,
                                                                    result.tool_point_tip_mm);
-  KDL::Tree added_tree;
-  ASSERT_TRUE(kdl_parser::treeFromString(added, added_tree));
-  KDL::Chain to_ball;
-  ASSERT_TRUE(added_tree.getChain(moving.urdf->base_link, pointcal::datasets::ball_link_name(moving), to_ball));
-  KDL::ChainFkSolverPos_recursive fk_ball(to_ball);
-  const RobotModel moving_model = pointcal::solver::calibrated_model(moving, result);
-  for (int trial = 0; trial < 20; ++trial) {
-    Eigen::VectorXd q(6);
-    KDL::JntArray jq(6);
-    for (int i = 0; i < 6; ++i) jq(static_cast<unsigned>(i)) = q[i] = angle(rng);
-    KDL::Frame frame;
-    ASSERT_GE(fk_ball.JntToCart(jq, frame), 0);
-    const Eigen::Vector3d kdl_mm(frame.p.x() * 1000.0, frame.p.y() * 1000.0, frame.p.z() * 1000.0);
-    const Eigen::Vector3d ball = pointcal::kinematics::flange_pose(moving_model, q, result.offsets_rad) * result.tool_point_tip_mm;
-    EXPECT_LT((kdl_mm - ball).norm(), 1e-9) << "trial " << trial;
-  }
+  EXPECT_LT(kdl_ball_gap(added, moving, pointcal::datasets::ball_link_name(moving), result, rng, 20), 1e-9);
 }
 #endif
 
