@@ -186,12 +186,11 @@ void judge_full_against_offsets(const solver::ContactProblem& problem, const sol
   job.rejection = text;
 }
 
-// The link of calibrated.urdf at the ball centre: the tip link when a fixed
-// joint carries it (or a generated URDF's flange), else the added <tip>_ball.
-std::string ball_link_of(const kinematics::RobotModel& robot, const Eigen::Vector3d& tool_point_tip_mm) {
+// The link of the written calibrated.urdf `text` at the ball centre: the
+// tip link when a fixed joint carries it (or a generated URDF's flange),
+// else the added <tip>_ball.
+std::string ball_link_of(const kinematics::RobotModel& robot, const std::string& text) {
   if (!robot.urdf) return "flange";
-  const std::string text =
-      datasets::calibrated_urdf_of(robot, Eigen::VectorXd::Zero(robot.joint_count()), {}, tool_point_tip_mm);
   return text.find("<link name=\"" + datasets::ball_link_name(robot) + "\"") != std::string::npos
              ? datasets::ball_link_name(robot) : robot.urdf->tip_link;
 }
@@ -281,9 +280,11 @@ ContactJob run_contact_job(const std::filesystem::path& dataset_dir, const std::
   }
   result_file.extra["dataset"] = datasets::yaml_string_node(dataset_path_from(out_dir, dataset_dir));
   std::vector<std::pair<std::filesystem::path, std::string>> outputs;
+  std::string ball_link;  // the calibrated.urdf link at the ball centre, when written
   if (job.accepted()) {  // never for a rejected result, which nothing may apply
     job.calibrated_urdf_path = out_dir / "calibrated.urdf";
     outputs.push_back({job.calibrated_urdf_path, calibrated_urdf_of(job.dataset.robot, job.result)});
+    ball_link = ball_link_of(job.dataset.robot, outputs.back().second);
   }
   const std::vector<ReportSection> sections = contact_report_sections(job, dataset_dir);
   const std::string title = "Contact calibration: " + job.dataset.robot.name;
@@ -296,7 +297,7 @@ ContactJob run_contact_job(const std::filesystem::path& dataset_dir, const std::
   datasets::write_output_set(out_dir, outputs, stale);
   job.summary = summary_of(job);
   if (job.accepted())
-    job.summary += "wrote " + job.calibrated_urdf_path.string() + " (the ball centre is link '" + ball_link_of(job.dataset.robot, job.result.tool_point_tip_mm) + "')\n";
+    job.summary += "wrote " + job.calibrated_urdf_path.string() + " (the ball centre is link '" + ball_link + "')\n";
   return job;
 }
 
