@@ -10,6 +10,7 @@
 
 #include "pointcal/datasets/atomic_file.hpp"
 #include "pointcal/datasets/calibrated_urdf.hpp"
+#include "pointcal/datasets/export_formats.hpp"
 #include "pointcal/datasets/file_error.hpp"
 #include "pointcal/datasets/result_file.hpp"
 #include "pointcal/datasets/yaml_scalars.hpp"
@@ -20,6 +21,7 @@
 #include "pointcal/vision/hand_eye.hpp"
 #include "pointcal/vision/image_file.hpp"
 #include "pointcal/vision/tag_detector.hpp"
+#include "link_parameters_node.hpp"
 
 namespace pointcal::app {
 namespace {
@@ -57,6 +59,14 @@ YAML::Node yaml_of(const std::vector<std::string>& list) {
   return node;
 }
 
+// calibrated.urdf: the input URDF with the offsets (and, --model full, the
+// origin errors) folded in; a DH/MDH robot's full model as the generated URDF
+// of its calibrated chain.
+std::string calibrated_urdf_of(const kinematics::RobotModel& robot, const solver::CalibrationResult& r) {
+  if (robot.urdf) return datasets::calibrated_urdf_of(robot, r.offsets_rad, r.origin_corrections, std::nullopt);
+  return datasets::chain_urdf(solver::calibrated_model(robot, r), r.offsets_rad);
+}
+
 datasets::ResultFile result_file_of(const solver::CalibrationResult& r, const solver::Verdict& verdict,
                                     const std::optional<VisionSummary>& vision, const std::filesystem::path& dataset_dir,
                                     const std::filesystem::path& out_dir) {
@@ -69,6 +79,10 @@ datasets::ResultFile result_file_of(const solver::CalibrationResult& r, const so
   f.residual_rms_mm = r.residual_rms_mm;
   f.records_used = r.records_used;
   f.method = r.method;
+  if (!r.link_parameters.empty()) {
+    f.extra["model"] = "full";
+    f.extra["link_parameters"] = link_parameters_node(r.link_parameters);
+  }
   f.status = verdict.accepted ? "accepted" : "rejected";
   if (!verdict.accepted) f.rejection = verdict.rejection;
   for (const solver::SetAside& o : verdict.outliers) f.outliers.push_back({o.record_id, o.reason});
@@ -97,6 +111,21 @@ datasets::ResultFile result_file_of(const solver::CalibrationResult& r, const so
   if (vision) {
     f.extra["vision_frames_used"] = static_cast<int>(vision->used.size());
     f.extra["vision_frames_rejected"] = yaml_of(vision->rejected);
+  }
+  return f;
+}
+
+// result.yaml's content, with (--model full) the held-out comparison of the two models.
+datasets::ResultFile result_file_with_comparison(const CalibrationJob& job, const std::filesystem::path& dataset_dir,
+                                                 const std::filesystem::path& out_dir) {
+  datasets::ResultFile f = result_file_of(job.result, job.verdict, job.vision, dataset_dir, out_dir);
+  if (job.offsets_held_out_rms_mm && job.validation && job.validation->held_out_rms_mm) {
+    YAML::Node comparison;
+    comparison["scheme"] = "records";
+    comparison["folds"] = job.validation->folds;
+    comparison["full_mm"] = datasets::yaml_double_node(*job.validation->held_out_rms_mm);
+    comparison["offsets_mm"] = datasets::yaml_double_node(*job.offsets_held_out_rms_mm);
+    f.extra["held_out_comparison"] = comparison;
   }
   return f;
 }
@@ -164,6 +193,10 @@ solver::CalibrationProblem problem_from_dataset(const datasets::Dataset& dataset
   p.noise = dataset.noise.value_or(servo::HardwareNoise{});
   if (options.joint_noise_rad) p.noise.joint_rad = *options.joint_noise_rad;
   if (options.psd_noise_mm) p.noise.psd_mm = *options.psd_noise_mm;
+  if (options.solver.full_model) {
+    p.link_tolerance_mm = options.link_tolerance_mm;
+    p.link_tolerance_rad = options.link_tolerance_rad;
+  }
   if (!(p.noise.joint_rad >= 0.0) || !std::isfinite(p.noise.joint_rad))
     throw std::invalid_argument("joint noise must be a finite number >= 0 rad");
   if (!(p.noise.psd_mm > 0.0) || !std::isfinite(p.noise.psd_mm))
@@ -265,21 +298,55 @@ void check_solved(const CalibrationJob& job, const std::filesystem::path& datase
   }
 }
 
+// `--model full`: the same folds fitted with the offsets model; a full model
+// that predicts the held-out records worse follows the noise, not the arm,
+// and is rejected (issue 19: never worse held out than --model offsets).
+void judge_full_against_offsets(CalibrationJob& job, const solver::CalibrationProblem& used,
+                                solver::SolverOptions fold_options, int folds) {
+  fold_options.full_model = false;
+  const solver::CrossValidation offsets = solver::cross_validate(used, fold_options, folds, 0.0);
+  if (!offsets.held_out_rms_mm || !job.validation->held_out_rms_mm) {
+    job.verdict.notes.push_back("the full and the offsets models could not be compared on held-out records");
+    return;
+  }
+  job.offsets_held_out_rms_mm = offsets.held_out_rms_mm;
+  if (!job.verdict.accepted || !(*job.validation->held_out_rms_mm > *offsets.held_out_rms_mm)) return;
+  char text[400];
+  std::snprintf(text, sizeof text,
+                "the full model predicts the records it was not fitted on worse than the joint offsets alone (%d-fold "
+                "held-out RMS: full %.4f mm, offsets %.4f mm): its origin errors follow the noise of these records, not "
+                "the arm; use --model offsets, or record poses spread wider over the workspace",
+                folds, *job.validation->held_out_rms_mm, *offsets.held_out_rms_mm);
+  job.verdict.accepted = false;
+  job.verdict.rejection = text;
+}
+
 // The report's accuracy section and the k-fold validation on the records used.
 void validation_step(CalibrationJob& job, const CalibrationJobOptions& options) {
   if (options.method != "full") return;
   std::optional<Eigen::VectorXd> truth;
   if (job.dataset.ground_truth) truth = job.dataset.ground_truth->joint_offsets_rad;
-  if (options.tool_accuracy) job.accuracy = solver::tool_accuracy(job.dataset.robot, job.result, truth);
+  // The workspace accuracy section compares offsets with a truth of offsets;
+  // a full model's origin errors are not in it (calibrated.urdf carries them).
+  if (options.tool_accuracy && !options.solver.full_model) job.accuracy = solver::tool_accuracy(job.dataset.robot, job.result, truth);
   const solver::CalibrationProblem used = solver::without_records(job.problem, job.verdict.outliers);
-  if (options.folds >= 2 && static_cast<int>(used.records.size()) >= 4 * options.folds) {
-    solver::SolverOptions fold_options = options.solver;
-    fold_options.analyse = true;  // gauges (and the sigmas the held-out test needs) in every fold as in the full solve
-    job.validation = solver::cross_validate(used, fold_options, options.folds, job.result.residual_rms_mm);
-    // "Never worse than before": records the fit never saw must fit the noise
-    // model too, or the result is rejected (docs/VERDICT.md).
-    solver::judge_held_out(*job.validation, options.verdict, job.verdict);
+  const int count = static_cast<int>(used.records.size());
+  int folds = options.folds >= 2 && count >= 4 * options.folds ? options.folds : 0;
+  // The full model is never accepted unchecked: too few records for k folds, leave one out.
+  if (folds == 0 && options.folds >= 2 && options.solver.full_model && count >= 3) folds = count;
+  if (folds == 0) {
+    if (options.solver.full_model)
+      job.verdict.notes.push_back("--model full without held-out records (--folds 0, or fewer than 3 records): whether its "
+                                  "origin errors generalise was not checked");
+    return;
   }
+  solver::SolverOptions fold_options = options.solver;
+  fold_options.analyse = true;  // gauges (and the sigmas the held-out test needs) in every fold as in the full solve
+  job.validation = solver::cross_validate(used, fold_options, folds, job.result.residual_rms_mm);
+  // "Never worse than before": records the fit never saw must fit the noise
+  // model too, or the result is rejected (docs/VERDICT.md).
+  solver::judge_held_out(*job.validation, options.verdict, job.verdict);
+  if (options.solver.full_model) judge_full_against_offsets(job, used, fold_options, folds);
 }
 
 // result.yaml, the reports and (URDF robot, accepted) calibrated.urdf.
@@ -304,17 +371,18 @@ void write_outputs(CalibrationJob& job, const std::filesystem::path& dataset_dir
   std::vector<std::pair<std::filesystem::path, std::string>> outputs = {
       {job.report_html_path, report_html(inputs)},
       {job.report_markdown_path, report_markdown(inputs)},
-      {job.result_path,
-       datasets::result_to_yaml(result_file_of(job.result, job.verdict, job.vision, dataset_dir, out_dir))}};
+      {job.result_path, datasets::result_to_yaml(result_file_with_comparison(job, dataset_dir, out_dir))}};
   // CONTRACT.md §6 (1.1): the offsets folded into the input URDF; never for a
   // rejected result, which nothing may apply.
-  if (job.dataset.robot.urdf && job.accepted())
-    outputs.insert(outputs.begin(),
-                   {out_dir / "calibrated.urdf", datasets::calibrated_urdf_of(job.dataset.robot, job.result.offsets_rad)});
+  // For --model full the origin errors too, and for a DH/MDH robot the
+  // generated URDF of the calibrated chain (there is no input URDF to edit).
+  const bool full = !job.result.link_parameters.empty();
+  if (job.accepted() && (job.dataset.robot.urdf || full))
+    outputs.insert(outputs.begin(), {out_dir / "calibrated.urdf", calibrated_urdf_of(job.dataset.robot, job.result)});
   job.summary = terminal_summary(inputs);
   // A rejected result must not sit beside an earlier run's calibrated.urdf.
   std::vector<std::filesystem::path> stale;
-  if (job.dataset.robot.urdf && !job.accepted()) stale.push_back(out_dir / "calibrated.urdf");
+  if (!(job.accepted() && (job.dataset.robot.urdf || full))) stale.push_back(out_dir / "calibrated.urdf");
   datasets::write_output_set(out_dir, outputs, stale);
 }
 

@@ -84,8 +84,8 @@ int run(const CalibrateArgs& args) {
   if (args.model != "offsets" && args.model != "full")
     throw std::invalid_argument("--model: expected offsets or full, got '" + args.model + "'");
   if (is_contact_dataset(args.dataset_dir)) return run_contact(args);
-  if (args.model != "offsets")
-    throw std::invalid_argument("--model full is built for contact (ball-in-socket) datasets only; for PSD datasets use offsets");
+  if (args.model == "full" && args.method == "paper")
+    throw std::invalid_argument("--model full applies to --method full only (the paper method estimates offsets)");
   if (args.folds < 0 || args.folds == 1)
     throw std::invalid_argument("--folds: expected 0 (none) or a count >= 2, got " + std::to_string(args.folds));
   CalibrationJobOptions options;
@@ -95,6 +95,9 @@ int run(const CalibrateArgs& args) {
   options.folds = args.folds;
   options.vision = !args.no_vision;
   options.hand_eye = args.hand_eye;
+  options.solver.full_model = args.model == "full";
+  if (args.link_tolerance_mm) options.link_tolerance_mm = *args.link_tolerance_mm;
+  if (args.link_tolerance_rad) options.link_tolerance_rad = *args.link_tolerance_rad;
   if (args.method == "paper" && (!args.free.empty() || args.robust))
     throw std::invalid_argument("--free and --robust apply to --method full only");
   if (args.trust_drawing) {  // to measure what trusting the drawings costs
@@ -151,9 +154,9 @@ const RegisterCommand registration{"calibrate", 30, [](CLI::App& app) {
   cmd->add_option("--model", args->model, "offsets (joint zero offsets; contact data: plus the ball centre) or full")
       ->capture_default_str();
   cmd->add_option("--link-tolerance-mm", args->link_tolerance_mm,
-                  "Contact data, --model full: 1-sigma prior of each joint origin's translation error, mm (default 1; 0: none)");
+                  "--model full: 1-sigma prior of each joint origin's translation error, mm (default 1; 0: none)");
   cmd->add_option("--link-tolerance-rad", args->link_tolerance_rad,
-                  "Contact data, --model full: 1-sigma prior of each joint axis's tilt, rad (default 0.005; 0: none)");
+                  "--model full: 1-sigma prior of each joint axis's tilt, rad (default 0.005; 0: none)");
   cmd->add_option("--contact-noise", args->contact_noise_mm, "Contact data: ball play 1-sigma in mm (overrides noise.contact_mm)");
   cmd->add_option("--distance-sigma", args->distance_sigma_mm, "Contact data: 1-sigma of the known socket distances, mm")
       ->capture_default_str();

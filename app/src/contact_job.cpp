@@ -23,6 +23,7 @@
 #include "pointcal/datasets/export_formats.hpp"
 #include "pointcal/datasets/file_error.hpp"
 #include "pointcal/datasets/result_file.hpp"
+#include "link_parameters_node.hpp"
 
 namespace pointcal::app {
 namespace {
@@ -40,24 +41,6 @@ YAML::Node strings(const std::vector<std::string>& list) {
   YAML::Node node(YAML::NodeType::Sequence);
   for (const auto& s : list) node.push_back(datasets::yaml_string_node(s));
   return node;
-}
-
-// `--model full`: every joint origin's error, {name, joint, value, sigma, identifiable, identifiability}.
-YAML::Node link_parameters_node(const std::vector<solver::LinkParameter>& parameters) {
-  YAML::Node list(YAML::NodeType::Sequence);
-  for (const solver::LinkParameter& p : parameters) {
-    YAML::Node entry;
-    entry["name"] = p.name;
-    entry["joint"] = p.joint + 1;
-    entry["unit"] = p.component < 3 ? "mm" : "rad";
-    entry["value"] = number(p.value);
-    entry["sigma"] = p.sigma ? number(*p.sigma) : YAML::Node(YAML::NodeType::Null);
-    entry["held"] = p.held;
-    entry["identifiable"] = p.identifiable;
-    entry["identifiability"] = datasets::yaml_string_node(p.identifiability);
-    list.push_back(entry);
-  }
-  return list;
 }
 
 datasets::ResultFile result_file_of(const solver::ContactResult& r, int records, const std::string& rejection) {

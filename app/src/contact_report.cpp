@@ -47,15 +47,19 @@ ReportSection offsets_section(const solver::ContactResult& r) {
   return s;
 }
 
-ReportSection origins_section(const solver::ContactResult& r) {
+}  // namespace
+
+ReportSection origin_errors_section(const std::vector<solver::LinkParameter>& parameters) {
   ReportSection s{"Joint origin errors (--model full)", {}, {{"parameter", "value", "sigma", "unit", "status"}}};
   s.paragraphs.push_back("Per joint, the translation of its origin frame (x, y, z) and the tilt of its axis (tilt_u, "
                          "tilt_v); held ones are combinations of the others the data cannot tell apart.");
-  for (const solver::LinkParameter& p : r.link_parameters)
+  for (const solver::LinkParameter& p : parameters)
     s.table.push_back({p.name, fmt("%+.4f", p.value), p.held ? "held" : p.sigma ? fmt("%.4f", *p.sigma) : "no sigma",
                        p.component < 3 ? "mm" : "rad", p.identifiability});
   return s;
 }
+
+namespace {
 
 ReportSection ball_section(const ContactJob& job) {
   const solver::ContactResult& r = job.result;
@@ -118,7 +122,7 @@ ReportSection handover_section(const ContactJob& job) {
 std::vector<ReportSection> contact_report_sections(const ContactJob& job, const std::filesystem::path& dataset_dir) {
   const solver::ContactResult& r = job.result;
   std::vector<ReportSection> sections{verdict_section(job, dataset_dir), offsets_section(r)};
-  if (!r.link_parameters.empty()) sections.push_back(origins_section(r));
+  if (!r.link_parameters.empty()) sections.push_back(origin_errors_section(r.link_parameters));
   sections.push_back(ball_section(job));
   sections.push_back(sockets_section(r));
   sections.push_back(distances_section(r));
@@ -128,43 +132,50 @@ std::vector<ReportSection> contact_report_sections(const ContactJob& job, const 
   return sections;
 }
 
-std::string sections_markdown(const std::string& title, const std::vector<ReportSection>& sections) {
+std::string section_markdown(const ReportSection& s) {
   std::ostringstream out;
-  out << "# " << title << "\n";
-  for (const ReportSection& s : sections) {
-    out << "\n## " << s.title << "\n\n";
-    for (const std::string& p : s.paragraphs) out << p << "\n\n";
-    for (std::size_t row = 0; row < s.table.size(); ++row) {
+  out << "\n## " << s.title << "\n\n";
+  for (const std::string& p : s.paragraphs) out << p << "\n\n";
+  for (std::size_t row = 0; row < s.table.size(); ++row) {
+    out << "|";
+    for (const std::string& cell : s.table[row]) out << " " << cell << " |";
+    out << "\n";
+    if (row == 0) {
       out << "|";
-      for (const std::string& cell : s.table[row]) out << " " << cell << " |";
+      for (std::size_t c = 0; c < s.table[row].size(); ++c) out << "---|";
       out << "\n";
-      if (row == 0) {
-        out << "|";
-        for (std::size_t c = 0; c < s.table[row].size(); ++c) out << "---|";
-        out << "\n";
-      }
     }
   }
   return out.str();
+}
+
+std::string section_html(const ReportSection& s) {
+  std::ostringstream h;
+  h << "<h2>" << html_escape(s.title) << "</h2>\n";
+  for (const std::string& p : s.paragraphs) h << "<p>" << html_escape(p) << "</p>\n";
+  if (s.table.empty()) return h.str();
+  h << "<table>";
+  for (std::size_t row = 0; row < s.table.size(); ++row) {
+    h << "<tr>";
+    for (const std::string& cell : s.table[row])
+      h << (row == 0 ? "<th class=\"l\">" : "<td class=\"l\">") << html_escape(cell) << (row == 0 ? "</th>" : "</td>");
+    h << "</tr>";
+  }
+  h << "</table>\n";
+  return h.str();
+}
+
+std::string sections_markdown(const std::string& title, const std::vector<ReportSection>& sections) {
+  std::string out = "# " + title + "\n";
+  for (const ReportSection& s : sections) out += section_markdown(s);
+  return out;
 }
 
 std::string sections_html(const std::string& title, const std::vector<ReportSection>& sections) {
   std::ostringstream h;
   h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << html_escape(title)
     << "</title>\n<style>" << report_style() << "</style></head><body>\n<h1>" << html_escape(title) << "</h1>\n";
-  for (const ReportSection& s : sections) {
-    h << "<h2>" << html_escape(s.title) << "</h2>\n";
-    for (const std::string& p : s.paragraphs) h << "<p>" << html_escape(p) << "</p>\n";
-    if (s.table.empty()) continue;
-    h << "<table>";
-    for (std::size_t row = 0; row < s.table.size(); ++row) {
-      h << "<tr>";
-      for (const std::string& cell : s.table[row])
-        h << (row == 0 ? "<th class=\"l\">" : "<td class=\"l\">") << html_escape(cell) << (row == 0 ? "</th>" : "</td>");
-      h << "</tr>";
-    }
-    h << "</table>\n";
-  }
+  for (const ReportSection& s : sections) h << section_html(s);
   h << "</body></html>\n";
   return h.str();
 }

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "pointcal/app/contact_report.hpp"
 #include "pointcal/app/svg_chart.hpp"
 
 namespace pointcal::app {
@@ -334,12 +335,14 @@ std::string report_html(const ReportInputs& in) {
     << html_escape(d.robot.name) << "</title>\n<style>" << kStyle << "</style></head><body>\n";
   h << "<h1>Joint zero-offset calibration: " << html_escape(d.robot.name) << "</h1>\n<p class=\"note\">Dataset "
     << html_escape(in.dataset_dir.string()) << (in.generated_at.empty() ? "" : " &middot; " + html_escape(in.generated_at))
-    << " &middot; method <b>" << html_escape(r.method) << "</b> &middot; "
+    << " &middot; method <b>" << html_escape(r.method) << "</b>, model <b>"
+    << (r.link_parameters.empty() ? "offsets" : "full") << "</b> &middot; "
     << (r.converged ? "<span class=\"ok\">converged</span>" : "<span class=\"bad\">NOT converged</span>")
     << " after " << r.iterations << " iterations</p>\n";
   h << verdict_html(in.verdict);
 
   offsets_html(h, in);
+  if (!r.link_parameters.empty()) h << section_html(origin_errors_section(r.link_parameters));
   fit_html(h, in);
   records_html(h, in);
   validation_html(h, in);
@@ -400,6 +403,16 @@ std::string terminal_summary(const ReportInputs& in) {
   s << "method " << r.method << ", " << (r.converged ? "converged" : "NOT converged") << " after " << r.iterations
     << " iterations; " << r.records_used << " records; residual RMS " << fmt("%.3f", r.residual_rms_mm * kUm)
     << " um; chi2/dof " << fmt("%.3f", r.reduced_chi2) << "\n";
+  if (!r.link_parameters.empty()) {
+    int held = 0, identified = 0;
+    for (const solver::LinkParameter& p : r.link_parameters) {
+      held += p.held;
+      identified += p.identifiable;
+    }
+    s << "model full: " << r.link_parameters.size() - static_cast<std::size_t>(held) << " of " << r.link_parameters.size()
+      << " joint origin errors estimated (" << identified << " identified, the rest mostly their priors), " << held
+      << " held (the records cannot determine them); see the report\n";
+  }
   s << "joint   offset [mrad]    sigma [mrad]   offset [deg]     sigma [deg]";
   if (simulated) s << "   truth [mrad]  err/sigma";
   s << "\n";
@@ -438,7 +451,9 @@ std::string terminal_summary(const ReportInputs& in) {
         << "/" << fmt("%.4f", in.accuracy->registered->p95_mm) << "/" << fmt("%.4f", in.accuracy->registered->max_mm);
     s << "\n";
   }
-  if (const auto handover = handover_lines(in); !handover.empty()) {  // the reports list each format; here one line
+  if (const auto handover = handover_lines(in); !handover.empty() && !r.link_parameters.empty()) {
+    for (const auto& line : handover) s << "next: " << line << "\n";
+  } else if (!handover.empty()) {  // the reports list each format; here one line
     if (in.dataset->robot.urdf) s << "next: " << (in.out_dir / "calibrated.urdf").string() << " replaces " << in.dataset->robot.urdf->file << "\n";
     s << "next: for the controller, pointcal export " << in.out_dir.string()
       << " --format urdf|ur|abb|csv|yaml --out FILE (docs/EXPORT.md)\n";
@@ -453,6 +468,14 @@ std::vector<std::string> handover_lines(const ReportInputs& in) {
   const kinematics::RobotModel& robot = in.dataset->robot;
   const std::string dir = in.out_dir.string();
   const std::string command = "pointcal export " + dir + " --format ";
+  if (!in.result->link_parameters.empty()) {  // --model full: the formats of `export` carry offsets only
+    lines.push_back((in.out_dir / "calibrated.urdf").string() + ": the calibrated model (offsets and joint origin errors)" +
+                    (robot.urdf ? "; use it in place of " + robot.urdf->file : std::string(", a URDF of the calibrated chain")));
+    lines.push_back("pointcal export refuses --model full results: a controller file of joint offsets alone would drop the "
+                    "origin errors; load calibrated.urdf, or calibrate with --model offsets for a controller's offsets");
+    lines.push_back("then re-teach the work object and the tool frame: the calibration leaves them as gauges");
+    return lines;
+  }
   if (robot.urdf)
     lines.push_back((in.out_dir / "calibrated.urdf").string() +
                     ": the robot's URDF with the offsets folded in; use it in place of " + robot.urdf->file);
@@ -504,6 +527,7 @@ std::string report_markdown(const ReportInputs& in) {
     for (const auto& c : r.strong_correlations) m << "- " << c.first << " ~ " << c.second << ": ρ = " << fmt("%+.3f", c.rho) << "\n";
   }
   for (const auto& w : r.warnings) m << "\n> warning: " << w << "\n";
+  if (!r.link_parameters.empty()) m << section_markdown(origin_errors_section(r.link_parameters));
   m << "\n## Fit\n\n- records used: " << r.records_used << "\n- residual RMS: " << fmt("%.3f", r.residual_rms_mm * kUm)
     << " µm\n- χ²/dof: " << fmt("%.2f", r.chi2) << " / " << r.dof << " = " << fmt("%.3f", r.reduced_chi2)
     << "\n- condition number: " << fmt("%.3g", r.condition_number) << "\n- T_base_fixture: " << translation_text(r.T_base_fixture)

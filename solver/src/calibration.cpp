@@ -41,6 +41,30 @@ struct DeviationPrior {
   }
 };
 
+/// Gaussian prior on the free origin errors (`--model full`): residual k =
+/// x[index_k] / sigma_k over the one block of all 5 n of them.
+class LinkPrior : public ceres::CostFunction {
+ public:
+  LinkPrior(int size, std::vector<int> index, std::vector<double> sigma)
+      : size_(size), index_(std::move(index)), sigma_(std::move(sigma)) {
+    set_num_residuals(static_cast<int>(index_.size()));
+    mutable_parameter_block_sizes()->push_back(size);
+  }
+  bool Evaluate(double const* const* x, double* residuals, double** jacobians) const override {
+    for (std::size_t k = 0; k < index_.size(); ++k) residuals[k] = x[0][index_[k]] / sigma_[k];
+    if (jacobians && jacobians[0]) {
+      std::fill(jacobians[0], jacobians[0] + index_.size() * static_cast<std::size_t>(size_), 0.0);
+      for (std::size_t k = 0; k < index_.size(); ++k) jacobians[0][k * static_cast<std::size_t>(size_) + index_[k]] = 1.0 / sigma_[k];
+    }
+    return true;
+  }
+
+ private:
+  int size_;
+  std::vector<int> index_;
+  std::vector<double> sigma_;
+};
+
 /// Every estimated quantity, in storage that outlives each ceres::Problem.
 struct State {
   std::vector<double> offsets;                 // one block of 1 per joint
@@ -50,6 +74,7 @@ struct State {
   std::array<double, 3> t_base_fixture_2{0, 0, 0};
   std::vector<std::array<double, 4>> psd_deviation;  // per fixture PSD
   std::array<double, 4> laser_deviation{0, 0, 0, 0};
+  std::vector<double> link;  // `--model full`: 5 n origin errors (link_errors.hpp); empty otherwise
 
   Eigen::Isometry3d T_base_fixture() const {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -80,6 +105,7 @@ struct Freedom {
   bool fixture = true;
   std::vector<bool> psd;     // per fixture PSD
   bool laser = false;
+  std::vector<bool> link;    // per origin error (5 n, `--model full`); empty otherwise
 };
 
 struct Built {
@@ -89,6 +115,7 @@ struct Built {
   std::vector<double*> free_blocks;                  // label order
   std::vector<std::string> labels;                   // one per tangent coordinate
   std::vector<std::optional<double>> prior_sigma;    // one per tangent coordinate
+  std::vector<int> link_free;                        // free origin errors, in their labels' order
   int data_residuals = 0;
 };
 
@@ -99,7 +126,9 @@ class FullModel {
         options_(options),
         robot_(std::make_shared<const kinematics::RobotModel>(problem.robot)),
         records_(std::move(records)),
-        sqrt_information_(records_.size()) {}
+        sqrt_information_(records_.size()) {
+    if (options.full_model) tilt_axes_ = link_tilt_axes(problem.robot);
+  }
 
   const std::vector<PreparedRecord>& records() const { return records_; }
 
@@ -108,7 +137,7 @@ class FullModel {
     const PreparedRecord& rec = records_[r];
     std::vector<Eigen::Isometry3d> drawn;
     for (int psd : rec.chain_psd) drawn.push_back(problem_.fixture.psds[static_cast<std::size_t>(psd)].T_fixture_psd);
-    return ChainResidual(robot_, problem_.laser, drawn, rec.lit, rec.joints_q_rad, rec.readings_mm, W);
+    return ChainResidual(robot_, problem_.laser, drawn, rec.lit, rec.joints_q_rad, rec.readings_mm, W, tilt_axes_);
   }
 
   std::vector<double*> blocks_of(std::size_t r, State& s) const {
@@ -119,6 +148,7 @@ class FullModel {
     blocks.push_back(second ? s.t_base_fixture_2.data() : s.t_base_fixture.data());
     for (int psd : records_[r].chain_psd) blocks.push_back(s.psd_deviation[static_cast<std::size_t>(psd)].data());
     blocks.push_back(s.laser_deviation.data());
+    if (!tilt_axes_.empty()) blocks.push_back(s.link.data());
     return blocks;
   }
 
@@ -224,7 +254,37 @@ class FullModel {
     } else {
       p.SetParameterBlockConstant(s.laser_deviation.data());
     }
+    if (!tilt_axes_.empty()) add_links(b, s, f);
     return b;
+  }
+
+  /// `--model full`: the origin errors' block, the held ones constant, a
+  /// prior on the free ones where the problem gives a tolerance.
+  void add_links(Built& b, State& s, const Freedom& f) const {
+    ceres::Problem& p = *b.problem;
+    double* block = s.link.data();
+    const int size = static_cast<int>(s.link.size());
+    std::vector<int> held, index;
+    std::vector<double> sigma;
+    for (int c = 0; c < size; ++c) (f.link[static_cast<std::size_t>(c)] ? b.link_free : held).push_back(c);
+    if (b.link_free.empty()) {
+      p.SetParameterBlockConstant(block);
+      return;
+    }
+    if (!held.empty()) p.SetManifold(block, new ceres::SubsetManifold(size, held));
+    b.free_blocks.push_back(block);
+    for (int c : b.link_free) {
+      const std::optional<double>& tolerance =
+          c % kLinkComponents < 3 ? problem_.link_tolerance_mm : problem_.link_tolerance_rad;
+      const bool prior = tolerance && *tolerance > 0;
+      if (prior) {
+        index.push_back(c);
+        sigma.push_back(*tolerance);
+      }
+      b.labels.push_back(link_parameter_name(c / kLinkComponents, c % kLinkComponents));
+      b.prior_sigma.push_back(prior ? tolerance : std::nullopt);
+    }
+    if (!index.empty()) b.prior_blocks.push_back(p.AddResidualBlock(new LinkPrior(size, index, sigma), nullptr, block));
   }
 
   /// Frees (or holds) one fixture pose, if any record uses it.
@@ -271,6 +331,7 @@ class FullModel {
   std::shared_ptr<const kinematics::RobotModel> robot_;
   std::vector<PreparedRecord> records_;
   std::vector<Eigen::MatrixXd> sqrt_information_;
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> tilt_axes_;  // `--model full` only
 };
 
 /// Whitened Jacobian over the free blocks at the current values; with
@@ -445,6 +506,83 @@ CalibrationResult best_minimum(std::vector<CalibrationResult> finals, int stage1
   return out;
 }
 
+/// `--model full`: which origin errors (and offsets) the records determine,
+/// at the start of the full solve (see SolverOptions::full_model); the rest
+/// held in `freedom` and named in `result`.
+void select_full_model(FullModel& model, State& state, Freedom& freedom, const SolverOptions& options,
+                       CalibrationResult& result) {
+  Built b = model.build(state, freedom, false);
+  const Eigen::MatrixXd J = whitened_jacobian(b, nullptr, true);
+  if (J.size() == 0) return;  // not evaluable here: the solve will say so
+  std::vector<int> order;
+  for (const char* group : {"", "delta_", "origin_"})
+    for (std::size_t c = 0; c < b.labels.size(); ++c) {
+      const std::string& label = b.labels[c];
+      const bool offset = label.rfind("delta_", 0) == 0, link = label.rfind("origin_", 0) == 0;
+      if ((group[0] == 0 && !offset && !link) || (group[0] != 0 && label.rfind(group, 0) == 0))
+        order.push_back(static_cast<int>(c));
+    }
+  const BaseParameterSelection selection = select_base_parameters(J, order, options.dependence_tolerance);
+  std::size_t link_column = 0;
+  while (link_column < b.labels.size() && b.labels[link_column].rfind("origin_", 0) != 0) ++link_column;
+  for (std::size_t h = 0; h < selection.held.size(); ++h) {
+    const std::size_t c = static_cast<std::size_t>(selection.held[h]);
+    const std::string& label = b.labels[c];
+    const std::string text = describe(components_of(selection.null_directions[h], b.labels));
+    if (label.rfind("delta_", 0) == 0) {
+      const int joint = std::stoi(label.substr(6)) - 1;
+      freedom.offset[static_cast<std::size_t>(joint)] = false;
+      state.offsets[static_cast<std::size_t>(joint)] = 0.0;
+      result.gauges.push_back(label);
+      result.identifiability[static_cast<std::size_t>(joint)] =
+          "gauge: the data cannot tell it from the other parameters of the null direction " + text + "; held at 0";
+    } else if (label.rfind("origin_", 0) == 0) {
+      const int index = b.link_free[c - link_column];
+      freedom.link[static_cast<std::size_t>(index)] = false;
+      LinkParameter& p = result.link_parameters[static_cast<std::size_t>(index)];
+      p.held = true;
+      p.identifiability = "not determined by the data (null direction " + text + "); held at 0";
+    } else {
+      result.warnings.push_back("the records cannot determine " + label + " (null direction " + text + ")");
+    }
+  }
+}
+
+/// `--model full`: the origin errors' values, sigmas and identifiability from
+/// `result.parameters` (the free ones) and the selection's held flags, and
+/// the origin corrections they make.
+void fill_link_parameters(const kinematics::RobotModel& robot, CalibrationResult& result) {
+  for (LinkParameter& p : result.link_parameters) {
+    if (p.held) continue;
+    const auto it = std::find_if(result.parameters.begin(), result.parameters.end(),
+                                 [&](const NamedParameter& q) { return q.name == p.name; });
+    if (it == result.parameters.end()) continue;
+    p.value = it->value;
+    p.sigma = it->sigma;
+    bool weak = false;
+    for (const WeakDirection& w : result.weak_directions)
+      for (const auto& [name, component] : w.components)
+        if (name == p.name && std::abs(component) > 0.3) weak = true;
+    if (!p.sigma) {
+      p.identifiability = result.converged ? "covariance failed (rank deficient)" : "not converged";
+    } else if (weak) {
+      p.identifiability = "weakly determined: it takes part in a weak direction of the records";
+    } else if (it->prior_sigma && *p.sigma > 0.7 * *it->prior_sigma) {
+      p.identifiability = "mostly its prior: sigma is above 0.7 of the tolerance, the records add little";
+    } else {
+      p.identifiable = true;
+      p.identifiability = "identified";
+    }
+  }
+  const auto axes = link_tilt_axes(robot);
+  result.origin_corrections.clear();
+  for (std::size_t i = 0; i < axes.size(); ++i) {
+    double v[kLinkComponents];
+    for (int k = 0; k < kLinkComponents; ++k) v[k] = result.link_parameters[kLinkComponents * i + static_cast<std::size_t>(k)].value;
+    result.origin_corrections.push_back(origin_correction(v, axes[i]));
+  }
+}
+
 /// Stage 2 onwards from a fitted fixture pose in `state`: everything free,
 /// gauges, estimates, residuals, identifiability and covariance into `result`.
 void solve_from(const CalibrationProblem& problem, const SolverOptions& options, FullModel& model, State state,
@@ -512,7 +650,8 @@ void solve_from(const CalibrationProblem& problem, const SolverOptions& options,
     model.update_weights(state);
     // Not with offset bounds: Ceres' bounded steps are path dependent, and
     // from this start they can stall on a bound at a higher cost.
-    if (pass == 0 && options.analyse && !options.offset_bound_rad) {
+    if (pass == 0 && options.full_model) select_full_model(model, state, freedom, options, result);
+    if (pass == 0 && options.analyse && !options.offset_bound_rad && !options.full_model) {
       for (int round = 0; round < n; ++round) {
         Built start = model.build(state, freedom, true);
         if (!fix_gauge(start, false)) break;
@@ -582,7 +721,10 @@ void solve_from(const CalibrationProblem& problem, const SolverOptions& options,
   result.residual_rms_mm = coordinates ? std::sqrt(sum_sq_mm / coordinates) : 0.0;
   result.chi2 = chi2_data + chi2_prior;
   const int free_parameters = static_cast<int>(built.labels.size());
-  result.dof = built.data_residuals + 4 * static_cast<int>(built.prior_blocks.size()) - free_parameters;
+  int prior_rows = 0;
+  for (ceres::ResidualBlockId id : built.prior_blocks)
+    prior_rows += built.problem->GetCostFunctionForResidualBlock(id)->num_residuals();
+  result.dof = built.data_residuals + prior_rows - free_parameters;
   result.reduced_chi2 = result.dof > 0 ? result.chi2 / result.dof : std::numeric_limits<double>::quiet_NaN();
   if (!result.downweighted_records.empty())
     result.warnings.push_back(std::to_string(result.downweighted_records.size()) +
@@ -598,6 +740,10 @@ void solve_from(const CalibrationProblem& problem, const SolverOptions& options,
     for (double* block : built.free_blocks) {
       if (block == state.q_base_fixture.data() || block == state.q_base_fixture_2.data()) {
         col += 3;  // a rotation's value is its tangent at the estimate: 0
+        continue;
+      }
+      if (block == state.link.data()) {
+        for (int c : built.link_free) result.parameters[col++].value = block[c];
         continue;
       }
       for (int c = 0; c < built.problem->ParameterBlockSize(block); ++c) result.parameters[col++].value = block[c];
@@ -728,6 +874,10 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   State state;
   state.offsets.assign(static_cast<std::size_t>(n), 0.0);
   state.psd_deviation.assign(problem.fixture.psds.size(), {0, 0, 0, 0});
+  if (options.full_model) {
+    state.link.assign(static_cast<std::size_t>(kLinkComponents * n), 0.0);
+    result.link_parameters = link_parameter_list(n);
+  }
 
   Freedom all;
   all.offset.assign(static_cast<std::size_t>(n), true);
@@ -746,6 +896,10 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   std::fill(fixture_only.offset.begin(), fixture_only.offset.end(), false);
   std::fill(fixture_only.psd.begin(), fixture_only.psd.end(), false);
   fixture_only.laser = false;
+  if (options.full_model) {
+    all.link.assign(state.link.size(), true);
+    fixture_only.link.assign(state.link.size(), false);
+  }
 
   // Stage 1 from the given estimate (if any) and every closed-form candidate;
   // stage 2 from each distinct fixture minimum, the cheapest few; the best kept.
@@ -772,7 +926,26 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
     solve_from(problem, options, model, from, all, records, attempt);
     finals.push_back(std::move(attempt));
   }
-  return best_minimum(std::move(finals), result.iterations, options);
+  CalibrationResult best = best_minimum(std::move(finals), result.iterations, options);
+  if (options.full_model) fill_link_parameters(problem.robot, best);
+  return best;
+}
+
+kinematics::RobotModel calibrated_model(const kinematics::RobotModel& robot, const CalibrationResult& result) {
+  if (result.link_parameters.empty()) return robot;
+  const int n = robot.joint_count();
+  if (static_cast<int>(result.link_parameters.size()) != kLinkComponents * n)
+    throw std::invalid_argument("calibrated model: the result has " + std::to_string(result.link_parameters.size()) +
+                                " origin errors, the robot " + std::to_string(n) + " joints");
+  std::vector<double> values;
+  for (const LinkParameter& p : result.link_parameters) values.push_back(p.value);
+  for (const NamedParameter& p : result.parameters)
+    for (std::size_t k = 0; k < result.link_parameters.size(); ++k)
+      if (p.name == result.link_parameters[k].name) values[k] = p.value;
+  const auto axes = link_tilt_axes(robot);
+  std::vector<Eigen::Isometry3d> E;
+  for (int i = 0; i < n; ++i) E.push_back(origin_correction(&values[static_cast<std::size_t>(kLinkComponents * i)], axes[static_cast<std::size_t>(i)]));
+  return kinematics::with_origin_corrections(robot, E);
 }
 
 }  // namespace pointcal::solver

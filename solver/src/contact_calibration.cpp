@@ -23,8 +23,6 @@
 namespace pointcal::solver {
 namespace {
 
-constexpr int kLinkComponents = 5;  // x, y, z (mm), tilt_u, tilt_v (rad)
-constexpr const char* kLinkComponentNames[kLinkComponents] = {"x", "y", "z", "tilt_u", "tilt_v"};
 using LinkFree = std::vector<std::array<bool, kLinkComponents>>;  // per joint; empty: offsets model
 
 struct State {
@@ -50,10 +48,6 @@ struct Layout {
   std::vector<std::string> names;
 };
 
-std::string link_name(int joint, int component) {
-  return "origin_" + std::to_string(joint + 1) + "." + kLinkComponentNames[component];
-}
-
 Layout make_layout(const ContactProblem& problem, const std::vector<bool>& offset_free, const LinkFree& link_free = {}) {
   Layout layout;
   const int n = problem.robot.joint_count();
@@ -70,7 +64,7 @@ Layout make_layout(const ContactProblem& problem, const std::vector<bool>& offse
       std::array<int, kLinkComponents> cols;
       for (int k = 0; k < kLinkComponents; ++k) {
         cols[k] = link_free[i][k] ? layout.size++ : -1;
-        if (cols[k] >= 0) layout.names.push_back(link_name(i, k));
+        if (cols[k] >= 0) layout.names.push_back(link_parameter_name(i, k));
       }
       layout.link_col.push_back(cols);
     }
@@ -541,9 +535,7 @@ void select_full_model(const ContactProblem& problem, const ContactOptions& opti
   const int n = problem.robot.joint_count();
   const Layout all = make_layout(problem, offset_free, link_free);
   const ContactProblem consistent = consistent_problem(problem, state);
-  Eigen::MatrixXd J = linearise(consistent, all, state, record_weights(consistent, state), false).jacobian;
-  for (Eigen::Index c = 0; c < J.cols(); ++c)
-    if (J.col(c).norm() > 0) J.col(c).normalize();
+  const Eigen::MatrixXd J = linearise(consistent, all, state, record_weights(consistent, state), false).jacobian;
   std::vector<int> order;
   for (int c = all.socket_col; c < all.size; ++c) order.push_back(c);
   if (all.tool_col >= 0)
@@ -552,28 +544,10 @@ void select_full_model(const ContactProblem& problem, const ContactOptions& opti
     if (c >= 0) order.push_back(c);
   for (const auto& cols : all.link_col)
     for (int c : cols) order.push_back(c);
-  std::vector<Eigen::VectorXd> basis;
-  std::vector<int> kept, held;
-  for (int c : order) {
-    Eigen::VectorXd v = J.col(c);
-    for (int pass = 0; pass < 2; ++pass)
-      for (const Eigen::VectorXd& b : basis) v -= b.dot(v) * b;
-    if (v.norm() > options.dependence_tolerance) {
-      basis.push_back(v.normalized());
-      kept.push_back(c);
-    } else {
-      held.push_back(c);
-    }
-  }
-  Eigen::MatrixXd J_kept(J.rows(), static_cast<Eigen::Index>(kept.size()));
-  for (std::size_t k = 0; k < kept.size(); ++k) J_kept.col(static_cast<Eigen::Index>(k)) = J.col(kept[k]);
-  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(J_kept);
-  for (int c : held) {
-    const Eigen::VectorXd x = qr.solve(Eigen::VectorXd(J.col(c)));
-    Eigen::VectorXd direction = Eigen::VectorXd::Zero(all.size);
-    direction[c] = 1.0;
-    for (std::size_t k = 0; k < kept.size(); ++k) direction[kept[k]] = -x[static_cast<Eigen::Index>(k)];
-    const std::string text = describe_direction(direction.normalized(), all.names);
+  const BaseParameterSelection selection = select_base_parameters(J, order, options.dependence_tolerance);
+  for (std::size_t h = 0; h < selection.held.size(); ++h) {
+    const int c = selection.held[h];
+    const std::string text = describe_direction(selection.null_directions[h], all.names);
     if (c >= all.socket_col || (all.tool_col >= 0 && c >= all.tool_col && c < all.tool_col + 3))
       result.warnings.push_back("the data cannot determine " + all.names[static_cast<std::size_t>(c)] +
                                 " (null direction " + text + "): vary the tool's orientation in each socket more");
@@ -623,19 +597,6 @@ void fill_link_values(const Layout& layout, const State& state, ContactResult& r
     const auto& axes = layout.tilt_axes[static_cast<std::size_t>(p.joint)];
     p.value = (turn.angle() * turn.axis()).dot(p.component == 3 ? axes.first : axes.second);
   }
-}
-
-std::vector<LinkParameter> link_parameter_list(int joints) {
-  std::vector<LinkParameter> list;
-  for (int i = 0; i < joints; ++i)
-    for (int k = 0; k < kLinkComponents; ++k) {
-      LinkParameter p;
-      p.name = link_name(i, k);
-      p.joint = i;
-      p.component = k;
-      list.push_back(p);
-    }
-  return list;
 }
 
 }  // namespace

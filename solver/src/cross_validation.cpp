@@ -50,7 +50,7 @@ std::vector<std::optional<Evaluated>> evaluate(const CalibrationProblem& problem
   std::map<int, const detail::PreparedRecord*> by_id;
   for (const auto& p : prepared) by_id[p.record_id] = &p;
 
-  const auto robot = std::make_shared<const kinematics::RobotModel>(problem.robot);
+  const auto robot = std::make_shared<const kinematics::RobotModel>(calibrated_model(problem.robot, result));
   const Eigen::Quaterniond q_base_fixture(result.T_base_fixture.linear());
   const double rotation[4] = {q_base_fixture.x(), q_base_fixture.y(), q_base_fixture.z(), q_base_fixture.w()};
   const Eigen::Vector3d t = result.T_base_fixture.translation();
@@ -128,6 +128,7 @@ CalibrationResult moved(const CalibrationResult& fit, std::size_t k, double h) {
   r.offsets_rad = fit.offsets_rad;
   r.T_base_fixture = fit.T_base_fixture;
   r.parameters = fit.parameters;
+  r.link_parameters = fit.link_parameters;  // origin errors move by name, through calibrated_model
   const std::string& name = fit.parameters[k].name;
   const std::string pose = "T_base_fixture.";
   if (name.rfind("delta_", 0) == 0) {

@@ -44,6 +44,10 @@ struct CalibrationJobOptions {
   /// A fixture pose estimate to start from when the frames give none (the
   /// online session's own vision estimate); absent: the solver's closed form.
   std::optional<Eigen::Isometry3d> T_base_fixture_guess;
+  /// `--model full` (solver.full_model): the priors of the joint origin
+  /// errors, per translation (mm) and tilt (rad); 0 drops that prior.
+  double link_tolerance_mm = 1.0;
+  double link_tolerance_rad = 0.005;
 };
 
 struct CalibrationJob {
@@ -54,6 +58,9 @@ struct CalibrationJob {
   bool accepted() const { return verdict.accepted; }
   std::optional<solver::ToolAccuracy> accuracy;
   std::optional<solver::CrossValidation> validation;
+  /// `--model full`: the same folds' held-out RMS of `--model offsets`, which
+  /// the full model must not exceed (or it is rejected).
+  std::optional<double> offsets_held_out_rms_mm;
   std::optional<VisionSummary> vision;
   std::optional<Eigen::Isometry3d> T_flange_camera_estimate;  ///< with hand_eye
   std::filesystem::path result_path, report_html_path, report_markdown_path;

@@ -20,6 +20,13 @@ struct ReportSection {
   std::vector<std::vector<std::string>> table;
 };
 
+/// The joint origin errors of `--model full` (contact or PSD data) as a section.
+ReportSection origin_errors_section(const std::vector<solver::LinkParameter>& parameters);
+
+/// One section as Markdown ("## title", paragraphs, a table) and as an HTML fragment.
+std::string section_markdown(const ReportSection& section);
+std::string section_html(const ReportSection& section);
+
 std::vector<ReportSection> contact_report_sections(const ContactJob& job, const std::filesystem::path& dataset_dir);
 
 /// `title` and the sections as Markdown, and as one self-contained HTML page.

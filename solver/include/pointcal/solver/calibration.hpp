@@ -19,6 +19,7 @@
 #include "pointcal/kinematics/fixture.hpp"
 #include "pointcal/kinematics/laser_beam.hpp"
 #include "pointcal/kinematics/robot_model.hpp"
+#include "pointcal/solver/link_errors.hpp"
 #include "pointcal/servo/record.hpp"
 
 namespace pointcal::solver {
@@ -31,6 +32,11 @@ struct CalibrationProblem {
   std::vector<servo::Record> records;  ///< aligned poses; readings of the target chain's PSDs
   servo::HardwareNoise noise;          ///< 1-sigma joint (rad) and PSD (mm) noise
   std::optional<Eigen::Isometry3d> T_base_fixture_guess;  ///< e.g. from vision; tried first, then the closed-form starts
+  /// `--model full` only: 1-sigma priors of each joint origin's error per
+  /// translation component (mm) and per tilt of the axis (rad); absent or 0:
+  /// no prior (the data alone decide; what they cannot determine is held).
+  std::optional<double> link_tolerance_mm;
+  std::optional<double> link_tolerance_rad;
 };
 
 enum class RobustLoss { none, huber, cauchy };
@@ -61,6 +67,15 @@ struct SolverOptions {
   /// a warning: 9 is what moving one parameter by 3 sigma costs, a difference
   /// the noise can produce.
   double close_minimum_chi2 = 9.0;
+  /// `--model full` (link_errors.hpp): besides the offsets, the errors of
+  /// every joint's origin (three translations, two tilts of the axis) that
+  /// the records determine. Which: the columns of the column-scaled whitened
+  /// data Jacobian at the start of the full solve, taken in the order fixture
+  /// pose, PSD and laser deviations, offsets, origin errors joint by joint; a
+  /// column within `dependence_tolerance` of the span of those kept before
+  /// it is held at 0 and named with its null direction.
+  bool full_model = false;
+  double dependence_tolerance = 1e-6;
 };
 
 /// One free scalar parameter at the solution.
@@ -129,6 +144,13 @@ struct CalibrationResult {
   Eigen::VectorXd singular_values;         ///< of the column-scaled whitened Jacobian, descending
   double condition_number = 0.0;           ///< largest / smallest singular value
   std::vector<WeakDirection> weak_directions;
+  /// `--model full` only (empty otherwise): every joint origin's five errors,
+  /// held or free, with sigma and identifiability (a free one whose sigma is
+  /// above 0.7 of its prior is "mostly its prior" and not identifiable).
+  std::vector<LinkParameter> link_parameters;
+  /// Per joint E_i (empty for the offsets model): the calibrated FK is
+  /// kinematics::with_origin_corrections(robot, E) at q + offsets_rad.
+  std::vector<Eigen::Isometry3d> origin_corrections;
 };
 
 /// Solves the offsets. Throws std::invalid_argument naming the record for
@@ -136,6 +158,12 @@ struct CalibrationResult {
 /// PSD of the chain); numerical outcomes (not converged, rank deficient,
 /// covariance failed) are in the result's status and warnings.
 CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptions& options = {});
+
+/// The calibrated arm of a result, to be evaluated at q + offsets_rad: the
+/// robot itself for the offsets model; for the full model its general chain
+/// with the origin errors of `result.parameters` (by name, so that a moved
+/// copy moves the model) or, where absent (held), of `result.link_parameters`.
+kinematics::RobotModel calibrated_model(const kinematics::RobotModel& robot, const CalibrationResult& result);
 
 /// The fixture poses (T_base_fixture) the closed-form start proposes from the
 /// chain geometry at zero offsets (nominal arm and laser), no estimate needed.

@@ -14,8 +14,12 @@
 ///                T_fixture_psd = T_fixture_psd_drawn * Trans(x, y, 0) * Rot([tx, ty, 0])
 ///   n + 2 + m    laser mount deviation, size 4: origin moved along e1, e2 (mm),
 ///                direction rotated about e1, e2 (rad), with (e1, e2, d) = laser_mount_basis(d)
+///   n + 3 + m    (`--model full` only) the origin errors of every joint, size 5 n:
+///                joint i's x, y, z (mm), tilt_u, tilt_v (rad) at 5 i (link_errors.hpp),
+///                E_i = origin_correction(...); the arm is with_origin_corrections(robot, E)
 
 #include <memory>
+#include <optional>
 #include <span>
 #include <type_traits>
 #include <vector>
@@ -30,6 +34,7 @@
 #include "pointcal/kinematics/jacobian.hpp"
 #include "pointcal/kinematics/laser_beam.hpp"
 #include "pointcal/kinematics/robot_model.hpp"
+#include "pointcal/solver/link_errors.hpp"
 
 namespace pointcal::solver {
 
@@ -84,11 +89,15 @@ class ChainResidual {
   /// the last lit one; `lit[k]` says which have a reading; `readings_mm`
   /// holds the lit ones in chain order; `joints_q_rad` the joint readings;
   /// `sqrt_information` (2 * lit count square) multiplies the raw residual.
+  /// `link_tilt_axes` (link_errors.hpp, one pair per joint) adds the block of
+  /// the origin errors (`--model full`); empty: the offsets model.
   ChainResidual(std::shared_ptr<const kinematics::RobotModel> robot, const kinematics::LaserBeam& laser,
                 std::vector<Eigen::Isometry3d> T_fixture_psd_drawn, std::vector<bool> lit,
                 Eigen::VectorXd joints_q_rad, std::vector<Eigen::Vector2d> readings_mm,
-                Eigen::MatrixXd sqrt_information)
+                Eigen::MatrixXd sqrt_information,
+                std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> link_tilt_axes = {})
       : robot_(std::move(robot)),
+        tilt_axes_(std::move(link_tilt_axes)),
         laser_(laser),
         laser_basis_(laser_mount_basis(laser.direction_flange)),
         T_fixture_psd_drawn_(std::move(T_fixture_psd_drawn)),
@@ -100,6 +109,7 @@ class ChainResidual {
   int joint_count() const { return robot_->joint_count(); }
   int chain_length() const { return static_cast<int>(T_fixture_psd_drawn_.size()); }
   int residual_count() const { return 2 * static_cast<int>(readings_.size()); }
+  bool with_links() const { return !tilt_axes_.empty(); }
 
   /// The parameter block sizes in order (see the file comment).
   std::vector<int> block_sizes() const {
@@ -108,6 +118,7 @@ class ChainResidual {
     sizes.push_back(3);
     for (int k = 0; k < chain_length(); ++k) sizes.push_back(4);
     sizes.push_back(4);
+    if (with_links()) sizes.push_back(kLinkComponents * joint_count());
     return sizes;
   }
 
@@ -119,27 +130,33 @@ class ChainResidual {
     // repeat for every Jet stride, most of them not touching the arm).
     Eigen::VectorXd joints(n);
     for (int i = 0; i < n; ++i) joints[i] = q_[i] + value_of(parameters[i][0]);
-    const Eigen::Isometry3d T_base_flange = kinematics::flange_pose(*robot_, joints);
+    std::optional<kinematics::RobotModel> corrected;
+    if (with_links()) corrected = corrected_arm(parameters[n + 3 + m]);
+    const kinematics::RobotModel& arm = corrected ? *corrected : *robot_;
+    const Eigen::Isometry3d T_base_flange = kinematics::flange_pose(arm, joints);
     const kinematics::Ray<T> beam_flange = deviated_laser<T>(laser_, laser_basis_, parameters[n + 2 + m]);
     kinematics::Ray<T> beam_base{T_base_flange.linear() * beam_flange.origin + T_base_flange.translation(),
                                  T_base_flange.linear() * beam_flange.direction};
     if constexpr (!std::is_same_v<T, double>) {
-      const kinematics::Matrix6X J = kinematics::geometric_jacobian(*robot_, joints);
+      const kinematics::Matrix6X J = kinematics::geometric_jacobian(arm, joints);
       Eigen::Vector3d origin, direction;
       for (int c = 0; c < 3; ++c) {
         origin[c] = value_of(beam_base.origin[c]);
         direction[c] = value_of(beam_base.direction[c]);
       }
-      for (int i = 0; i < n; ++i) {
-        const T d_theta = parameters[i][0] - T(value_of(parameters[i][0]));  // its derivative part only
-        const Eigen::Vector3d z = J.col(i).tail<3>();
-        const Eigen::Vector3d d_origin = J.col(i).head<3>() + z.cross(origin - T_base_flange.translation());
-        const Eigen::Vector3d d_direction = z.cross(direction);
+      // Moves the beam by the twist (v, w) about point p (base frame) times the derivative part of x.
+      auto add_twist = [&](const Eigen::Vector3d& v, const Eigen::Vector3d& w, const Eigen::Vector3d& p, const T& x) {
+        const T dx = x - T(value_of(x));  // its derivative part only
+        const Eigen::Vector3d d_origin = v + w.cross(origin - p);
+        const Eigen::Vector3d d_direction = w.cross(direction);
         for (int c = 0; c < 3; ++c) {
-          beam_base.origin[c] += d_origin[c] * d_theta;
-          beam_base.direction[c] += d_direction[c] * d_theta;
+          beam_base.origin[c] += d_origin[c] * dx;
+          beam_base.direction[c] += d_direction[c] * dx;
         }
-      }
+      };
+      const Eigen::Vector3d p_flange = T_base_flange.translation();
+      for (int i = 0; i < n; ++i) add_twist(J.col(i).head<3>(), J.col(i).tail<3>(), p_flange, parameters[i][0]);
+      if (corrected) add_link_twists(arm, joints, parameters[n + 3 + m], add_twist);
     }
 
     const Eigen::Quaternion<T> q_base_fixture(parameters[n][3], parameters[n][0], parameters[n][1], parameters[n][2]);
@@ -176,7 +193,45 @@ class ChainResidual {
   }
 
  private:
+  /// The nominal arm with the origin errors of `links` (their values).
+  template <typename T> kinematics::RobotModel corrected_arm(const T* links) const {
+    std::vector<Eigen::Isometry3d> E;
+    for (int i = 0; i < joint_count(); ++i) {
+      double v[kLinkComponents];
+      for (int k = 0; k < kLinkComponents; ++k) v[k] = value_of(links[kLinkComponents * i + k]);
+      E.push_back(origin_correction(v, tilt_axes_[static_cast<std::size_t>(i)]));
+    }
+    return kinematics::with_origin_corrections(*robot_, E);
+  }
+
+  /// The beam's derivative with respect to each origin error: joint i's
+  /// corrected origin frame O_i' = O_i E_i (base frame R', o'), E_i =
+  /// Trans(t) Rot(r). A translation t_k moves every point by R_Oi e_k
+  /// (R_Oi = R' R_E^T, the frame before E); a tilt moves it by the rotation
+  /// R' J_r(r) u (or v) about o' (J_r the right Jacobian of SO(3)): exact.
+  template <typename T, typename AddTwist>
+  void add_link_twists(const kinematics::RobotModel& arm, const Eigen::VectorXd& joints, const T* links,
+                       AddTwist& add_twist) const {
+    const std::vector<Eigen::Isometry3d> frames = kinematics::link_frames(arm, joints);
+    for (int i = 0; i < joint_count(); ++i) {
+      const kinematics::JointDh& j = arm.joints[static_cast<std::size_t>(i)];
+      const Eigen::Matrix3d R = frames[static_cast<std::size_t>(i)].linear() * j.origin_rotation;
+      const Eigen::Vector3d o = frames[static_cast<std::size_t>(i)] * j.origin_translation_mm;
+      const auto& [u, v] = tilt_axes_[static_cast<std::size_t>(i)];
+      const T* x = links + kLinkComponents * i;
+      const Eigen::Vector3d r = value_of(x[3]) * u + value_of(x[4]) * v;
+      const Eigen::Matrix3d R_E = r.norm() > 0 ? Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix()
+                                               : Eigen::Matrix3d::Identity();
+      const Eigen::Matrix3d R_before = R * R_E.transpose();
+      const Eigen::Matrix3d J_r = so3_right_jacobian(r);
+      for (int k = 0; k < 3; ++k) add_twist(R_before.col(k), Eigen::Vector3d::Zero(), o, x[k]);
+      add_twist(Eigen::Vector3d::Zero(), R * J_r * u, o, x[3]);
+      add_twist(Eigen::Vector3d::Zero(), R * J_r * v, o, x[4]);
+    }
+  }
+
   std::shared_ptr<const kinematics::RobotModel> robot_;
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> tilt_axes_;
   kinematics::LaserBeam laser_;
   Eigen::Matrix3d laser_basis_;
   std::vector<Eigen::Isometry3d> T_fixture_psd_drawn_;

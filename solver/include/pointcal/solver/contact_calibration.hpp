@@ -41,6 +41,7 @@
 #include <Eigen/Core>
 
 #include "pointcal/kinematics/robot_model.hpp"
+#include "pointcal/solver/link_errors.hpp"
 
 namespace pointcal::solver {
 
@@ -91,22 +92,6 @@ struct ContactOptions {
   /// this (relative) distance of the span of the columns kept before it is
   /// not determined by the data and held at 0.
   double dependence_tolerance = 1e-6;
-};
-
-/// One error of a joint's origin frame (`--model full`): T_origin_i' =
-/// T_origin_i * E_i, E_i = (translation (x, y, z) mm in joint i's origin
-/// frame, rotation by tilt_u u + tilt_v v rad), u, v =
-/// kinematics::axis_perpendiculars(axis_i). The turn about the axis itself is
-/// the joint offset delta_i.
-struct LinkParameter {
-  std::string name;   ///< origin_<i>.x|y|z|tilt_u|tilt_v (i from 1)
-  int joint = 0;      ///< 0-based
-  int component = 0;  ///< 0..2 translation x, y, z (mm); 3, 4 tilt about u, v (rad)
-  double value = 0.0;
-  std::optional<double> sigma;  ///< nullopt where held (or where the covariance failed)
-  bool held = false;            ///< held at 0: the data cannot tell it from the others
-  bool identifiable = false;
-  std::string identifiability;  ///< in words: identified, weak, or why it is held
 };
 
 /// How well one socket's postures agree at the solution.

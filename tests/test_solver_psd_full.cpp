@@ -1,0 +1,254 @@
+// `--model full` on PSD records against the generator's ground truth
+// (tests/support/aligned_poses.hpp): the records are aligned on an arm whose
+// joint origins are off (translations and axis tilts), found by damped Newton
+// on that TRUE arm, not by the solver's model. Checked: the residual's
+// derivative with respect to the origin errors against central differences,
+// which errors the records cannot determine, sigma by a Monte Carlo, and
+// poses the fit did not see against `--model offsets`.
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "aligned_poses.hpp"
+#include "solver_problems.hpp"
+#include "pointcal/solver/calibration.hpp"
+#include "pointcal/solver/chain_residual.hpp"
+#include "pointcal/solver/cross_validation.hpp"
+
+using namespace pointcal;
+
+namespace {
+
+// The five values of every joint (x, y, z mm, tilt_u, tilt_v rad) as the
+// corrections E_i of link_errors.hpp.
+std::vector<Eigen::Isometry3d> corrections_of(const kinematics::RobotModel& robot, const std::vector<double>& values) {
+  const auto axes = solver::link_tilt_axes(robot);
+  std::vector<Eigen::Isometry3d> E;
+  for (std::size_t i = 0; i < axes.size(); ++i) E.push_back(solver::origin_correction(&values[5 * i], axes[i]));
+  return E;
+}
+
+// A truth with origin errors `link` (5 n values): the generator's arm is the corrected nominal one.
+test::TrueWorld world_with(const std::vector<double>& link, unsigned seed) {
+  test::TrueWorld world = test::default_world(seed);
+  world.robot = kinematics::with_origin_corrections(test::irb120(), corrections_of(test::irb120(), link));
+  return world;
+}
+
+solver::CalibrationProblem problem_for(const test::TrueWorld& world, const std::vector<test::PoseSpec>& specs,
+                                       unsigned seed) {
+  const test::GeneratorNoise noise;
+  solver::CalibrationProblem problem = test::nominal_problem(world, test::aligned_records(world, specs, noise, seed), noise);
+  problem.robot = test::irb120();  // the nominal arm: the origin errors are the solver's to find
+  problem.T_base_fixture_guess = world.T_base_fixture;
+  problem.link_tolerance_mm = 0.3;
+  problem.link_tolerance_rad = 1e-3;
+  return problem;
+}
+
+solver::SolverOptions full_options() {
+  solver::SolverOptions options;
+  options.full_model = true;
+  return options;
+}
+
+// Poses spread over the V fixture's three targets (distances 100-250 mm, rolls +-1.4 rad).
+std::vector<test::PoseSpec> spread_specs(unsigned seed) {
+  return test::random_pose_specs(test::dual_psd_fixture(), {30, 30, 30}, seed);
+}
+
+}  // namespace
+
+// The beam's derivative with respect to the origin errors is assembled from
+// twists in double (chain_residual.hpp); central differences of the residual
+// itself are the independent check, with tilts large enough (0.05 rad) that
+// the right Jacobian of SO(3) matters.
+TEST(PsdFullModel, ResidualDerivativeOfTheOriginErrorsMatchesFiniteDifferences) {
+  const test::TrueWorld world = test::default_world(3);
+  const auto records = test::aligned_records(world, test::random_pose_specs(world.fixture, {1, 0, 0}, 4), {}, 5);
+  const kinematics::Target& target = world.fixture.targets[static_cast<std::size_t>(world.fixture.target_index(records[0].target))];
+  std::vector<Eigen::Isometry3d> drawn;
+  std::vector<Eigen::Vector2d> readings;
+  for (const std::string& id : target.chain) {
+    drawn.push_back(world.fixture.psds[static_cast<std::size_t>(world.fixture.psd_index(id))].T_fixture_psd);
+    readings.emplace_back(records[0].psd.at(id).x_mm, records[0].psd.at(id).y_mm);
+  }
+  const auto robot = std::make_shared<const kinematics::RobotModel>(world.robot);
+  const solver::ChainResidual residual(robot, world.laser, drawn, std::vector<bool>(drawn.size(), true), records[0].joints,
+                                       readings, Eigen::MatrixXd::Identity(4, 4), solver::link_tilt_axes(world.robot));
+  std::unique_ptr<ceres::CostFunction> cost(solver::ChainResidual::Create(residual));
+
+  std::mt19937 rng(9);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  std::vector<double> offsets(6), link(30);
+  for (double& d : offsets) d = 2e-3 * unit(rng);
+  for (int c = 0; c < 30; ++c) link[static_cast<std::size_t>(c)] = (c % 5 < 3 ? 0.5 : 0.05) * unit(rng);
+  const Eigen::Quaterniond q(world.T_base_fixture.linear());
+  std::array<double, 4> rotation{q.x(), q.y(), q.z(), q.w()};
+  const Eigen::Vector3d t = world.T_base_fixture.translation();
+  std::array<double, 3> translation{t.x(), t.y(), t.z()};
+  std::vector<std::array<double, 4>> psd(drawn.size(), {0, 0, 0, 0});
+  std::array<double, 4> laser{0, 0, 0, 0};
+  std::vector<double*> blocks;
+  for (double& d : offsets) blocks.push_back(&d);
+  blocks.push_back(rotation.data());
+  blocks.push_back(translation.data());
+  for (auto& d : psd) blocks.push_back(d.data());
+  blocks.push_back(laser.data());
+  blocks.push_back(link.data());
+  ASSERT_EQ(static_cast<int>(blocks.size()), static_cast<int>(residual.block_sizes().size()));
+
+  Eigen::Vector4d r0;
+  std::vector<std::vector<double>> jacobian_storage;
+  std::vector<double*> jacobians;
+  for (int size : residual.block_sizes()) {
+    jacobian_storage.emplace_back(static_cast<std::size_t>(4 * size));
+    jacobians.push_back(jacobian_storage.back().data());
+  }
+  ASSERT_TRUE(cost->Evaluate(blocks.data(), r0.data(), jacobians.data()));
+  auto residual_at = [&]() {
+    Eigen::Vector4d r;
+    EXPECT_TRUE(cost->Evaluate(blocks.data(), r.data(), nullptr));
+    return r;
+  };
+  const std::size_t link_block = blocks.size() - 1;
+  double worst = 0.0;
+  for (int c = 0; c < 30; ++c) {
+    const double h = c % 5 < 3 ? 1e-4 : 1e-6;
+    double& x = link[static_cast<std::size_t>(c)];
+    const double x0 = x;
+    x = x0 + h;
+    const Eigen::Vector4d plus = residual_at();
+    x = x0 - h;
+    const Eigen::Vector4d minus = residual_at();
+    x = x0;
+    const Eigen::Vector4d numeric = (plus - minus) / (2 * h);
+    Eigen::Vector4d analytic;
+    for (int row = 0; row < 4; ++row) analytic[row] = jacobian_storage[link_block][static_cast<std::size_t>(row * 30 + c)];
+    const double scale = std::max(1e-3, numeric.norm());
+    worst = std::max(worst, (analytic - numeric).norm() / scale);
+    EXPECT_LT((analytic - numeric).norm(), 1e-6 * scale + 1e-9) << solver::link_parameter_name(c / 5, c % 5)
+                                                                  << ": analytic " << analytic.transpose()
+                                                                  << ", numeric " << numeric.transpose();
+  }
+  // And the offsets, whose twists now run through the corrected arm.
+  for (int i = 0; i < 6; ++i) {
+    double& x = offsets[static_cast<std::size_t>(i)];
+    const double x0 = x, h = 1e-6;
+    x = x0 + h;
+    const Eigen::Vector4d plus = residual_at();
+    x = x0 - h;
+    const Eigen::Vector4d minus = residual_at();
+    x = x0;
+    const Eigen::Vector4d numeric = (plus - minus) / (2 * h);
+    const Eigen::Map<const Eigen::Vector4d> analytic(jacobian_storage[static_cast<std::size_t>(i)].data());
+    EXPECT_LT((analytic - numeric).norm(), 1e-6 * std::max(1.0, numeric.norm())) << "delta_" << i + 1;
+  }
+  std::printf("origin errors: worst relative gap analytic - central difference %.2e\n", worst);
+}
+
+// With every origin error at zero the structure shows alone: joint 1's origin
+// moves every beam as the fixture pose does, so it is held and named.
+TEST(PsdFullModel, HoldsWhatTheRecordsCannotDetermineAndNamesIt) {
+  const auto problem = problem_for(world_with(std::vector<double>(30, 0.0), 21), spread_specs(22), 23);
+  const solver::CalibrationResult r = solver::calibrate(problem, full_options());
+  ASSERT_TRUE(r.converged) << r.status;
+  ASSERT_EQ(r.link_parameters.size(), 30u);
+  ASSERT_EQ(r.origin_corrections.size(), 6u);
+  EXPECT_EQ(r.gauges, std::vector<std::string>{"delta_1"});
+  for (int k = 0; k < 5; ++k) {
+    const auto& p = r.link_parameters[static_cast<std::size_t>(k)];
+    EXPECT_TRUE(p.held) << p.name;
+    EXPECT_FALSE(p.sigma) << p.name;
+    EXPECT_NE(p.identifiability.find("T_base_fixture"), std::string::npos) << p.name << ": " << p.identifiability;
+  }
+  int kept = 0, identified = 0;
+  for (const auto& p : r.link_parameters) {
+    kept += !p.held;
+    identified += p.identifiable;
+    if (!p.held) EXPECT_TRUE(p.sigma) << p.name;
+  }
+  std::printf("kept %d of 30 origin errors, %d identified (the rest mostly their priors); reduced chi2 %.3f\n", kept,
+              identified, r.reduced_chi2);
+  EXPECT_GE(kept, 10);
+  EXPECT_NEAR(r.reduced_chi2, 1.0, 0.3);
+}
+
+// Monte Carlo of sigma: the truth drawn from the priors in the parameters the
+// records determine (a held one is a combination of kept ones, so a truth
+// there would be absorbed and not comparable), offsets +-2 mrad.
+TEST(PsdFullModel, MonteCarloSigmaIsHonest) {
+  const auto specs = spread_specs(31);
+  const solver::CalibrationResult first = solver::calibrate(problem_for(world_with(std::vector<double>(30, 0.0), 32), specs, 33), full_options());
+  ASSERT_TRUE(first.converged) << first.status;
+  std::mt19937 rng(34);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  std::vector<double> z;
+  const int trials = 60;
+  for (int trial = 0; trial < trials; ++trial) {
+    std::vector<double> link(30, 0.0);
+    for (const auto& p : first.link_parameters)
+      if (!p.held) link[static_cast<std::size_t>(5 * p.joint + p.component)] = (p.component < 3 ? 0.3 : 1e-3) * unit(rng);
+    const test::TrueWorld world = world_with(link, 100 + trial);
+    const solver::CalibrationResult r = solver::calibrate(problem_for(world, specs, 200 + trial), full_options());
+    EXPECT_TRUE(r.converged) << "trial " << trial << ": " << r.status;
+    if (!r.converged) continue;
+    for (const auto& p : r.link_parameters) {
+      EXPECT_EQ(p.held, first.link_parameters[static_cast<std::size_t>(5 * p.joint + p.component)].held) << p.name;
+      if (p.sigma) z.push_back((p.value - link[static_cast<std::size_t>(5 * p.joint + p.component)]) / *p.sigma);
+    }
+    for (int i = 1; i < 6; ++i)
+      if (r.offsets_sigma_rad[static_cast<std::size_t>(i)])
+        z.push_back((r.offsets_rad[i] - world.delta_rad[i]) / *r.offsets_sigma_rad[static_cast<std::size_t>(i)]);
+  }
+  double sum2 = 0.0;
+  int within3 = 0;
+  for (double v : z) {
+    sum2 += v * v;
+    within3 += std::abs(v) < 3.0;
+  }
+  const double rms = std::sqrt(sum2 / static_cast<double>(z.size()));
+  std::printf("%d trials, %zu errors (origin errors, offsets): RMS err/sigma %.3f, %.1f %% within 3 sigma\n", trials,
+              z.size(), rms, 100.0 * within3 / static_cast<double>(z.size()));
+  EXPECT_GT(rms, 0.85);
+  EXPECT_LT(rms, 1.15);
+  EXPECT_GE(within3, static_cast<int>(0.98 * static_cast<double>(z.size())));
+}
+
+// Every origin error off (the held ones too): poses the fit did not see are
+// predicted to the noise by the full model, not by the offsets model.
+TEST(PsdFullModel, PosesItDidNotSeeArePredictedAsOffsetsCannot) {
+  std::mt19937 rng(41);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  std::vector<double> link(30);
+  for (int c = 0; c < 30; ++c) link[static_cast<std::size_t>(c)] = (c % 5 < 3 ? 0.3 : 1e-3) * unit(rng);
+  const test::TrueWorld world = world_with(link, 42);
+  const auto train = problem_for(world, spread_specs(43), 44);
+  const auto test_set = problem_for(world, spread_specs(45), 46);
+  auto held_out_rms = [&](const solver::CalibrationResult& fit) {
+    double sum2 = 0.0;
+    int coordinates = 0;
+    for (const auto& record : solver::evaluate_records(test_set, fit)) {
+      EXPECT_TRUE(record.has_value());
+      if (!record) continue;
+      for (const auto& psd : *record) {
+        sum2 += psd.residual_mm.squaredNorm();
+        coordinates += 2;
+      }
+    }
+    return std::sqrt(sum2 / coordinates);
+  };
+  const solver::CalibrationResult full = solver::calibrate(train, full_options());
+  const solver::CalibrationResult offsets = solver::calibrate(train);
+  ASSERT_TRUE(full.converged) << full.status;
+  ASSERT_TRUE(offsets.converged) << offsets.status;
+  const double rms_full = held_out_rms(full), rms_offsets = held_out_rms(offsets);
+  std::printf("unseen poses: RMS full %.4f mm, offsets %.4f mm (PSD noise 0.002 mm); reduced chi2 train full %.2f, offsets %.1f\n",
+              rms_full, rms_offsets, full.reduced_chi2, offsets.reduced_chi2);
+  EXPECT_LT(rms_full, 0.5 * rms_offsets);
+  EXPECT_LT(full.reduced_chi2, 2.0);
+  EXPECT_GT(offsets.reduced_chi2, 3.0);
+}
