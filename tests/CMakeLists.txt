@@ -22,7 +22,11 @@ set(no_sanitizer_tests
   # 192 full-size (1280x1024) colour renders and detections: over 7 min under
   # ASan on the idle 2-core machine, near the same timeout; the colour path's
   # other tests (test_sim_colour_frames, test_app_colour) stay in the pass
-  test_vision_colour_spot)
+  test_vision_colour_spot
+  # 200 full-model PSD solves on the UR10 truth (45 s here, several minutes
+  # under ASan); the same solver path runs under the sanitizers in
+  # test_solver_psd_full (IRB 120, 60 trials)
+  test_solver_psd_full_ur10)
 # tests/support/: the default cell built in code, the aligned-pose generator,
 # the robots and the KDL chain, for the tests and the benchmarks alike.
 add_library(pointcal_test_support INTERFACE)

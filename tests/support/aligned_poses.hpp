@@ -116,17 +116,20 @@ inline int true_crossings(const TrueWorld& world, const kinematics::Target& targ
 }
 
 /// Aligned, noisy records of `specs` in `world`, record ids 0, 1, ...
-/// Throws when a pose is unreachable or the chain is not met exactly.
+/// Throws when a pose is unreachable or the chain is not met exactly. The
+/// inverse kinematics starts from `start_theta`, by default a posture
+/// pointing the IRB 120's flange down in front of its base (other arms pass
+/// their own).
 inline std::vector<servo::Record> aligned_records(const TrueWorld& world, const std::vector<PoseSpec>& specs,
                                                   const GeneratorNoise& noise, unsigned seed,
-                                                  std::vector<Eigen::VectorXd>* true_theta = nullptr) {
+                                                  std::vector<Eigen::VectorXd>* true_theta = nullptr,
+                                                  std::optional<Eigen::VectorXd> start_theta = std::nullopt) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> unit(0.0, 1.0);
   const int n = world.robot.joint_count();
-  // A seed pointing the IRB 120's flange down in front of the base; other
-  // arms should pass their own start (test support for the default cell).
   Eigen::VectorXd seed_theta = Eigen::VectorXd::Zero(n);
   if (n == 6) seed_theta << 0.0, 0.3, 0.2, 0.0, 1.0, 0.0;
+  if (start_theta) seed_theta = *start_theta;
   std::vector<servo::Record> records;
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const PoseSpec& spec = specs[i];
