@@ -75,7 +75,7 @@ namespace {
 // A PSD dataset of the IRB 120 (its URDF form) whose joint origins are off:
 // records aligned on the TRUE arm (tests/support/aligned_poses.hpp), every
 // origin error drawn (0.3 mm, 1 mrad), 90 poses over the V fixture.
-datasets::Dataset dataset_with_origin_errors() {
+datasets::Dataset dataset_with_origin_errors(bool urdf_robot) {
   std::mt19937 rng(71);
   std::normal_distribution<double> unit(0.0, 1.0);
   const RobotModel nominal = test::irb120();
@@ -89,7 +89,7 @@ datasets::Dataset dataset_with_origin_errors() {
   world.robot = kinematics::with_origin_corrections(nominal, E);
   const test::GeneratorNoise noise;
   datasets::Dataset d;
-  d.robot = datasets::load_robot_file(kRobots / "irb120-urdf.yaml");
+  d.robot = datasets::load_robot_file(kRobots / (urdf_robot ? "irb120-urdf.yaml" : "irb120.yaml"));
   d.laser = test::default_laser();
   d.fixture = test::dual_psd_fixture();
   d.noise = servo::HardwareNoise{noise.joint_rad, noise.psd_mm};
@@ -98,17 +98,17 @@ datasets::Dataset dataset_with_origin_errors() {
   return d;
 }
 
-}  // namespace
-
 // `--model full` on PSD data: result.yaml lists every joint origin error,
 // the held-out comparison with --model offsets accepts it, and calibrated.urdf
 // carries the origin errors: read back, its FK at raw readings is the
 // calibrated model's (the general chain with the origin errors, at readings +
-// offsets). A stale calibrated.urdf of an earlier run is replaced.
-TEST(CalibrateUrdfRobot, ModelFullFoldsTheOriginErrorsIntoCalibratedUrdf) {
-  const auto dir = std::filesystem::temp_directory_path() / "pointcal_test_calibrated_urdf_full";
+// offsets). For a URDF robot the input URDF edited; for a DH table the
+// generated URDF of the calibrated chain (links base ... flange).
+void expect_full_model_calibrated_urdf(bool urdf_robot) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   (std::string("pointcal_test_calibrated_urdf_full_") + (urdf_robot ? "urdf" : "dh"));
   std::filesystem::remove_all(dir);
-  datasets::write_dataset(dir / "dataset", dataset_with_origin_errors());
+  datasets::write_dataset(dir / "dataset", dataset_with_origin_errors(urdf_robot));
   app::CalibrationJobOptions options;
   options.tool_accuracy = false;
   options.solver.full_model = true;
@@ -120,7 +120,7 @@ TEST(CalibrateUrdfRobot, ModelFullFoldsTheOriginErrorsIntoCalibratedUrdf) {
   ASSERT_TRUE(file.extra.count("held_out_comparison"));
   const double full_mm = file.extra.at("held_out_comparison")["full_mm"].as<double>();
   const double offsets_mm = file.extra.at("held_out_comparison")["offsets_mm"].as<double>();
-  std::printf("held out (5 folds): full %.5f mm, offsets %.5f mm\n", full_mm, offsets_mm);
+  std::printf("%s robot, held out (5 folds): full %.5f mm, offsets %.5f mm\n", urdf_robot ? "URDF" : "DH", full_mm, offsets_mm);
   ASSERT_TRUE(job.accepted()) << job.verdict.rejection;
   EXPECT_LT(full_mm, 0.5 * offsets_mm);
   ASSERT_EQ(job.result.origin_corrections.size(), 6u);
@@ -129,7 +129,8 @@ TEST(CalibrateUrdfRobot, ModelFullFoldsTheOriginErrorsIntoCalibratedUrdf) {
   EXPECT_GT(largest, 0.05);  // origin errors were folded in, not only offsets
   const RobotModel calibrated = solver::calibrated_model(job.dataset.robot, job.result);
   const RobotModel back = datasets::read_urdf_robot_text(read_text(dir / "out" / "calibrated.urdf"), "calibrated.urdf",
-                                                         job.dataset.robot.urdf->base_link, job.dataset.robot.urdf->tip_link);
+                                                         urdf_robot ? job.dataset.robot.urdf->base_link : "base",
+                                                         urdf_robot ? job.dataset.robot.urdf->tip_link : "flange");
   std::mt19937 rng(6);
   for (int k = 0; k < 100; ++k) {
     Eigen::VectorXd q(6);
@@ -139,6 +140,12 @@ TEST(CalibrateUrdfRobot, ModelFullFoldsTheOriginErrorsIntoCalibratedUrdf) {
     ASSERT_LE(Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle(), 1e-12);
   }
 }
+
+}  // namespace
+
+TEST(CalibrateUrdfRobot, ModelFullFoldsTheOriginErrorsIntoCalibratedUrdf) { expect_full_model_calibrated_urdf(true); }
+
+TEST(CalibrateDhRobot, ModelFullWritesTheCalibratedChainAsUrdf) { expect_full_model_calibrated_urdf(false); }
 
 // Ten records of an arm without origin errors: too few for k folds, so leave
 // one out; the full model predicts them worse than the offsets and is

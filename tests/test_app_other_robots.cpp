@@ -103,3 +103,43 @@ TEST(OtherRobotSession, NoReachablePoseIsOneErrorNamingTheTargets) {
 }
 
 }  // namespace
+
+// A UR10 whose links are as a real one's factory calibration stores them
+// (truth.robot, data/scenarios/ur10-factory-dual-psd.yaml) while the pipeline
+// is told the ideal table: the whole pipeline through the command line.
+// Offsets alone cannot explain the records (exit 3); `--model full` can, and
+// predicts the records it was not fitted on far better than offsets.
+TEST(OtherRobotSession, Ur10WithItsFactoryLinkErrorsCalibratesOnlyWithTheFullModel) {
+  const ScratchDir dir("ur10-factory");
+  const fs::path scenario = kScenarios / "ur10-factory-dual-psd.yaml";
+  const auto simulated =
+      test::run_pointcal({"simulate", "--scenario", scenario.string(), "--out", (dir.path / "dataset").string()}, 300);
+  ASSERT_TRUE(simulated.exited && simulated.status == 0) << simulated.err;
+  const datasets::Dataset dataset = datasets::read_dataset(dir.path / "dataset");
+  EXPECT_FALSE(dataset.ground_truth.has_value()) << "its offsets would describe the nominal arm, not this one";
+  ASSERT_GE(dataset.records.size(), 20u) << simulated.err;
+
+  const auto offsets = test::run_pointcal(
+      {"calibrate", (dir.path / "dataset").string(), "--out", (dir.path / "offsets").string()}, 300);
+  EXPECT_TRUE(offsets.exited && offsets.status == 3) << offsets.err << offsets.out;
+  EXPECT_FALSE(fs::exists(dir.path / "offsets" / "calibrated.urdf"));
+
+  const auto full = test::run_pointcal(
+      {"calibrate", (dir.path / "dataset").string(), "--model", "full", "--out", (dir.path / "full").string()}, 300);
+  ASSERT_TRUE(full.exited && full.status == 0) << full.err << full.out;
+  const datasets::ResultFile result = datasets::read_result_file(dir.path / "full" / "result.yaml");
+  EXPECT_EQ(result.status, "accepted");
+  ASSERT_TRUE(result.extra.count("held_out_comparison"));
+  const double full_mm = result.extra.at("held_out_comparison")["full_mm"].as<double>();
+  const double offsets_mm = result.extra.at("held_out_comparison")["offsets_mm"].as<double>();
+  std::printf("UR10 (factory table), %zu records: held out full %.4f mm, offsets %.4f mm\n", dataset.records.size(),
+              full_mm, offsets_mm);
+  EXPECT_LT(full_mm, 0.05);
+  EXPECT_LT(full_mm, 0.05 * offsets_mm);
+  EXPECT_TRUE(fs::exists(dir.path / "full" / "calibrated.urdf"));
+  // export would drop the origin errors: refused, one error line.
+  const auto exported = test::run_pointcal(
+      {"export", (dir.path / "full").string(), "--format", "ur", "--out", (dir.path / "ur.yaml").string()}, 60);
+  EXPECT_TRUE(exported.exited && exported.status != 0) << exported.out;
+  EXPECT_FALSE(fs::exists(dir.path / "ur.yaml"));
+}

@@ -186,7 +186,7 @@ TEST(PsdFullModel, MonteCarloSigmaIsHonest) {
   ASSERT_TRUE(first.converged) << first.status;
   std::mt19937 rng(34);
   std::normal_distribution<double> unit(0.0, 1.0);
-  std::vector<double> z;
+  std::vector<double> z, z_identified;  // all estimated; the identified ones (the data's sigma, not the prior's) and offsets
   const int trials = 60;
   for (int trial = 0; trial < trials; ++trial) {
     std::vector<double> link(30, 0.0);
@@ -198,24 +198,32 @@ TEST(PsdFullModel, MonteCarloSigmaIsHonest) {
     if (!r.converged) continue;
     for (const auto& p : r.link_parameters) {
       EXPECT_EQ(p.held, first.link_parameters[static_cast<std::size_t>(5 * p.joint + p.component)].held) << p.name;
-      if (p.sigma) z.push_back((p.value - link[static_cast<std::size_t>(5 * p.joint + p.component)]) / *p.sigma);
+      if (!p.sigma) continue;
+      z.push_back((p.value - link[static_cast<std::size_t>(5 * p.joint + p.component)]) / *p.sigma);
+      if (p.identifiable) z_identified.push_back(z.back());
     }
     for (int i = 1; i < 6; ++i)
-      if (r.offsets_sigma_rad[static_cast<std::size_t>(i)])
+      if (r.offsets_sigma_rad[static_cast<std::size_t>(i)]) {
         z.push_back((r.offsets_rad[i] - world.delta_rad[i]) / *r.offsets_sigma_rad[static_cast<std::size_t>(i)]);
+        z_identified.push_back(z.back());
+      }
   }
-  double sum2 = 0.0;
-  int within3 = 0;
-  for (double v : z) {
-    sum2 += v * v;
-    within3 += std::abs(v) < 3.0;
+  for (const auto* set : {&z, &z_identified}) {
+    double sum2 = 0.0;
+    int within3 = 0;
+    for (double v : *set) {
+      sum2 += v * v;
+      within3 += std::abs(v) < 3.0;
+    }
+    const double rms = std::sqrt(sum2 / static_cast<double>(set->size()));
+    std::printf("%d trials, %zu errors (%s): RMS err/sigma %.3f, %.1f %% within 3 sigma\n", trials, set->size(),
+                set == &z ? "every estimated origin error and offset" : "identified origin errors and offsets", rms,
+                100.0 * within3 / static_cast<double>(set->size()));
+    EXPECT_GT(rms, 0.85);
+    EXPECT_LT(rms, 1.15);
+    EXPECT_GE(within3, static_cast<int>(0.98 * static_cast<double>(set->size())));
   }
-  const double rms = std::sqrt(sum2 / static_cast<double>(z.size()));
-  std::printf("%d trials, %zu errors (origin errors, offsets): RMS err/sigma %.3f, %.1f %% within 3 sigma\n", trials,
-              z.size(), rms, 100.0 * within3 / static_cast<double>(z.size()));
-  EXPECT_GT(rms, 0.85);
-  EXPECT_LT(rms, 1.15);
-  EXPECT_GE(within3, static_cast<int>(0.98 * static_cast<double>(z.size())));
+  EXPECT_GT(z_identified.size(), z.size() / 2);
 }
 
 // Every origin error off (the held ones too): poses the fit did not see are

@@ -328,6 +328,9 @@ void validation_step(CalibrationJob& job, const CalibrationJobOptions& options) 
   if (job.dataset.ground_truth) truth = job.dataset.ground_truth->joint_offsets_rad;
   // The workspace accuracy section compares offsets with a truth of offsets;
   // a full model's origin errors are not in it (calibrated.urdf carries them).
+  if (options.tool_accuracy && options.solver.full_model)
+    job.verdict.notes.push_back("no workspace accuracy section for --model full: it compares offsets with a truth of "
+                                "offsets; the held-out records judge the full model");
   if (options.tool_accuracy && !options.solver.full_model) job.accuracy = solver::tool_accuracy(job.dataset.robot, job.result, truth);
   const solver::CalibrationProblem used = solver::without_records(job.problem, job.verdict.outliers);
   const int count = static_cast<int>(used.records.size());

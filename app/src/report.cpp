@@ -410,7 +410,7 @@ std::string terminal_summary(const ReportInputs& in) {
       identified += p.identifiable;
     }
     s << "model full: " << r.link_parameters.size() - static_cast<std::size_t>(held) << " of " << r.link_parameters.size()
-      << " joint origin errors estimated (" << identified << " identified, the rest mostly their priors), " << held
+      << " joint origin errors estimated (" << identified << " identified, the rest weak or mostly their priors), " << held
       << " held (the records cannot determine them); see the report\n";
   }
   s << "joint   offset [mrad]    sigma [mrad]   offset [deg]     sigma [deg]";

@@ -114,7 +114,11 @@ SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::files
   if (!options.resume) datasets::check_output_directory(out_dir);  // before the world is built
   datasets::Dataset header = dataset_header_of(scenario);
   const std::unique_ptr<sim::World> world = sim::make_world(scenario);
-  header.ground_truth = datasets::GroundTruth{world->truth().joint_offsets_rad, world->truth().T_base_fixture};
+  // The ground truth is the joint offsets of the nominal arm; a scenario whose
+  // arm is another table (truth.robot) has none in that form, and writing its
+  // theta deltas as one would make the report compare against a false truth.
+  if (!scenario.truth.robot)
+    header.ground_truth = datasets::GroundTruth{world->truth().joint_offsets_rad, world->truth().T_base_fixture};
 
   std::optional<DatasetSink> sink;
   SimulationJob job;
@@ -123,9 +127,12 @@ SimulationJob run_simulation_job(const sim::Scenario& scenario, const std::files
     const auto& recorded = writer.dataset();
     const ResumePoint point = resume_point(recorded, header, out_dir);
     const std::string file = (out_dir / "dataset.yaml").string();
-    if (!recorded.ground_truth ||
-        !recorded.ground_truth->joint_offsets_rad.isApprox(header.ground_truth->joint_offsets_rad, 0.0) ||
-        !recorded.ground_truth->T_base_fixture.isApprox(header.ground_truth->T_base_fixture, 0.0))
+    const bool same_truth =
+        header.ground_truth ? recorded.ground_truth &&
+                                  recorded.ground_truth->joint_offsets_rad.isApprox(header.ground_truth->joint_offsets_rad, 0.0) &&
+                                  recorded.ground_truth->T_base_fixture.isApprox(header.ground_truth->T_base_fixture, 0.0)
+                            : !recorded.ground_truth.has_value();
+    if (!same_truth)
       throw std::invalid_argument(file + ": cannot resume: its ground_truth is not this scenario's (" + scenario.file +
                                   ")");
     check_session_seed(out_dir, scenario.seed);

@@ -131,8 +131,47 @@ std::string offsets_table_csv(const ResultFile& result, const kinematics::RobotM
   return out.str();
 }
 
+namespace {
+
+// A general chain (a URDF's, or a whole-model calibration's) as it is: joint
+// i's origin O_i = origin_i * Rot(axis_i, theta_offset_i + delta_i) (T_base_link0
+// before the first) and its own axis; exact, where z_axis_chain's DH frames
+// lose digits on near-parallel axes that a calibration has tilted.
+struct UrdfJoints {
+  std::vector<Eigen::Isometry3d> origins;
+  std::vector<Eigen::Vector3d> axes;
+  Eigen::Isometry3d T_last_flange = Eigen::Isometry3d::Identity();
+};
+
+UrdfJoints urdf_joints(const kinematics::RobotModel& robot, const Eigen::VectorXd& offsets_rad) {
+  UrdfJoints out;
+  if (robot.convention != kinematics::DhConvention::general) {
+    const kinematics::ZAxisChain chain = kinematics::z_axis_chain(robot, offsets_rad);
+    out.origins = chain.joint_origins;
+    out.axes.assign(chain.joint_origins.size(), Eigen::Vector3d::UnitZ());
+    out.T_last_flange = chain.T_last_flange;
+    return out;
+  }
+  if (offsets_rad.size() != robot.joint_count() || !offsets_rad.allFinite())
+    throw std::invalid_argument("robot '" + robot.name + "': expected " + std::to_string(robot.joint_count()) +
+                                " finite joint offsets, got " + std::to_string(offsets_rad.size()));
+  for (std::size_t i = 0; i < robot.joints.size(); ++i) {
+    const kinematics::JointDh& j = robot.joints[i];
+    Eigen::Isometry3d O = Eigen::Isometry3d::Identity();
+    O.translation() = j.origin_translation_mm;
+    O.linear() = j.origin_rotation *
+                 kinematics::axis_rotation(j.axis, j.theta_offset_rad + offsets_rad[static_cast<Eigen::Index>(i)]);
+    out.origins.push_back(i == 0 ? robot.T_base_link0 * O : O);
+    out.axes.push_back(j.axis.normalized());
+  }
+  out.T_last_flange = robot.T_linkN_flange;
+  return out;
+}
+
+}  // namespace
+
 std::string chain_urdf(const kinematics::RobotModel& robot, const Eigen::VectorXd& offsets_rad) {
-  const kinematics::ZAxisChain chain = kinematics::z_axis_chain(robot, offsets_rad);
+  const UrdfJoints chain = urdf_joints(robot, offsets_rad);
   std::ostringstream out;
   out << "<?xml version=\"1.0\"?>\n"
       << "<!-- The calibrated chain of '" << xml_text(robot.name) << "', written by pointcal export.\n"
@@ -149,8 +188,9 @@ std::string chain_urdf(const kinematics::RobotModel& robot, const Eigen::VectorX
     out << "  <joint name=\"" << xml_text(joint_name(robot, i)) << "\" type=\"revolute\">\n"
         << "    <parent link=\"" << (i == 0 ? std::string("base") : "link_" + std::to_string(i)) << "\"/>\n"
         << "    <child link=\"link_" << i + 1 << "\"/>\n"
-        << "    " << origin_element(chain.joint_origins[i]) << "\n"
-        << "    <axis xyz=\"0 0 1\"/>\n"
+        << "    " << origin_element(chain.origins[i]) << "\n"
+        << "    <axis xyz=\"" << g17(chain.axes[i].x()) << " " << g17(chain.axes[i].y()) << " " << g17(chain.axes[i].z())
+        << "\"/>\n"
         << "    <limit lower=\"" << g17(j.min_rad) << "\" upper=\"" << g17(j.max_rad)
         << "\" effort=\"0\" velocity=\"0\"/>\n"
         << "  </joint>\n";

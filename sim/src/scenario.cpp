@@ -101,6 +101,12 @@ Scenario read_scenario(const datasets::YamlNode& root) {
   s.truth.joint_offsets_rad = truth["joint_offsets"].as_doubles(static_cast<std::size_t>(n));
   s.truth.T_base_fixture = datasets::read_transform(truth["T_base_fixture"]);
   if (auto laser = truth.optional("laser")) s.truth.laser = datasets::read_laser(*laser);
+  if (auto robot = truth.optional("robot")) {
+    s.truth.robot = datasets::read_robot(*robot);
+    if (s.truth.robot->joint_count() != n)
+      robot->fail("a robot of the nominal's " + std::to_string(n) + " joints, got " +
+                  std::to_string(s.truth.robot->joint_count()));
+  }
   if (auto he = truth.optional("T_flange_camera")) s.truth.T_flange_camera = datasets::read_transform(*he);
   if (auto psds = truth.optional("psds")) {
     for (const auto& p : psds->elements()) {
@@ -199,7 +205,7 @@ kinematics::Fixture manufactured_fixture(const kinematics::Fixture& drawing, con
 
 WorldTruth world_truth(const Scenario& s) {
   WorldTruth t;
-  t.robot = s.robot;
+  t.robot = s.truth.robot.value_or(s.robot);
   t.joint_offsets_rad = s.truth.joint_offsets_rad;
   t.laser = s.truth.laser.value_or(s.laser);
   t.camera = s.camera;

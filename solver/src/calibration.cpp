@@ -116,6 +116,8 @@ struct Built {
   std::vector<std::string> labels;                   // one per tangent coordinate
   std::vector<std::optional<double>> prior_sigma;    // one per tangent coordinate
   std::vector<int> link_free;                        // free origin errors, in their labels' order
+  int offset_columns = 0;                            // the first labels are the free offsets'
+  int link_first_column = -1;                        // where the origin errors' labels start (-1: none)
   int data_residuals = 0;
 };
 
@@ -220,6 +222,7 @@ class FullModel {
       b.free_blocks.push_back(d);
       b.labels.push_back("delta_" + std::to_string(i + 1));
       b.prior_sigma.push_back(std::nullopt);
+      ++b.offset_columns;
     }
     add_fixture_pose(b, s.q_base_fixture.data(), s.t_base_fixture.data(), "T_base_fixture", f.fixture);
     add_fixture_pose(b, s.q_base_fixture_2.data(), s.t_base_fixture_2.data(), "T_base_fixture_2", f.fixture);
@@ -273,6 +276,7 @@ class FullModel {
     }
     if (!held.empty()) p.SetManifold(block, new ceres::SubsetManifold(size, held));
     b.free_blocks.push_back(block);
+    b.link_first_column = static_cast<int>(b.labels.size());
     for (int c : b.link_free) {
       const std::optional<double>& tolerance =
           c % kLinkComponents < 3 ? problem_.link_tolerance_mm : problem_.link_tolerance_rad;
@@ -514,36 +518,38 @@ void select_full_model(FullModel& model, State& state, Freedom& freedom, const S
   Built b = model.build(state, freedom, false);
   const Eigen::MatrixXd J = whitened_jacobian(b, nullptr, true);
   if (J.size() == 0) return;  // not evaluable here: the solve will say so
+  // Columns: the free offsets first, the origin errors last (build's order), the nuisance between.
+  const int columns = static_cast<int>(b.labels.size());
+  const int link_first = b.link_first_column >= 0 ? b.link_first_column : columns;
   std::vector<int> order;
-  for (const char* group : {"", "delta_", "origin_"})
-    for (std::size_t c = 0; c < b.labels.size(); ++c) {
-      const std::string& label = b.labels[c];
-      const bool offset = label.rfind("delta_", 0) == 0, link = label.rfind("origin_", 0) == 0;
-      if ((group[0] == 0 && !offset && !link) || (group[0] != 0 && label.rfind(group, 0) == 0))
-        order.push_back(static_cast<int>(c));
-    }
+  for (int c = b.offset_columns; c < link_first; ++c) order.push_back(c);
+  for (int c = 0; c < b.offset_columns; ++c) order.push_back(c);
+  for (int c = link_first; c < columns; ++c) order.push_back(c);
   const BaseParameterSelection selection = select_base_parameters(J, order, options.dependence_tolerance);
-  std::size_t link_column = 0;
-  while (link_column < b.labels.size() && b.labels[link_column].rfind("origin_", 0) != 0) ++link_column;
+  std::vector<int> offset_joint;  // joint of each offset column
+  for (int i = 0; i < static_cast<int>(freedom.offset.size()); ++i)
+    if (freedom.offset[static_cast<std::size_t>(i)]) offset_joint.push_back(i);
   for (std::size_t h = 0; h < selection.held.size(); ++h) {
-    const std::size_t c = static_cast<std::size_t>(selection.held[h]);
-    const std::string& label = b.labels[c];
+    const int c = selection.held[h];
+    const std::string& label = b.labels[static_cast<std::size_t>(c)];
     const std::string text = describe(components_of(selection.null_directions[h], b.labels));
-    if (label.rfind("delta_", 0) == 0) {
-      const int joint = std::stoi(label.substr(6)) - 1;
+    if (c < b.offset_columns) {
+      const int joint = offset_joint[static_cast<std::size_t>(c)];
       freedom.offset[static_cast<std::size_t>(joint)] = false;
       state.offsets[static_cast<std::size_t>(joint)] = 0.0;
       result.gauges.push_back(label);
       result.identifiability[static_cast<std::size_t>(joint)] =
           "gauge: the data cannot tell it from the other parameters of the null direction " + text + "; held at 0";
-    } else if (label.rfind("origin_", 0) == 0) {
-      const int index = b.link_free[c - link_column];
+    } else if (c >= link_first) {
+      const int index = b.link_free[static_cast<std::size_t>(c - link_first)];
       freedom.link[static_cast<std::size_t>(index)] = false;
       LinkParameter& p = result.link_parameters[static_cast<std::size_t>(index)];
       p.held = true;
       p.identifiability = "not determined by the data (null direction " + text + "); held at 0";
     } else {
-      result.warnings.push_back("the records cannot determine " + label + " (null direction " + text + ")");
+      const bool prior = b.prior_sigma[static_cast<std::size_t>(c)].has_value();
+      result.warnings.push_back("the records alone cannot determine " + label + " (null direction " + text + ")" +
+                                (prior ? ": its tolerance sets it" : ""));
     }
   }
 }
@@ -564,7 +570,10 @@ void fill_link_parameters(const kinematics::RobotModel& robot, CalibrationResult
       for (const auto& [name, component] : w.components)
         if (name == p.name && std::abs(component) > 0.3) weak = true;
     if (!p.sigma) {
-      p.identifiability = result.converged ? "covariance failed (rank deficient)" : "not converged";
+      p.identifiability = !result.converged ? "not converged"
+                          : result.parameter_covariance.size() == 0 && result.singular_values.size() == 0
+                              ? "estimated (not analysed)"
+                              : "covariance failed (rank deficient)";
     } else if (weak) {
       p.identifiability = "weakly determined: it takes part in a weak direction of the records";
     } else if (it->prior_sigma && *p.sigma > 0.7 * *it->prior_sigma) {
@@ -877,6 +886,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   if (options.full_model) {
     state.link.assign(static_cast<std::size_t>(kLinkComponents * n), 0.0);
     result.link_parameters = link_parameter_list(n);
+    result.origin_corrections.assign(static_cast<std::size_t>(n), Eigen::Isometry3d::Identity());  // until solved
   }
 
   Freedom all;

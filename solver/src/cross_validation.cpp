@@ -187,7 +187,9 @@ FoldPrediction predict_fold(const CalibrationProblem& held_out, const Calibratio
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, m);
   for (Eigen::Index c = 0; c < m; ++c) {
     const std::string& name = fit.parameters[static_cast<std::size_t>(c)].name;
-    const double h = name.size() > 3 && name.compare(name.size() - 3, 3, "_mm") == 0 ? 1e-3 : 1e-5;
+    const bool mm = (name.size() > 3 && name.compare(name.size() - 3, 3, "_mm") == 0) ||
+                    (name.rfind("origin_", 0) == 0 && name.find(".tilt_") == std::string::npos);
+    const double h = mm ? 1e-3 : 1e-5;
     const auto plus = evaluate(held_out, moved(fit, static_cast<std::size_t>(c), h), false);
     const auto minus = evaluate(held_out, moved(fit, static_cast<std::size_t>(c), -h), false);
     for (std::size_t k = 0; k < f.index.size(); ++k) {

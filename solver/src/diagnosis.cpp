@@ -242,7 +242,7 @@ std::optional<std::string> reach_trend(const CalibrationProblem& problem, const 
 }
 
 void write_diagnosis(std::vector<Tried>& tried, const CalibrationProblem& problem, const CalibrationResult& fit,
-                     Verdict& v) {
+                     bool full_model, Verdict& v) {
   std::sort(tried.begin(), tried.end(), [](const Tried& a, const Tried& b) {
     if (a.hypothesis.explains != b.hypothesis.explains) return a.hypothesis.explains;
     return a.score < b.score;
@@ -264,10 +264,14 @@ void write_diagnosis(std::vector<Tried>& tried, const CalibrationProblem& proble
             format_number(tried.front().hypothesis.reduced_chi2, 3) + ")";
   v.diagnosis.push_back(line);
   if (trend) v.diagnosis.push_back(*trend);
-  v.diagnosis.push_back("most likely the arm's geometry differs from its model beyond the joint offsets (link "
-                        "lengths, joint axes: check the robot model, and calibrate the full kinematic model once "
-                        "--model full exists), or the noise is larger than the dataset's noise block says (the "
-                        "residuals are " + format_number(std::sqrt(std::max(fit.reduced_chi2, 0.0)), 3) +
+  const std::string geometry =
+      full_model ? "most likely the arm's geometry differs from its model beyond what the full model allows (the joint "
+                   "origins' errors larger than --link-tolerance-mm/-rad: loosen them; or an error the model has no "
+                   "parameter for, such as a gear ratio or a bent tool)"
+                 : "most likely the arm's geometry differs from its model beyond the joint offsets (link lengths, joint "
+                   "axes: check the robot model, or calibrate the whole kinematic model with --model full)";
+  v.diagnosis.push_back(geometry + ", or the noise is larger than the dataset's noise block says (the residuals are " +
+                        format_number(std::sqrt(std::max(fit.reduced_chi2, 0.0)), 3) +
                         " times it: re-measure the joint repeatability and PSD noise)");
 }
 
@@ -283,7 +287,7 @@ void diagnose(const CalibrationProblem& problem, const SolverOptions& options, c
     if (used.count(problem.fixture.psds[k].id)) tried.push_back(try_psd(problem, options, vo, fit, k));
   tried.push_back(try_laser(problem, options, vo, fit));
   for (std::size_t split : step_candidates(problem, fit, 3)) tried.push_back(try_moved(problem, options, vo, fit, split));
-  write_diagnosis(tried, problem, fit, v);
+  write_diagnosis(tried, problem, fit, options.full_model, v);
 }
 
 namespace {

@@ -198,15 +198,24 @@ std::optional<std::string> implausible_priors(const CalibrationResult& r, double
   const double p = chi_square_upper_tail(total, count);
   if (p >= level) return std::nullopt;
   std::vector<std::pair<double, std::string>> ranked;
-  for (const auto& [name, g] : groups)
-    ranked.push_back({g.first / g.second, (name == "laser" ? std::string("the laser mount") : name) + " (" +
-                                              format_number(std::sqrt(g.first / g.second), 3) + " times)"});
+  for (const auto& [name, g] : groups) {
+    const std::string what = name == "laser"                  ? std::string("the laser mount")
+                             : name.rfind("origin_", 0) == 0 ? "joint " + name.substr(7) + "'s origin"
+                                                             : name;
+    ranked.push_back({g.first / g.second, what + " (" + format_number(std::sqrt(g.first / g.second), 3) + " times)"});
+  }
   std::sort(ranked.rbegin(), ranked.rend());
   std::string list;
-  for (std::size_t k = 0; k < ranked.size() && k < 2; ++k) list += (k ? ", " : "") + ranked[k].second;
-  return "the deviations estimated within the file's tolerances come out beyond them (" + format_p(p) + " over " +
-         std::to_string(count) + " coordinates; largest " + list + " the declared tolerance): the cell is not "
-         "within the tolerances the files declare";
+  bool origins = false;
+  for (std::size_t k = 0; k < ranked.size() && k < 2; ++k) {
+    list += (k ? ", " : "") + ranked[k].second;
+    origins = origins || ranked[k].second.find("'s origin") != std::string::npos;
+  }
+  return "the deviations estimated within their tolerances come out beyond them (" + format_p(p) + " over " +
+         std::to_string(count) + " coordinates; largest " + list + " the tolerance): the cell is not within the " +
+         (origins ? "tolerances declared (for the joint origins --link-tolerance-mm and --link-tolerance-rad: the arm is "
+                    "further off than they allow)"
+                  : "tolerances the files declare");
 }
 
 void judge(const CalibrationProblem& problem, const SolverOptions& options, const VerdictOptions& vo,

@@ -32,7 +32,9 @@ std::string offsets_table_csv(const ResultFile& result, const kinematics::RobotM
 /// A URDF of the calibrated chain (for a robot given as a DH or MDH table, or
 /// any model): links `base`, `link_1` ... `link_N`, `flange`; joint i
 /// (named as in the model, else `joint_i`) revolute about its z axis with the
-/// origin O_i of kinematics::z_axis_chain (offsets folded in), limits from
+/// origin O_i of kinematics::z_axis_chain (offsets folded in) for a DH or MDH
+/// table; a general chain (URDF, or a `--model full` calibration) keeps its
+/// own origins and axes (offsets folded in, exact); limits from
 /// the model, effort and velocity 0 (pointcal knows no dynamics); a fixed
 /// joint `flange_fixed` to `flange`. Metres, 17 significant digits: its FK
 /// with the raw readings is the calibrated model's.

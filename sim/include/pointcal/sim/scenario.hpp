@@ -38,6 +38,10 @@ struct ScenarioTruth {
   std::optional<kinematics::LaserBeam> laser;            ///< absent: the nominal mount
   std::optional<Eigen::Isometry3d> T_flange_camera;      ///< absent: the nominal hand-eye
   std::vector<PsdTruth> psds;                            ///< the rest get drawn manufacturing errors
+  /// The real arm (`truth.robot`, a robot section of the same joint count):
+  /// its geometry moves the simulated arm while the pipeline is told the
+  /// nominal `robot`; absent: the nominal table (only the offsets are off).
+  std::optional<kinematics::RobotModel> robot;
 };
 
 /// What the session is asked to do (datasets/session_plan.hpp: the same

@@ -104,7 +104,9 @@ class ChainResidual {
         lit_(std::move(lit)),
         q_(std::move(joints_q_rad)),
         readings_(std::move(readings_mm)),
-        sqrt_information_(std::move(sqrt_information)) {}
+        sqrt_information_(std::move(sqrt_information)) {
+    if (with_links()) general_ = std::make_shared<const kinematics::RobotModel>(kinematics::to_general_chain(*robot_));
+  }
 
   int joint_count() const { return robot_->joint_count(); }
   int chain_length() const { return static_cast<int>(T_fixture_psd_drawn_.size()); }
@@ -201,7 +203,7 @@ class ChainResidual {
       for (int k = 0; k < kLinkComponents; ++k) v[k] = value_of(links[kLinkComponents * i + k]);
       E.push_back(origin_correction(v, tilt_axes_[static_cast<std::size_t>(i)]));
     }
-    return kinematics::with_origin_corrections(*robot_, E);
+    return kinematics::with_origin_corrections(*general_, E);  // the general chain once, not per evaluation
   }
 
   /// The beam's derivative with respect to each origin error: joint i's
@@ -239,6 +241,7 @@ class ChainResidual {
   Eigen::VectorXd q_;
   std::vector<Eigen::Vector2d> readings_;
   Eigen::MatrixXd sqrt_information_;
+  std::shared_ptr<const kinematics::RobotModel> general_;  // with links: the arm as a general chain
 };
 
 }  // namespace pointcal::solver
