@@ -96,6 +96,7 @@ TEST(CellFile, BadDriversAreErrorsNamingTheKey) {
   expect_file_error(example_with("cone_range_rad: [0.15, 0.6]", "cone_range_rad: [0.15, 0.6]\n  fine_tolerance_mm: -1"),
                     "session.fine_tolerance_mm");
   expect_file_error(example_with("cone_range_rad: [0.15, 0.6]", "cone_range_rad: [0.15, 0.6]\n  planner: best"), "session.planner");
+  expect_file_error(example_with("cone_range_rad: [0.15, 0.6]", "cone_range_rad: [0.15, 0.6]\n  model: links"), "session.model");
 }
 
 TEST(FolderCamera, ReplaysImagesInNameOrderAsGreyOfTheModelsSize) {

@@ -3,7 +3,9 @@
 // and the greedy choice against random choices of the same size.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "aligned_poses.hpp"
@@ -38,15 +40,19 @@ solver::CalibrationProblem noiseless_problem(const std::vector<int>& per_target,
   return p;
 }
 
-double log_det_offsets(const solver::PredictedUncertainty& p) {
+// log det of the predicted covariance of the parameters whose labels start with one of `prefixes`.
+double log_det_of(const solver::PredictedUncertainty& p, const std::vector<std::string>& prefixes) {
   std::vector<Eigen::Index> idx;
   for (std::size_t k = 0; k < p.labels.size(); ++k)
-    if (p.labels[k].rfind("delta_", 0) == 0) idx.push_back(static_cast<Eigen::Index>(k));
+    for (const std::string& prefix : prefixes)
+      if (p.labels[k].rfind(prefix, 0) == 0) idx.push_back(static_cast<Eigen::Index>(k));
   Eigen::MatrixXd block(static_cast<Eigen::Index>(idx.size()), static_cast<Eigen::Index>(idx.size()));
   for (std::size_t a = 0; a < idx.size(); ++a)
     for (std::size_t b = 0; b < idx.size(); ++b) block(a, b) = p.covariance(idx[a], idx[b]);
   return std::log(block.determinant());
 }
+
+double log_det_offsets(const solver::PredictedUncertainty& p) { return log_det_of(p, {"delta_"}); }
 }  // namespace
 
 TEST(SolverObservability, PredictionMatchesCalibratesCovarianceOnNoiselessRecords) {
@@ -92,5 +98,90 @@ TEST(SolverObservability, GreedyChoiceBeatsRandomChoicesOfTheSameSize) {
       for (int k = 0; k < 4; ++k) random.records.push_back(candidates.records[static_cast<std::size_t>(pool[k])]);
     }
     EXPECT_LT(greedy, log_det_offsets(solver::predict_uncertainty(random, job_like()))) << "random choice " << trial;
+  }
+}
+
+namespace {
+solver::SolverOptions full_job_like() {
+  solver::SolverOptions o = job_like();
+  o.full_model = true;
+  return o;
+}
+
+solver::CalibrationProblem with_link_priors(solver::CalibrationProblem p) {
+  p.link_tolerance_mm = 1.0;
+  p.link_tolerance_rad = 0.005;
+  return p;
+}
+
+// log det of the covariance of the estimated parameters (offsets and origin errors).
+double log_det_estimated(const solver::PredictedUncertainty& p) { return log_det_of(p, {"delta_", "origin_"}); }
+}  // namespace
+
+// `--model full`: before any pose is taken, the prediction holds what the
+// solve will hold (same names) and predicts each origin error's sigma as the
+// solve's covariance reports it on noiseless records.
+TEST(SolverObservability, FullModelPredictionMatchesCalibrate) {
+  const solver::CalibrationProblem problem = with_link_priors(noiseless_problem({12, 12, 10}, 51));
+  const solver::PredictedUncertainty predicted = solver::predict_uncertainty(problem, full_job_like());
+  const solver::CalibrationResult solved = solver::calibrate(problem, full_job_like());
+  ASSERT_TRUE(solved.converged) << solved.status;
+  EXPECT_EQ(predicted.gauges, solved.gauges);
+  std::vector<std::string> held_solved;
+  for (const auto& p : solved.link_parameters)
+    if (p.held) held_solved.push_back(p.name);
+  ASSERT_EQ(predicted.held.size(), held_solved.size());
+  for (std::size_t k = 0; k < held_solved.size(); ++k)
+    EXPECT_EQ(predicted.held[k].rfind(held_solved[k] + " (null direction", 0), 0u) << predicted.held[k];
+  int compared = 0;
+  for (const auto& p : solved.link_parameters) {
+    if (p.held || !p.sigma) continue;
+    const auto at = std::find(predicted.labels.begin(), predicted.labels.end(), p.name);
+    ASSERT_NE(at, predicted.labels.end()) << p.name;
+    const auto k = static_cast<Eigen::Index>(at - predicted.labels.begin());
+    EXPECT_NEAR(std::sqrt(predicted.covariance(k, k)), *p.sigma, 1e-3 * *p.sigma) << p.name;
+    ++compared;
+  }
+  EXPECT_GE(compared, 10);
+  for (int j = 0; j < 6; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    ASSERT_EQ(predicted.offset_sigma_rad[k].has_value(), solved.offsets_sigma_rad[k].has_value()) << "joint " << j + 1;
+    if (predicted.offset_sigma_rad[k])
+      EXPECT_NEAR(*predicted.offset_sigma_rad[k], *solved.offsets_sigma_rad[k], 1e-3 * *solved.offsets_sigma_rad[k]);
+  }
+}
+
+// Poses chosen for the full model determine the origin errors better than
+// poses chosen for the offsets alone (the same candidates and counts),
+// judged by the full model's predicted covariance of what it estimates.
+TEST(SolverObservability, FullModelChoiceDeterminesTheOriginErrorsBetter) {
+  const solver::CalibrationProblem candidates = with_link_priors(noiseless_problem({30, 30, 30}, 61));
+  const std::map<std::string, int> per_target{{"A", 8}, {"B", 8}, {"P", 8}};
+  const auto for_full = solver::select_by_observability(candidates, per_target, full_job_like());
+  const auto for_offsets = solver::select_by_observability(candidates, per_target, job_like());
+  ASSERT_EQ(for_full.chosen.size(), 24u);
+  solver::CalibrationProblem offsets_choice = candidates;
+  offsets_choice.records.clear();
+  for (int c : for_offsets.chosen) offsets_choice.records.push_back(candidates.records[static_cast<std::size_t>(c)]);
+  const solver::PredictedUncertainty offsets_choice_full = solver::predict_uncertainty(offsets_choice, full_job_like());
+  const double full = log_det_estimated(for_full.predicted), offsets = log_det_estimated(offsets_choice_full);
+  std::printf("log det of the estimated parameters' covariance: chosen for the full model %.2f, for the offsets %.2f; "
+              "held %zu and %zu\n", full, offsets, for_full.predicted.held.size(), offsets_choice_full.held.size());
+  ASSERT_EQ(for_full.predicted.labels, offsets_choice_full.labels);  // the same parameters held: comparable
+  EXPECT_LT(full, offsets);
+  // And better than choices at random of the same counts.
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 10; ++trial) {
+    solver::CalibrationProblem random = candidates;
+    random.records.clear();
+    for (int t = 0; t < 3; ++t) {
+      std::vector<int> pool(30);
+      for (int k = 0; k < 30; ++k) pool[static_cast<std::size_t>(k)] = 30 * t + k;
+      std::shuffle(pool.begin(), pool.end(), rng);
+      for (int k = 0; k < 8; ++k) random.records.push_back(candidates.records[static_cast<std::size_t>(pool[k])]);
+    }
+    const double r = log_det_estimated(solver::predict_uncertainty(random, full_job_like()));
+    std::printf("  random choice %d: %.2f\n", trial, r);
+    EXPECT_LT(full, r) << "random choice " << trial;
   }
 }

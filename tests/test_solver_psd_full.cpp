@@ -114,18 +114,19 @@ TEST(PsdFullModel, ResidualDerivativeOfTheOriginErrorsMatchesFiniteDifferences) 
     EXPECT_TRUE(cost->Evaluate(blocks.data(), r.data(), nullptr));
     return r;
   };
-  const std::size_t link_block = blocks.size() - 1;
-  double worst = 0.0;
-  for (int c = 0; c < 30; ++c) {
-    const double h = c % 5 < 3 ? 1e-4 : 1e-6;
-    double& x = link[static_cast<std::size_t>(c)];
+  auto central_difference = [&](double& x, double h) {
     const double x0 = x;
     x = x0 + h;
     const Eigen::Vector4d plus = residual_at();
     x = x0 - h;
     const Eigen::Vector4d minus = residual_at();
     x = x0;
-    const Eigen::Vector4d numeric = (plus - minus) / (2 * h);
+    return Eigen::Vector4d((plus - minus) / (2 * h));
+  };
+  const std::size_t link_block = blocks.size() - 1;
+  double worst = 0.0;
+  for (int c = 0; c < 30; ++c) {
+    const Eigen::Vector4d numeric = central_difference(link[static_cast<std::size_t>(c)], c % 5 < 3 ? 1e-4 : 1e-6);
     Eigen::Vector4d analytic;
     for (int row = 0; row < 4; ++row) analytic[row] = jacobian_storage[link_block][static_cast<std::size_t>(row * 30 + c)];
     const double scale = std::max(1e-3, numeric.norm());
@@ -136,14 +137,7 @@ TEST(PsdFullModel, ResidualDerivativeOfTheOriginErrorsMatchesFiniteDifferences) 
   }
   // And the offsets, whose twists now run through the corrected arm.
   for (int i = 0; i < 6; ++i) {
-    double& x = offsets[static_cast<std::size_t>(i)];
-    const double x0 = x, h = 1e-6;
-    x = x0 + h;
-    const Eigen::Vector4d plus = residual_at();
-    x = x0 - h;
-    const Eigen::Vector4d minus = residual_at();
-    x = x0;
-    const Eigen::Vector4d numeric = (plus - minus) / (2 * h);
+    const Eigen::Vector4d numeric = central_difference(offsets[static_cast<std::size_t>(i)], 1e-6);
     const Eigen::Map<const Eigen::Vector4d> analytic(jacobian_storage[static_cast<std::size_t>(i)].data());
     EXPECT_LT((analytic - numeric).norm(), 1e-6 * std::max(1.0, numeric.norm())) << "delta_" << i + 1;
   }
@@ -237,17 +231,7 @@ TEST(PsdFullModel, PosesItDidNotSeeArePredictedAsOffsetsCannot) {
   const auto train = problem_for(world, spread_specs(43), 44);
   const auto test_set = problem_for(world, spread_specs(45), 46);
   auto held_out_rms = [&](const solver::CalibrationResult& fit) {
-    double sum2 = 0.0;
-    int coordinates = 0;
-    for (const auto& record : solver::evaluate_records(test_set, fit)) {
-      EXPECT_TRUE(record.has_value());
-      if (!record) continue;
-      for (const auto& psd : *record) {
-        sum2 += psd.residual_mm.squaredNorm();
-        coordinates += 2;
-      }
-    }
-    return std::sqrt(sum2 / coordinates);
+    return test::residual_rms_mm(solver::evaluate_records(test_set, fit));
   };
   const solver::CalibrationResult full = solver::calibrate(train, full_options());
   const solver::CalibrationResult offsets = solver::calibrate(train);

@@ -86,20 +86,6 @@ solver::SolverOptions full_options() {
   return o;
 }
 
-double rms_of(const std::vector<std::optional<std::vector<solver::PsdResidual>>>& residuals) {
-  double sum2 = 0.0;
-  int coordinates = 0;
-  for (const auto& record : residuals) {
-    EXPECT_TRUE(record.has_value());
-    if (!record) continue;
-    for (const auto& psd : *record) {
-      sum2 += psd.residual_mm.squaredNorm();
-      coordinates += 2;
-    }
-  }
-  return std::sqrt(sum2 / coordinates);
-}
-
 }  // namespace
 
 // How far the stored table is from the ideal one, at the flange: millimetres
@@ -135,8 +121,8 @@ TEST(Ur10FactoryCalibration, OffsetsAloneAreRejectedTheFullModelCalibrates) {
   const solver::CheckedCalibration offsets = solver::calibrate_with_verdict(train);
   const solver::CheckedCalibration full = solver::calibrate_with_verdict(train, full_options());
   ASSERT_TRUE(full.result.converged) << full.result.status;
-  const double rms_full = rms_of(solver::evaluate_records(unseen, full.result));
-  const double rms_offsets = rms_of(solver::evaluate_records(unseen, offsets.result));
+  const double rms_full = test::residual_rms_mm(solver::evaluate_records(unseen, full.result));
+  const double rms_offsets = test::residual_rms_mm(solver::evaluate_records(unseen, offsets.result));
   int kept = 0, identified = 0;
   for (const auto& p : full.result.link_parameters) {
     kept += !p.held;

@@ -1,5 +1,7 @@
 #include "pointcal/app/observability_planner.hpp"
 
+#include "pointcal/app/calibration_job.hpp"
+
 #include <limits>
 #include <map>
 #include <string>
@@ -58,6 +60,10 @@ servo::PosePlan plan_poses_by_observability(const servo::CellModel& model, const
   problem.records = aligned_stand_ins(model, candidates);
   problem.noise = noise;
   problem.T_base_fixture_guess = T_base_fixture;
+  if (solver_options.full_model) {  // the calibration job's priors of the origin errors
+    problem.link_tolerance_mm = CalibrationJobOptions{}.link_tolerance_mm;
+    problem.link_tolerance_rad = CalibrationJobOptions{}.link_tolerance_rad;
+  }
   const solver::ObservabilitySelection selection = solver::select_by_observability(problem, wanted, solver_options);
   if (predicted) *predicted = selection.predicted;
 

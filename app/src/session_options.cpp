@@ -27,13 +27,15 @@ servo::SessionOptions session_options_from_plan(const datasets::SessionPlan& ses
   const std::string planner = session.planner.empty() ? kDefaultPlanner : session.planner;
   if (planner == "observability") {
     const servo::PosePlanOptions plan = options.plan;
-    options.planner = [plan, noise](const servo::CellModel& model, const Eigen::Isometry3d& T_base_fixture,
-                                    const Eigen::VectorXd& q) {
+    solver::SolverOptions solver = default_job_solver_options();
+    solver.full_model = session.model == "full";  // poses for the origin errors too
+    options.planner = [plan, noise, solver](const servo::CellModel& model, const Eigen::Isometry3d& T_base_fixture,
+                                            const Eigen::VectorXd& q) {
       // Candidates that cannot identify the offsets together (a singular
       // information) leave nothing to rank: spread them and say so; the
       // calibration then reports what the records can identify.
       try {
-        return plan_poses_by_observability(model, T_base_fixture, q, plan, noise, default_job_solver_options());
+        return plan_poses_by_observability(model, T_base_fixture, q, plan, noise, solver);
       } catch (const solver::SingularInformation& e) {
         servo::PosePlan spread = servo::plan_poses(model, T_base_fixture, q, plan);
         spread.messages.insert(spread.messages.begin(),

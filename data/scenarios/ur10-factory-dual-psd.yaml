@@ -80,6 +80,8 @@ truth:
   # truth.psds absent: the PSDs are as drawn, except for the manufacturing error
   # that sim: below asks for.
 session:
+  # Poses chosen for the full model (origin errors too), not the offsets alone.
+  model: full
   view_joints: [[2.564607, 0.293011, -1.816801, -0.047007, -1.570796, -2.147782]]
   poses_per_target: {A: 12, B: 12, P: 8}
 seed: 1

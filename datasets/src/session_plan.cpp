@@ -51,6 +51,10 @@ SessionPlan read_session_plan(const YamlNode& session, const kinematics::RobotMo
     if (!(t > 0) || !std::isfinite(t)) v.fail("a tolerance > 0 in mm");
     plan.fine_tolerance_mm = t;
   });
+  optional_key(session, "model", [&](const auto& v) {
+    plan.model = v.as_string();
+    if (plan.model != "offsets" && plan.model != "full") v.fail("offsets or full");
+  });
   optional_key(session, "planner", [&](const auto& v) {
     plan.planner = v.as_string();
     if (plan.planner != "observability" && plan.planner != "spread") v.fail("observability or spread");

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -21,14 +22,17 @@ namespace {
 using detail::PreparedRecord;
 
 // Columns of the full parameter vector: offsets, fixture rotation tangent
-// (3), fixture translation (3), 4 per fixture PSD, laser mount (4).
+// (3), fixture translation (3), 4 per fixture PSD, laser mount (4), and for
+// the full model the 5 n origin errors.
 struct Layout {
-  int n = 0, psds = 0;
+  int n = 0, psds = 0, links = 0;
   int rotation() const { return n; }
   int translation() const { return n + 3; }
   int psd(int k) const { return n + 6 + 4 * k; }
   int laser() const { return n + 6 + 4 * psds; }
-  int size() const { return n + 10 + 4 * psds; }
+  int link() const { return n + 10 + 4 * psds; }
+  int size() const { return n + 10 + 4 * psds + links; }
+  bool estimated(int column) const { return column < n || column >= link(); }  // offsets and origin errors
 };
 
 struct Linearised {
@@ -49,6 +53,7 @@ Linearised linearise(const CalibrationProblem& problem, const SolverOptions& opt
   Layout& L = out.layout;
   L.n = problem.robot.joint_count();
   L.psds = static_cast<int>(fixture.psds.size());
+  if (options.full_model) L.links = kLinkComponents * L.n;
   const int P = L.size();
   out.labels.resize(static_cast<std::size_t>(P));
   out.free.assign(static_cast<std::size_t>(P), false);
@@ -95,13 +100,24 @@ Linearised linearise(const CalibrationProblem& problem, const SolverOptions& opt
     }
   }
 
+  for (int c = 0; c < L.links; ++c) {
+    const int col = L.link() + c;
+    out.labels[static_cast<std::size_t>(col)] = link_parameter_name(c / kLinkComponents, c % kLinkComponents);
+    out.free[static_cast<std::size_t>(col)] = true;
+    const std::optional<double>& tolerance =
+        c % kLinkComponents < 3 ? problem.link_tolerance_mm : problem.link_tolerance_rad;
+    if (tolerance && *tolerance > 0) out.prior_information[col] = 1.0 / (*tolerance * *tolerance);
+  }
+
   // The linearisation point: zero offsets and deviations, the fixture estimate.
   const Eigen::Quaterniond q_fixture(problem.T_base_fixture_guess->linear());
   double q_block[4] = {q_fixture.x(), q_fixture.y(), q_fixture.z(), q_fixture.w()};
   double t_block[3] = {problem.T_base_fixture_guess->translation().x(), problem.T_base_fixture_guess->translation().y(),
                        problem.T_base_fixture_guess->translation().z()};
   double zero4[4] = {0, 0, 0, 0};
-  std::vector<double> offsets(static_cast<std::size_t>(L.n), 0.0);
+  std::vector<double> offsets(static_cast<std::size_t>(L.n), 0.0), links(static_cast<std::size_t>(L.links), 0.0);
+  const auto tilt_axes = options.full_model ? link_tilt_axes(problem.robot)
+                                            : std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>{};
   double plus_jacobian[12];
   ceres::EigenQuaternionManifold().PlusJacobian(q_block, plus_jacobian);
   const Eigen::Map<const Eigen::Matrix<double, 4, 3, Eigen::RowMajor>> dq_dtangent(plus_jacobian);
@@ -113,7 +129,7 @@ Linearised linearise(const CalibrationProblem& problem, const SolverOptions& opt
     for (int k : rec.chain_psd) drawn.push_back(fixture.psds[static_cast<std::size_t>(k)].T_fixture_psd);
     const int rows = 2 * static_cast<int>(rec.readings_mm.size());
     const ChainResidual raw(robot, problem.laser, drawn, rec.lit, rec.joints_q_rad, rec.readings_mm,
-                            Eigen::MatrixXd::Identity(rows, rows));
+                            Eigen::MatrixXd::Identity(rows, rows), tilt_axes);
     std::unique_ptr<ceres::CostFunction> cost(ChainResidual::Create(raw));
     std::vector<double*> blocks;
     for (double& d : offsets) blocks.push_back(&d);
@@ -121,6 +137,7 @@ Linearised linearise(const CalibrationProblem& problem, const SolverOptions& opt
     blocks.push_back(t_block);
     for (std::size_t k = 0; k < rec.chain_psd.size(); ++k) blocks.push_back(zero4);
     blocks.push_back(zero4);
+    if (L.links) blocks.push_back(links.data());
     const std::vector<int> sizes = raw.block_sizes();
     std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jac;
     std::vector<double*> jac_ptr;
@@ -138,7 +155,8 @@ Linearised linearise(const CalibrationProblem& problem, const SolverOptions& opt
     J.middleCols(L.translation(), 3) = jac[static_cast<std::size_t>(L.n + 1)];
     for (std::size_t k = 0; k < rec.chain_psd.size(); ++k)
       J.middleCols(L.psd(rec.chain_psd[k]), 4) = jac[static_cast<std::size_t>(L.n) + 2 + k];
-    J.middleCols(L.laser(), 4) = jac.back();
+    J.middleCols(L.laser(), 4) = jac[static_cast<std::size_t>(L.n) + 2 + rec.chain_psd.size()];
+    if (L.links) J.middleCols(L.link(), L.links) = jac.back();
     // Whitening as calibrate's: C = s_psd^2 / N I + s_q^2 J_q J_q^T.
     const Eigen::MatrixXd J_q = J.leftCols(L.n);
     const Eigen::MatrixXd C = rec.psd_covariance(problem.noise.psd_mm) + s_q2 * J_q * J_q.transpose();
@@ -200,6 +218,47 @@ std::vector<std::string> remove_gauges(const Linearised& lin, const std::vector<
   return gauges;
 }
 
+std::string null_direction_text(const Eigen::VectorXd& v, const std::vector<std::string>& labels, const std::vector<int>& cols) {
+  std::vector<std::pair<double, std::string>> parts;
+  for (Eigen::Index c = 0; c < v.size(); ++c)
+    if (std::abs(v[c]) > 0.1) parts.push_back({v[c], labels[static_cast<std::size_t>(cols[static_cast<std::size_t>(c)])]});
+  std::sort(parts.begin(), parts.end(), [](const auto& a, const auto& b) { return std::abs(a.first) > std::abs(b.first); });
+  std::string text;
+  char number[32];
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    std::snprintf(number, sizeof number, "%.2f", std::abs(parts[k].first));
+    text += (k == 0 ? (parts[k].first < 0 ? "-" : "") : (parts[k].first < 0 ? " - " : " + ")) + std::string(number) + " " + parts[k].second;
+  }
+  return text;
+}
+
+// `--model full`: what the records cannot determine, held as calibrate holds
+// it (ordered QR: nuisance, offsets, origin errors); offsets held are gauges.
+std::vector<std::string> hold_undetermined(const Linearised& lin, const std::vector<int>& records, std::vector<bool>& free,
+                                           const SolverOptions& options, std::vector<std::string>* held) {
+  if (lin.layout.links == 0) return remove_gauges(lin, records, free, options.null_tolerance);
+  const std::vector<int> cols = columns_of(free);
+  std::vector<int> order;
+  for (int pass = 0; pass < 3; ++pass)
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      const int col = cols[c];
+      const int group = col < lin.layout.n ? 1 : col >= lin.layout.link() ? 2 : 0;
+      if (group == pass) order.push_back(static_cast<int>(c));
+    }
+  const BaseParameterSelection selection =
+      select_base_parameters(stacked(lin, records, cols), order, options.dependence_tolerance);
+  std::vector<std::string> gauges;
+  for (std::size_t h = 0; h < selection.held.size(); ++h) {
+    const int col = cols[static_cast<std::size_t>(selection.held[h])];
+    if (!lin.layout.estimated(col)) continue;  // a nuisance the data cannot see: its prior (or the pseudo-inverse) holds it
+    free[static_cast<std::size_t>(col)] = false;
+    const std::string& name = lin.labels[static_cast<std::size_t>(col)];
+    if (col < lin.layout.n) gauges.push_back(name);
+    else if (held) held->push_back(name + " (null direction " + null_direction_text(selection.null_directions[h], lin.labels, cols) + ")");
+  }
+  return gauges;
+}
+
 Eigen::MatrixXd information_of(const Linearised& lin, const std::vector<int>& records, const std::vector<int>& cols) {
   const Eigen::MatrixXd J = stacked(lin, records, cols);
   Eigen::MatrixXd I = J.transpose() * J;
@@ -252,8 +311,11 @@ PredictedUncertainty predict_uncertainty(const CalibrationProblem& problem, cons
   const Linearised lin = linearise(problem, options);
   const std::vector<int> records = all_records(lin);
   std::vector<bool> free = lin.free;
-  std::vector<std::string> gauges = remove_gauges(lin, records, free, options.null_tolerance);
-  return predicted_from(lin, records, free, std::move(gauges));
+  std::vector<std::string> held;
+  std::vector<std::string> gauges = hold_undetermined(lin, records, free, options, &held);
+  PredictedUncertainty p = predicted_from(lin, records, free, std::move(gauges));
+  p.held = std::move(held);
+  return p;
 }
 
 ObservabilitySelection select_by_observability(const CalibrationProblem& candidates,
@@ -265,11 +327,12 @@ ObservabilitySelection select_by_observability(const CalibrationProblem& candida
   const std::vector<PreparedRecord> prepared = detail::prepare_records(candidates, warnings);
   const Linearised lin = linearise(candidates, options);
   std::vector<bool> free = lin.free;
-  std::vector<std::string> gauges = remove_gauges(lin, all_records(lin), free, options.null_tolerance);
+  std::vector<std::string> gauges = hold_undetermined(lin, all_records(lin), free, options, nullptr);
   const std::vector<int> cols = columns_of(free);
   const Eigen::Index m = static_cast<Eigen::Index>(cols.size());
   std::vector<Eigen::Index> interest, nuisance;  // columns of the offsets and of the rest
-  for (Eigen::Index c = 0; c < m; ++c) (cols[static_cast<std::size_t>(c)] < lin.layout.n ? interest : nuisance).push_back(c);
+  for (Eigen::Index c = 0; c < m; ++c)
+    (lin.layout.estimated(cols[static_cast<std::size_t>(c)]) ? interest : nuisance).push_back(c);
 
   // A ridge far below any record's information keeps the first steps finite.
   Eigen::MatrixXd I = information_of(lin, all_records(lin), cols);
@@ -343,8 +406,10 @@ ObservabilitySelection select_by_observability(const CalibrationProblem& candida
   for (int& c : out.chosen) c = index_of_prepared[static_cast<std::size_t>(c)];
   // Gauges of the chosen set, as calibrate would find them.
   std::vector<bool> chosen_free = lin.free;
-  std::vector<std::string> chosen_gauges = remove_gauges(lin, chosen_prepared, chosen_free, options.null_tolerance);
+  std::vector<std::string> chosen_held;
+  std::vector<std::string> chosen_gauges = hold_undetermined(lin, chosen_prepared, chosen_free, options, &chosen_held);
   out.predicted = predicted_from(lin, chosen_prepared, chosen_free, std::move(chosen_gauges));
+  out.predicted.held = std::move(chosen_held);
   (void)gauges;
   return out;
 }

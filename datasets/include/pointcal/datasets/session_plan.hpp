@@ -25,6 +25,9 @@ struct SessionPlan {
   /// session.planner: "observability" or "spread" (servo's farthest-point
   /// spread); empty: the app's default (app/simulation_job.hpp).
   std::string planner;
+  /// session.model: "offsets" (the default) or "full": what the observability
+  /// planner chooses the poses for (`calibrate --model`, docs/FULL_MODEL.md).
+  std::string model = "offsets";
   /// session.cone_range_rad: polar angles of one-PSD targets' beams about
   /// the cone axis; absent: the planner's default (servo/pose_planner.hpp).
   std::optional<Eigen::Vector2d> cone_range_rad;

@@ -4,7 +4,11 @@
 /// model and priors) at zero offsets, the fixture estimate and the drawn
 /// geometry, and a greedy choice of poses from candidates that maximises
 /// the information about the offsets with the nuisance parameters (fixture
-/// pose, laser mount, PSD geometry) marginalised.
+/// pose, laser mount, PSD geometry) marginalised. With
+/// SolverOptions::full_model the joint origins' errors are estimated too:
+/// the ones the poses cannot determine are held as calibrate holds them (the
+/// same ordered QR, link_errors.hpp) and named, and the choice maximises the
+/// information about the offsets and the kept origin errors together.
 ///
 /// Records stand for poses: joints = the planned readings, PSD readings of
 /// the target's chain (0, 0 for an aligned pose). Units mm and rad; joints
@@ -27,6 +31,9 @@ struct PredictedUncertainty {
   Eigen::MatrixXd covariance;         ///< of `labels`, rad and mm
   std::vector<std::optional<double>> offset_sigma_rad;  ///< per joint; nullopt: gauge or held fixed
   std::vector<std::string> gauges;    ///< offsets the records cannot tell from other parameters
+  /// `--model full`: the origin errors the records cannot determine, each
+  /// "name (null direction ...)"; the rest are in `labels`.
+  std::vector<std::string> held;
   double condition_number = 0.0;      ///< of the column-scaled whitened Jacobian (records and priors)
 };
 
