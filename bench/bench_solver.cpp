@@ -1,6 +1,9 @@
 // Solve time of the full model and the paper baseline against the record
 // count (8, 32, 128, 1024) on the default cell; the full model uses DENSE_QR
 // since every parameter is global (its cost grows linearly with the records).
+// BM_WholeKinematicModel: `--model full` (the joint origins' errors too,
+// priors 1 mm / 5 mrad, analysed), to be read against BM_FullModel/N/1 of the
+// same run.
 #include <benchmark/benchmark.h>
 
 #include "aligned_poses.hpp"
@@ -34,6 +37,20 @@ void BM_FullModel(benchmark::State& state) {
   state.SetComplexityN(state.range(0));
 }
 BENCHMARK(BM_FullModel)->ArgsProduct({{8, 32, 128, 1024}, {0, 1}})->Unit(benchmark::kMillisecond)->Complexity();
+
+void BM_WholeKinematicModel(benchmark::State& state) {
+  solver::CalibrationProblem problem = problem_with(static_cast<int>(state.range(0)));
+  problem.link_tolerance_mm = 1.0;
+  problem.link_tolerance_rad = 0.005;
+  solver::SolverOptions options;
+  options.full_model = true;
+  for (auto _ : state) {
+    const solver::CalibrationResult r = solver::calibrate(problem, options);
+    if (!r.converged) state.SkipWithError(r.status.c_str());
+    benchmark::DoNotOptimize(r.offsets_rad.data());
+  }
+}
+BENCHMARK(BM_WholeKinematicModel)->Arg(32)->Arg(128)->Arg(1024)->Unit(benchmark::kMillisecond);
 
 void BM_PaperMethod(benchmark::State& state) {
   const solver::CalibrationProblem problem = problem_with(static_cast<int>(state.range(0)));

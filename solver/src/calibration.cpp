@@ -592,78 +592,76 @@ void fill_link_parameters(const kinematics::RobotModel& robot, CalibrationResult
   }
 }
 
-/// Stage 2 onwards from a fitted fixture pose in `state`: everything free,
-/// gauges, estimates, residuals, identifiability and covariance into `result`.
-void solve_from(const CalibrationProblem& problem, const SolverOptions& options, FullModel& model, State state,
-                const Freedom& all, const std::vector<PreparedRecord>& records, CalibrationResult& result) {
-  const int n = problem.robot.joint_count();
-  // Stage 2: everything, whitening recomputed at the estimate between passes.
-  // Gauges (null directions of the whitened Jacobian, each held fixed at the
-  // offset most aligned with it) are looked for before the first solve, where
-  // the structural ones (delta_1 against the fixture pose) already show, so
-  // they cost no extra solve; and again after each solve, for those only the
-  // solution reveals (then fixed and re-solved).
-  Freedom freedom = all;
-  ceres::Solver::Summary summary;
-  Built built;
-  // Fixes the free offset most aligned with a null direction of the
-  // records' Jacobian, if it has one; false when it has none (or, with a
-  // warning when `warn`, when the whole problem is rank deficient in other
-  // parameters). Gauges are null directions of the records alone: a prior
-  // (a laser mount or PSD tolerance) gives such a direction a finite sigma,
-  // but that sigma is the prior's, not the data's (with the laser mount
-  // free, a roll about the last joint axis moves the beam exactly as a mount
-  // change does, so delta_N would carry the mount prior's number).
-  auto fix_gauge = [&](Built& b, bool warn) {
-    const Svd data_svd = analyse(whitened_jacobian(b, nullptr, true));
-    const double data_smax = data_svd.singular_values.size() ? data_svd.singular_values[0] : 0.0;
-    int chosen = -1;
-    double best_component = 0.0;
-    Eigen::VectorXd v;
-    for (Eigen::Index k = data_svd.singular_values.size() - 1; k >= 0; --k) {
-      if (data_svd.singular_values[k] > options.null_tolerance * data_smax) break;
-      const Eigen::VectorXd vk = data_svd.V.col(k);
-      for (Eigen::Index c = 0; c < vk.size(); ++c) {
-        const std::string& label = b.labels[static_cast<std::size_t>(c)];
-        if (label.rfind("delta_", 0) == 0 && std::abs(vk[c]) >= 0.05 && std::abs(vk[c]) > best_component) {
-          best_component = std::abs(vk[c]);
-          chosen = std::stoi(label.substr(6)) - 1;
-          v = vk;
-        }
+// Fixes the free offset most aligned with a null direction of the
+// records' Jacobian, if it has one; false when it has none (or, with a
+// warning when `warn`, when the whole problem is rank deficient in other
+// parameters). Gauges are null directions of the records alone: a prior
+// (a laser mount or PSD tolerance) gives such a direction a finite sigma,
+// but that sigma is the prior's, not the data's (with the laser mount
+// free, a roll about the last joint axis moves the beam exactly as a mount
+// change does, so delta_N would carry the mount prior's number).
+bool fix_gauge(Built& b, bool warn, const SolverOptions& options, Freedom& freedom, State& state,
+               CalibrationResult& result) {
+  const Svd data_svd = analyse(whitened_jacobian(b, nullptr, true));
+  const double data_smax = data_svd.singular_values.size() ? data_svd.singular_values[0] : 0.0;
+  int chosen = -1;
+  double best_component = 0.0;
+  Eigen::VectorXd v;
+  for (Eigen::Index k = data_svd.singular_values.size() - 1; k >= 0; --k) {
+    if (data_svd.singular_values[k] > options.null_tolerance * data_smax) break;
+    const Eigen::VectorXd vk = data_svd.V.col(k);
+    for (Eigen::Index c = 0; c < vk.size(); ++c) {
+      const std::string& label = b.labels[static_cast<std::size_t>(c)];
+      if (label.rfind("delta_", 0) == 0 && std::abs(vk[c]) >= 0.05 && std::abs(vk[c]) > best_component) {
+        best_component = std::abs(vk[c]);
+        chosen = std::stoi(label.substr(6)) - 1;
+        v = vk;
       }
     }
-    if (chosen < 0) {
-      // No offset in the records' null space; the full problem (priors
-      // included) must still have full rank.
-      const Svd svd = analyse(whitened_jacobian(b));
-      const double smax = svd.singular_values.size() ? svd.singular_values[0] : 0.0;
-      const Eigen::Index last = svd.singular_values.size() - 1;
-      if (warn && last >= 0 && svd.singular_values[last] <= options.null_tolerance * smax)
-        result.warnings.push_back("rank deficient in parameters other than the offsets: " +
-                                  describe(components_of(svd.V.col(last), b.labels)));
-      return false;
-    }
-    const auto components = components_of(v, b.labels);
-    std::string partners;
-    for (const auto& [name, value] : components)
-      if (name != "delta_" + std::to_string(chosen + 1)) partners += (partners.empty() ? "" : ", ") + name;
-    freedom.offset[chosen] = false;
-    state.offsets[chosen] = 0.0;
-    result.gauges.push_back("delta_" + std::to_string(chosen + 1));
-    result.identifiability[chosen] = "gauge: the data cannot tell it from " +
-                                     (partners.empty() ? std::string("nothing else (no record depends on it)") : partners) +
-                                     " (null direction " + describe(components) + "); held at 0";
-    return true;
-  };
+  }
+  if (chosen < 0) {
+    // No offset in the records' null space; the full problem (priors
+    // included) must still have full rank.
+    const Svd svd = analyse(whitened_jacobian(b));
+    const double smax = svd.singular_values.size() ? svd.singular_values[0] : 0.0;
+    const Eigen::Index last = svd.singular_values.size() - 1;
+    if (warn && last >= 0 && svd.singular_values[last] <= options.null_tolerance * smax)
+      result.warnings.push_back("rank deficient in parameters other than the offsets: " +
+                                describe(components_of(svd.V.col(last), b.labels)));
+    return false;
+  }
+  const auto components = components_of(v, b.labels);
+  std::string partners;
+  for (const auto& [name, value] : components)
+    if (name != "delta_" + std::to_string(chosen + 1)) partners += (partners.empty() ? "" : ", ") + name;
+  freedom.offset[chosen] = false;
+  state.offsets[chosen] = 0.0;
+  result.gauges.push_back("delta_" + std::to_string(chosen + 1));
+  result.identifiability[chosen] = "gauge: the data cannot tell it from " +
+                                   (partners.empty() ? std::string("nothing else (no record depends on it)") : partners) +
+                                   " (null direction " + describe(components) + "); held at 0";
+  return true;
+}
+
+// Stage 2: everything, whitening recomputed at the estimate between passes.
+// Gauges (null directions of the whitened Jacobian, each held fixed at the
+// offset most aligned with it) are looked for before the first solve, where
+// the structural ones (delta_1 against the fixture pose) already show, so
+// they cost no extra solve; and again after each solve, for those only the
+// solution reveals (then fixed and re-solved).
+// Returns the last solve's summary; `built` is its problem.
+ceres::Solver::Summary solve_stage2(const SolverOptions& options, FullModel& model, State& state, Freedom& freedom, int n,
+                                    Built& built, CalibrationResult& result) {
+  ceres::Solver::Summary summary;
   for (int pass = 0; pass < options.weight_updates; ++pass) {
     model.update_weights(state);
+    if (pass == 0 && options.full_model) select_full_model(model, state, freedom, options, result);
     // Not with offset bounds: Ceres' bounded steps are path dependent, and
     // from this start they can stall on a bound at a higher cost.
-    if (pass == 0 && options.full_model) select_full_model(model, state, freedom, options, result);
     if (pass == 0 && options.analyse && !options.offset_bound_rad && !options.full_model) {
       for (int round = 0; round < n; ++round) {
         Built start = model.build(state, freedom, true);
-        if (!fix_gauge(start, false)) break;
+        if (!fix_gauge(start, false, options, freedom, state, result)) break;
       }
     }
     for (int gauge_round = 0; gauge_round <= n; ++gauge_round) {
@@ -672,29 +670,16 @@ void solve_from(const CalibrationProblem& problem, const SolverOptions& options,
       result.iterations += static_cast<int>(summary.iterations.size());
       if (!summary.IsSolutionUsable()) break;
       if (!options.analyse) break;
-      if (!fix_gauge(built, true)) break;
+      if (!fix_gauge(built, true, options, freedom, state, result)) break;
     }
     if (!summary.IsSolutionUsable()) break;
   }
-  result.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
-  result.status = summary.BriefReport();
-  if (!result.converged)
-    result.status = "not converged: " + summary.message + " (" + summary.BriefReport() + ")";
-  result.final_cost = summary.final_cost;
+  return summary;
+}
 
-  // Estimates.
-  for (int i = 0; i < n; ++i) result.offsets_rad[i] = state.offsets[static_cast<std::size_t>(i)];
-  result.T_base_fixture = state.T_base_fixture();
-  if (!options.second_fixture_records.empty()) result.T_base_fixture_2 = state.T_base_fixture_2();
-  for (int j : options.fixed_joints) result.identifiability[j] = "held fixed by the user at 0";
-  if (options.offset_bound_rad) {
-    for (int i = 0; i < n; ++i)
-      if (freedom.offset[i] && std::abs(std::abs(state.offsets[i]) - *options.offset_bound_rad) < 1e-9)
-        result.warnings.push_back("delta_" + std::to_string(i + 1) + " ends on its bound of " +
-                                  std::to_string(*options.offset_bound_rad) + " rad: the bound, not the data, sets it");
-  }
-
-  // Residuals per record and PSD, chi^2, robust weights.
+// Residuals per record and PSD, chi^2 and degrees of freedom, robust weights.
+void summarise_records(const CalibrationProblem& problem, const SolverOptions& options, FullModel& model, State& state,
+                       Built& built, const std::vector<PreparedRecord>& records, CalibrationResult& result) {
   double sum_sq_mm = 0, chi2_data = 0;
   int coordinates = 0;
   for (std::size_t r = 0; r < records.size(); ++r) {
@@ -741,7 +726,10 @@ void solve_from(const CalibrationProblem& problem, const SolverOptions& options,
   if (result.dof > 0 && result.reduced_chi2 > 3.0)
     result.warnings.push_back("reduced chi^2 = " + std::to_string(result.reduced_chi2) +
                               ": the residuals are larger than the noise model says");
+}
 
+// The free parameters in label order with their values (a rotation's: its tangent, 0).
+void parameter_values(Built& built, State& state, CalibrationResult& result) {
   for (std::size_t k = 0; k < built.labels.size(); ++k)
     result.parameters.push_back({built.labels[k], 0.0, std::nullopt, built.prior_sigma[k]});
   {
@@ -758,20 +746,18 @@ void solve_from(const CalibrationProblem& problem, const SolverOptions& options,
       for (int c = 0; c < built.problem->ParameterBlockSize(block); ++c) result.parameters[col++].value = block[c];
     }
   }
-  result.parameter_names = built.labels;
-  if (!result.converged || !options.analyse) {
-    for (int i = 0; i < n; ++i)
-      if (freedom.offset[i]) result.identifiability[i] = result.converged ? "estimated (not analysed)" : "not converged";
-    return;
-  }
+}
 
-  // Identifiability at the solution.
+// Identifiability at the solution: the SVD of the column-scaled whitened
+// Jacobian, its weak directions named; per joint why its offset is weak ("" when not).
+std::vector<std::string> weak_offsets_at(Built& built, const SolverOptions& options, int n, Svd& svd_out,
+                                         CalibrationResult& result) {
   const Eigen::MatrixXd J = whitened_jacobian(built);
-  const Svd svd = analyse(J);
+  svd_out = analyse(J);
+  const Svd& svd = svd_out;
   result.singular_values = svd.singular_values;
   result.condition_number = svd.condition;
   const double smax = svd.singular_values.size() ? svd.singular_values[0] : 0.0;
-  std::vector<bool> weak_offset(static_cast<std::size_t>(n), false);
   std::vector<std::string> weak_reason(static_cast<std::size_t>(n));
   for (Eigen::Index k = svd.singular_values.size() - 1; k >= 0; --k) {
     const double rel = smax > 0 ? svd.singular_values[k] / smax : 0.0;
@@ -783,14 +769,18 @@ void solve_from(const CalibrationProblem& problem, const SolverOptions& options,
     for (const auto& [name, value] : w.components)
       if (name.rfind("delta_", 0) == 0 && std::abs(value) > 0.3) {
         const int j = std::stoi(name.substr(6)) - 1;
-        weak_offset[j] = true;
         weak_reason[j] = "weakly determined: relative singular value " + std::to_string(rel) + " along " + w.description;
       }
     result.warnings.push_back("weak direction (relative singular value " + std::to_string(rel) + "): " + w.description);
     result.weak_directions.push_back(std::move(w));
   }
+  return weak_reason;
+}
 
-  // Covariance of the whitened problem (unit residual covariance by construction).
+// The covariance of the free parameters (nuisance null directions by the
+// pseudo-inverse), their sigmas, correlations, and each offset's identifiability.
+void covariance_at(Built& built, const Svd& svd, const SolverOptions& options, int n,
+                   const std::vector<std::string>& weak_reason, CalibrationResult& result) {
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::DENSE_SVD;
   co.null_space_rank = 0;
@@ -844,8 +834,8 @@ void solve_from(const CalibrationProblem& problem, const SolverOptions& options,
   for (int i = 0; i < n; ++i) {
     if (offset_col[i] < 0) continue;
     if (covariance_ok) result.offsets_sigma_rad[i] = std::sqrt(cov(offset_col[i], offset_col[i]));
-    if (weak_offset[i] || !covariance_ok) {
-      result.identifiability[i] = weak_offset[i] ? weak_reason[i] : "covariance failed (rank deficient)";
+    if (!weak_reason[i].empty() || !covariance_ok) {
+      result.identifiability[i] = !weak_reason[i].empty() ? weak_reason[i] : "covariance failed (rank deficient)";
     } else {
       result.identifiable[i] = true;
       result.identifiability[i] = "identified";
@@ -853,6 +843,46 @@ void solve_from(const CalibrationProblem& problem, const SolverOptions& options,
   }
   for (const Correlation& c : result.strong_correlations)
     result.warnings.push_back("strongly correlated: " + c.first + " and " + c.second + " (rho = " + std::to_string(c.rho) + ")");
+}
+
+/// Stage 2 onwards from a fitted fixture pose in `state`: everything free,
+/// gauges, estimates, residuals, identifiability and covariance into `result`.
+void solve_from(const CalibrationProblem& problem, const SolverOptions& options, FullModel& model, State state,
+                const Freedom& all, const std::vector<PreparedRecord>& records, CalibrationResult& result) {
+  const int n = problem.robot.joint_count();
+  Freedom freedom = all;
+  Built built;
+  const ceres::Solver::Summary summary = solve_stage2(options, model, state, freedom, n, built, result);
+  result.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
+  result.status = summary.BriefReport();
+  if (!result.converged)
+    result.status = "not converged: " + summary.message + " (" + summary.BriefReport() + ")";
+  result.final_cost = summary.final_cost;
+
+  // Estimates.
+  for (int i = 0; i < n; ++i) result.offsets_rad[i] = state.offsets[static_cast<std::size_t>(i)];
+  result.T_base_fixture = state.T_base_fixture();
+  if (!options.second_fixture_records.empty()) result.T_base_fixture_2 = state.T_base_fixture_2();
+  for (int j : options.fixed_joints) result.identifiability[j] = "held fixed by the user at 0";
+  if (options.offset_bound_rad) {
+    for (int i = 0; i < n; ++i)
+      if (freedom.offset[i] && std::abs(std::abs(state.offsets[i]) - *options.offset_bound_rad) < 1e-9)
+        result.warnings.push_back("delta_" + std::to_string(i + 1) + " ends on its bound of " +
+                                  std::to_string(*options.offset_bound_rad) + " rad: the bound, not the data, sets it");
+  }
+
+  summarise_records(problem, options, model, state, built, records, result);
+  parameter_values(built, state, result);
+  result.parameter_names = built.labels;
+  if (!result.converged || !options.analyse) {
+    for (int i = 0; i < n; ++i)
+      if (freedom.offset[i]) result.identifiability[i] = result.converged ? "estimated (not analysed)" : "not converged";
+    return;
+  }
+
+  Svd svd;
+  const std::vector<std::string> weak_reason = weak_offsets_at(built, options, n, svd, result);
+  covariance_at(built, svd, options, n, weak_reason, result);
 }
 
 }  // namespace

@@ -43,11 +43,10 @@ struct Linearised {
   Eigen::VectorXd prior_information;  // per column: 1 / sigma^2, 0 without a prior
 };
 
-Linearised linearise(const CalibrationProblem& problem, const SolverOptions& options) {
-  if (!problem.T_base_fixture_guess)
-    throw std::invalid_argument("observability: a fixture pose estimate (T_base_fixture_guess) is required");
-  std::vector<std::string> warnings;
-  const std::vector<PreparedRecord> records = detail::prepare_records(problem, warnings);
+// The columns: labels, which are free before gauges, and the priors'
+// information, as calibrate's blocks and tolerances make them.
+Linearised columns(const CalibrationProblem& problem, const SolverOptions& options,
+                   const std::vector<PreparedRecord>& records) {
   const kinematics::Fixture& fixture = problem.fixture;
   Linearised out;
   Layout& L = out.layout;
@@ -108,7 +107,18 @@ Linearised linearise(const CalibrationProblem& problem, const SolverOptions& opt
         c % kLinkComponents < 3 ? problem.link_tolerance_mm : problem.link_tolerance_rad;
     if (tolerance && *tolerance > 0) out.prior_information[col] = 1.0 / (*tolerance * *tolerance);
   }
+  return out;
+}
 
+Linearised linearise(const CalibrationProblem& problem, const SolverOptions& options) {
+  if (!problem.T_base_fixture_guess)
+    throw std::invalid_argument("observability: a fixture pose estimate (T_base_fixture_guess) is required");
+  std::vector<std::string> warnings;
+  const std::vector<PreparedRecord> records = detail::prepare_records(problem, warnings);
+  Linearised out = columns(problem, options, records);
+  const Layout& L = out.layout;
+  const kinematics::Fixture& fixture = problem.fixture;
+  const int P = L.size();
   // The linearisation point: zero offsets and deviations, the fixture estimate.
   const Eigen::Quaterniond q_fixture(problem.T_base_fixture_guess->linear());
   double q_block[4] = {q_fixture.x(), q_fixture.y(), q_fixture.z(), q_fixture.w()};
