@@ -53,6 +53,26 @@ double log_det_of(const solver::PredictedUncertainty& p, const std::vector<std::
 }
 
 double log_det_offsets(const solver::PredictedUncertainty& p) { return log_det_of(p, {"delta_"}); }
+
+// `candidates` with only the records at `indices`.
+solver::CalibrationProblem records_subset(const solver::CalibrationProblem& candidates, const std::vector<int>& indices) {
+  solver::CalibrationProblem subset = candidates;
+  subset.records.clear();
+  for (int c : indices) subset.records.push_back(candidates.records[static_cast<std::size_t>(c)]);
+  return subset;
+}
+
+// `take` records at random from each of the three targets' `pool` candidates (stored target by target).
+solver::CalibrationProblem random_choice(const solver::CalibrationProblem& candidates, int pool, int take, std::mt19937& rng) {
+  std::vector<int> chosen;
+  for (int t = 0; t < 3; ++t) {
+    std::vector<int> indices(static_cast<std::size_t>(pool));
+    for (int k = 0; k < pool; ++k) indices[static_cast<std::size_t>(k)] = pool * t + k;
+    std::shuffle(indices.begin(), indices.end(), rng);
+    chosen.insert(chosen.end(), indices.begin(), indices.begin() + take);
+  }
+  return records_subset(candidates, chosen);
+}
 }  // namespace
 
 TEST(SolverObservability, PredictionMatchesCalibratesCovarianceOnNoiselessRecords) {
@@ -83,20 +103,11 @@ TEST(SolverObservability, GreedyChoiceBeatsRandomChoicesOfTheSameSize) {
   EXPECT_EQ(count, per_target);
   const double greedy = log_det_offsets(selection.predicted);
   // The same prediction from the chosen records alone.
-  solver::CalibrationProblem chosen = candidates;
-  chosen.records.clear();
-  for (int c : selection.chosen) chosen.records.push_back(candidates.records[static_cast<std::size_t>(c)]);
-  EXPECT_NEAR(log_det_offsets(solver::predict_uncertainty(chosen, job_like())), greedy, 1e-6);
+  EXPECT_NEAR(log_det_offsets(solver::predict_uncertainty(records_subset(candidates, selection.chosen), job_like())), greedy,
+              1e-6);
   std::mt19937 rng(5);
   for (int trial = 0; trial < 10; ++trial) {
-    solver::CalibrationProblem random = candidates;
-    random.records.clear();
-    for (int t = 0; t < 3; ++t) {
-      std::vector<int> pool(20);
-      for (int k = 0; k < 20; ++k) pool[static_cast<std::size_t>(k)] = 20 * t + k;
-      std::shuffle(pool.begin(), pool.end(), rng);
-      for (int k = 0; k < 4; ++k) random.records.push_back(candidates.records[static_cast<std::size_t>(pool[k])]);
-    }
+    const solver::CalibrationProblem random = random_choice(candidates, 20, 4, rng);
     EXPECT_LT(greedy, log_det_offsets(solver::predict_uncertainty(random, job_like()))) << "random choice " << trial;
   }
 }
@@ -160,10 +171,8 @@ TEST(SolverObservability, FullModelChoiceDeterminesTheOriginErrorsBetter) {
   const auto for_full = solver::select_by_observability(candidates, per_target, full_job_like());
   const auto for_offsets = solver::select_by_observability(candidates, per_target, job_like());
   ASSERT_EQ(for_full.chosen.size(), 24u);
-  solver::CalibrationProblem offsets_choice = candidates;
-  offsets_choice.records.clear();
-  for (int c : for_offsets.chosen) offsets_choice.records.push_back(candidates.records[static_cast<std::size_t>(c)]);
-  const solver::PredictedUncertainty offsets_choice_full = solver::predict_uncertainty(offsets_choice, full_job_like());
+  const solver::PredictedUncertainty offsets_choice_full =
+      solver::predict_uncertainty(records_subset(candidates, for_offsets.chosen), full_job_like());
   const double full = log_det_estimated(for_full.predicted), offsets = log_det_estimated(offsets_choice_full);
   std::printf("log det of the estimated parameters' covariance: chosen for the full model %.2f, for the offsets %.2f; "
               "held %zu and %zu\n", full, offsets, for_full.predicted.held.size(), offsets_choice_full.held.size());
@@ -172,15 +181,7 @@ TEST(SolverObservability, FullModelChoiceDeterminesTheOriginErrorsBetter) {
   // And better than choices at random of the same counts.
   std::mt19937 rng(7);
   for (int trial = 0; trial < 10; ++trial) {
-    solver::CalibrationProblem random = candidates;
-    random.records.clear();
-    for (int t = 0; t < 3; ++t) {
-      std::vector<int> pool(30);
-      for (int k = 0; k < 30; ++k) pool[static_cast<std::size_t>(k)] = 30 * t + k;
-      std::shuffle(pool.begin(), pool.end(), rng);
-      for (int k = 0; k < 8; ++k) random.records.push_back(candidates.records[static_cast<std::size_t>(pool[k])]);
-    }
-    const double r = log_det_estimated(solver::predict_uncertainty(random, full_job_like()));
+    const double r = log_det_estimated(solver::predict_uncertainty(random_choice(candidates, 30, 8, rng), full_job_like()));
     std::printf("  random choice %d: %.2f\n", trial, r);
     EXPECT_LT(full, r) << "random choice " << trial;
   }
