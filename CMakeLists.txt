@@ -58,14 +58,10 @@ find_package(GTest REQUIRED)
 include(cmake/pointcal_library.cmake)
 
 if(POINTCAL_FUZZ)
-  # Only what the parsers and `detect` need; servo contributes its headers
-  # (the record types datasets reads) and nothing to compile.
+  # Only what the parsers and `detect` need.
   add_subdirectory(kinematics)
+  add_subdirectory(records)
   add_subdirectory(vision)
-  add_library(pointcal_servo INTERFACE)
-  target_include_directories(pointcal_servo INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/servo/include)
-  target_link_libraries(pointcal_servo INTERFACE pointcal::kinematics pointcal::vision)
-  add_library(pointcal::servo ALIAS pointcal_servo)
   add_subdirectory(datasets)
   add_subdirectory(tests/fuzz)
   return()
@@ -73,11 +69,14 @@ endif()
 
 # One library target per folder, in pipeline order (docs/ARCHITECTURE.md section 3):
 # a folder may depend only on those listed before it.
-foreach(dir kinematics vision servo solver datasets sim drivers app)
+set(POINTCAL_LAYERS kinematics records solver vision servo datasets sim drivers app)
+foreach(dir ${POINTCAL_LAYERS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
 endforeach()
+include(cmake/pointcal_layering.cmake)
+pointcal_check_layering(ORDER ${POINTCAL_LAYERS} NO_IMAGING kinematics records solver)
 
 enable_testing()
 add_subdirectory(tests)

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "pointcal/app/calibration_job.hpp"
-#include "pointcal/app/observability_planner.hpp"
+#include "pointcal/servo/observability_planner.hpp"
 #include "pointcal/app/simulation_job.hpp"
 #include "pointcal/sim/scenario.hpp"
 #include "pointcal/solver/observability.hpp"
@@ -100,7 +100,7 @@ void print_levers(const sim::Scenario& scenario, const servo::CellModel& model, 
     try {
       solver::PredictedUncertainty u;
       const servo::PosePlan chosen =
-          app::plan_poses_by_observability(model, T_base_fixture, q_reference, plan, scenario.noise, job, &u);
+          servo::plan_poses_by_observability(model, T_base_fixture, q_reference, plan, scenario.noise, {job}, &u);
       if (chosen.poses.empty()) throw std::runtime_error("no feasible candidate in this planning space");
       std::string cells;
       for (int j = 1; j < 5; ++j) {
@@ -173,7 +173,7 @@ int main(int argc, char** argv) {
       std::vector<servo::PlannedPose> poses;
       try {
         poses = protocol.observability
-                    ? app::plan_poses_by_observability(model, T_base_fixture, q_reference, plan, scenario.noise, m.options).poses
+                    ? servo::plan_poses_by_observability(model, T_base_fixture, q_reference, plan, scenario.noise, {m.options}).poses
                     : servo::plan_poses(model, T_base_fixture, q_reference, plan).poses;
       } catch (const std::exception& e) {
         std::printf("| %s | | %s | planning failed: %s |\n", protocol.name.c_str(), m.name.c_str(), e.what());
@@ -184,7 +184,7 @@ int main(int argc, char** argv) {
       problem.robot = scenario.robot;
       problem.laser = scenario.laser;
       problem.fixture = scenario.fixture;
-      problem.records = app::aligned_stand_ins(model, poses);
+      problem.records = servo::aligned_stand_ins(model, poses);
       problem.noise = scenario.noise;
       problem.T_base_fixture_guess = T_base_fixture;
       std::string cells;

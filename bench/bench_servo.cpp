@@ -33,8 +33,8 @@ using namespace pointcal;
 constexpr int kTrials = 8;
 
 struct NullSink final : servo::RecordSink {
-  void append(const servo::Record&) override {}
-  void append_frame(const cv::Mat&, servo::CameraFrame) override {}
+  void append(const records::Record&) override {}
+  void append_frame(const cv::Mat&, records::CameraFrame) override {}
   std::string save_record_image(const cv::Mat&, int) override { return {}; }
 };
 

@@ -37,14 +37,14 @@ struct Interrupted {};  // thrown by the sink: the process "dies" right after a 
 class SoakSink final : public servo::RecordSink {
  public:
   SoakSink(datasets::DatasetWriter writer, int die_after) : writer_(std::move(writer)), die_after_(die_after) {}
-  void append(const servo::Record& record) override {
+  void append(const records::Record& record) override {
     writer_.append(record);
     acknowledged.push_back(record);
     if (die_after_ > 0 && static_cast<int>(acknowledged.size()) == die_after_) throw Interrupted{};
   }
-  void append_frame(const cv::Mat&, servo::CameraFrame) override {}
+  void append_frame(const cv::Mat&, records::CameraFrame) override {}
   std::string save_record_image(const cv::Mat&, int) override { return {}; }
-  std::vector<servo::Record> acknowledged;
+  std::vector<records::Record> acknowledged;
 
  private:
   datasets::DatasetWriter writer_;
@@ -52,7 +52,7 @@ class SoakSink final : public servo::RecordSink {
 };
 
 // Every field of a record, in the shortest round-trip form the dataset writes.
-std::string text_of(const servo::Record& r) {
+std::string text_of(const records::Record& r) {
   YAML::Emitter out;
   out << YAML::Flow << YAML::BeginSeq << r.id << r.target;
   for (int i = 0; i < r.joints.size(); ++i) datasets::emit_double(out, r.joints[i]);
@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
     const datasets::Dataset header = app::dataset_header_of(scenario);
     const bool interrupt = interrupt_every > 0 && s % interrupt_every == 0;
     ++t.sessions;
-    std::vector<servo::Record> acknowledged;
+    std::vector<records::Record> acknowledged;
     bool completed = false;
     // Run 0, and after an interruption run 1 (resume): a fresh world and process state each time.
     for (int run = 0; run < 2 && !completed; ++run) {
@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
         if (!summary.fixture_found) ++t.fixture_not_found;
         t.planned += summary.planned - summary.skipped;
         t.aligned += summary.aligned;
-        for (const auto& [kind, n] : servo::count_faults(summary.faults)) t.reported[kind] += n;
+        for (const auto& [kind, n] : records::count_faults(summary.faults)) t.reported[kind] += n;
         t.largest_servo_step = std::max(t.largest_servo_step, summary.largest_servo_step_rad);
       } catch (const Interrupted&) {
         ++t.interrupted;

@@ -1,1 +1,1 @@
-pointcal_library(servo DEPS pointcal::kinematics pointcal::vision)
+pointcal_library(servo DEPS pointcal::kinematics pointcal::records pointcal::vision pointcal::solver)

@@ -1,1 +1,1 @@
-pointcal_library(solver DEPS pointcal::kinematics pointcal::servo Ceres::ceres)
+pointcal_library(solver DEPS pointcal::kinematics pointcal::records Ceres::ceres)

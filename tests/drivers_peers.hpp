@@ -27,12 +27,12 @@ inline std::unique_ptr<sim::World> default_world() { return sim::make_world(defa
 /// (0.001 k, -0.002 k) with intensity 0.5, PSD2 dark on odd reads.
 struct CountingPsds final : servo::PsdArray {
   int reads = 0;
-  std::map<std::string, std::optional<servo::PsdReading>> read() override {
+  std::map<std::string, std::optional<records::PsdReading>> read() override {
     ++reads;
-    std::map<std::string, std::optional<servo::PsdReading>> out;
-    out["PSD1"] = servo::PsdReading{0.001 * reads, -0.002 * reads, 0.5};
+    std::map<std::string, std::optional<records::PsdReading>> out;
+    out["PSD1"] = records::PsdReading{0.001 * reads, -0.002 * reads, 0.5};
     if (reads % 2 == 0) {
-      out["PSD2"] = servo::PsdReading{0.1, 0.2, 0.25};
+      out["PSD2"] = records::PsdReading{0.1, 0.2, 0.25};
     } else {
       out["PSD2"] = std::nullopt;
     }

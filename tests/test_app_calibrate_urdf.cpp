@@ -92,7 +92,7 @@ datasets::Dataset dataset_with_origin_errors(bool urdf_robot) {
   d.robot = datasets::load_robot_file(kRobots / (urdf_robot ? "irb120-urdf.yaml" : "irb120.yaml"));
   d.laser = test::default_laser();
   d.fixture = test::dual_psd_fixture();
-  d.noise = servo::HardwareNoise{noise.joint_rad, noise.psd_mm};
+  d.noise = records::HardwareNoise{noise.joint_rad, noise.psd_mm};
   d.records = test::aligned_records(world, test::random_pose_specs(world.fixture, {30, 30, 30}, 73), noise, 74);
   d.T_base_fixture_estimate = world.T_base_fixture;
   return d;

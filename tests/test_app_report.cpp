@@ -30,7 +30,7 @@ Fixture make_fixture() {
   const auto specs = test::random_pose_specs(world.fixture, {8, 8, 6}, 5);
   auto records = test::aligned_records(world, specs, {1e-5, 0.002, 0.0}, 4);
   for (auto& r : records) {  // an alignment log as the servo writes it: error falling per fine step
-    servo::AlignmentLog log;
+    records::AlignmentLog log;
     log.moves = 3 + r.id % 4;
     log.seconds = 1.5 * log.moves;
     for (double e = 0.8; e > 0.004; e *= 0.12) log.error_mm.push_back(e);
@@ -40,7 +40,7 @@ Fixture make_fixture() {
   f.dataset.robot = world.robot;
   f.dataset.laser = world.laser;
   f.dataset.fixture = world.fixture;
-  f.dataset.noise = servo::HardwareNoise{1e-5, 0.002};
+  f.dataset.noise = records::HardwareNoise{1e-5, 0.002};
   f.dataset.records = records;
   f.dataset.ground_truth = datasets::GroundTruth{world.delta_rad, world.T_base_fixture};
   solver::CalibrationProblem problem;

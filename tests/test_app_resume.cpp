@@ -59,9 +59,9 @@ fs::path short_scenario() {
   return file;
 }
 
-int pose_of(const servo::Record& r) { return r.alignment && r.alignment->pose_index ? *r.alignment->pose_index : -1; }
+int pose_of(const records::Record& r) { return r.alignment && r.alignment->pose_index ? *r.alignment->pose_index : -1; }
 
-std::string text_of(const datasets::Dataset& d, const servo::Record& r) {
+std::string text_of(const datasets::Dataset& d, const records::Record& r) {
   datasets::Dataset one = d;
   one.records = {r};
   one.frames.clear();
@@ -105,7 +105,7 @@ bool simulate_and_kill(const fs::path& out, int extra_ms) {
 
 struct Reference {
   datasets::Dataset dataset;
-  std::map<int, servo::Record> by_pose;
+  std::map<int, records::Record> by_pose;
   int planned = 0;
 };
 

@@ -163,14 +163,14 @@ TEST(YamlReaders, WritersWithAwkwardValuesReadTheSameInBoth) {
   }
   std::size_t k = 0;
   const auto next = [&]() { return values[k++ % values.size()]; };
-  for (servo::Record& r : dataset.records) {
+  for (records::Record& r : dataset.records) {
     for (Eigen::Index j = 0; j < r.joints.size(); ++j) r.joints[j] = next();
     for (auto& [id, reading] : r.psd) {
       reading.x_mm = next();
       reading.y_mm = next();
       reading.intensity = next();
     }
-    servo::AlignmentLog log;
+    records::AlignmentLog log;
     log.moves = 3;
     log.seconds = next();
     log.error_mm = {next(), next(), 0.0};
@@ -178,7 +178,7 @@ TEST(YamlReaders, WritersWithAwkwardValuesReadTheSameInBoth) {
     r.alignment = log;
     r.time = "2026-12-13T18:00:00Z";
   }
-  dataset.noise = servo::HardwareNoise{1e-5, 0.0};
+  dataset.noise = records::HardwareNoise{1e-5, 0.0};
   vision::CameraModel camera;
   camera.width_px = 1280;
   camera.height_px = 1024;

@@ -118,8 +118,8 @@ void make_dataset(const fs::path& dir, const std::string& from = "", const std::
   for (const char* image : {"images/r000.png", "images/f000.png", "images/f001.png"}) write_text(dir / image, "png");
 }
 
-servo::Record make_record(int id, const std::string& target, double q0) {
-  servo::Record record;
+records::Record make_record(int id, const std::string& target, double q0) {
+  records::Record record;
   record.id = id;
   record.target = target;
   record.joints = Eigen::Vector3d(q0, -q0 / 3.0, 0.1 * q0);
@@ -139,7 +139,7 @@ TEST(ReadDataset, HandWrittenDatasetReadsAsWritten) {
   ASSERT_TRUE(d.noise.has_value());
   EXPECT_EQ(d.noise->psd_mm, 0.002);
   ASSERT_EQ(d.records.size(), 2u);
-  const servo::Record& r = d.records[0];
+  const records::Record& r = d.records[0];
   EXPECT_EQ(r.id, 3);
   EXPECT_EQ(r.target, "A");
   EXPECT_EQ(r.joints, Eigen::Vector3d(0.1, -0.2, 0.3));
@@ -270,7 +270,7 @@ TEST(WriteDataset, FullDatasetRoundTripsToTheBit) {
 
   ASSERT_EQ(back.records.size(), d.records.size());
   for (std::size_t i = 0; i < d.records.size(); ++i) {
-    const servo::Record &a = back.records[i], &b = d.records[i];
+    const records::Record &a = back.records[i], &b = d.records[i];
     EXPECT_EQ(a.id, b.id);
     EXPECT_EQ(a.target, b.target);
     EXPECT_TRUE(same_bits(a.joints, b.joints)) << i;
@@ -327,7 +327,7 @@ TEST(DatasetWriter, AppendResumeAppendKeepsEveryRecordInOrder) {
   header.frames.clear();
   header.ground_truth.reset();
   const fs::path session = dir.path / "session";
-  std::vector<servo::Record> appended;
+  std::vector<records::Record> appended;
   {
     auto writer = datasets::DatasetWriter::create(session, header);
     EXPECT_TRUE(datasets::read_dataset(session).records.empty());
@@ -370,10 +370,10 @@ TEST(DatasetWriter, BadAppendChangesNothing) {
   const std::string before = read_text(dir.path / "dataset.yaml");
   const std::string file = (dir.path / "dataset.yaml").string();
   expect_file_error([&] { writer.append(make_record(3, "A", 0.1)); }, file, "records[2] (id 3).id", "duplicate record id 3");
-  servo::Record wrong = make_record(20, "A", 0.1);
+  records::Record wrong = make_record(20, "A", 0.1);
   wrong.joints = Eigen::VectorXd::Zero(6);
   expect_file_error([&] { writer.append(wrong); }, file, "records[2] (id 20).joints", "expected 3 values, got 6");
-  servo::Record missing_image = make_record(21, "A", 0.1);
+  records::Record missing_image = make_record(21, "A", 0.1);
   missing_image.images = {"images/none.png"};
   expect_file_error([&] { writer.append(missing_image); }, file, "records[2] (id 21).images[0]", "not found");
   expect_file_error([&] { writer.append_frame({"images/none.png", Eigen::Vector3d::Zero(), false}); }, file,

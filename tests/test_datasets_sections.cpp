@@ -228,14 +228,14 @@ TEST(SectionRoundTrip, FixtureIsBitExact) {
 }
 
 TEST(SectionRoundTrip, NoiseIsBitExact) {
-  const servo::HardwareNoise noise{1.0e-5 + kTiny, kThird * 1e-3};
-  const servo::HardwareNoise back = round_trip("noise", noise, datasets::read_noise);
+  const records::HardwareNoise noise{1.0e-5 + kTiny, kThird * 1e-3};
+  const records::HardwareNoise back = round_trip("noise", noise, datasets::read_noise);
   EXPECT_TRUE(same_bits(back.joint_rad, noise.joint_rad));
   EXPECT_TRUE(same_bits(back.psd_mm, noise.psd_mm));
 }
 
 TEST(SectionRoundTrip, RefusesToWriteNonFiniteNumbers) {
-  servo::HardwareNoise noise{NAN, 0.002};
+  records::HardwareNoise noise{NAN, 0.002};
   YAML::Emitter out;
   EXPECT_THROW(datasets::emit(out, noise), std::invalid_argument);
 }

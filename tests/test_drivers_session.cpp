@@ -32,9 +32,9 @@ namespace pointcal::drivers {
 namespace {
 
 struct MemorySink final : servo::RecordSink {
-  std::vector<servo::Record> records;
-  void append(const servo::Record& r) override { records.push_back(r); }
-  void append_frame(const cv::Mat&, servo::CameraFrame) override {}
+  std::vector<records::Record> records;
+  void append(const records::Record& r) override { records.push_back(r); }
+  void append_frame(const cv::Mat&, records::CameraFrame) override {}
   std::string save_record_image(const cv::Mat&, int id) override { return "r" + std::to_string(id) + ".png"; }
 };
 
@@ -153,7 +153,7 @@ TEST(DriversSession, LoopbackSessionGivesTheInProcessDatasetWithinNoise) {
   ASSERT_EQ(a.poses.size(), b.poses.size());
   // Pair the records of the poses aligned in both runs (a pose that fails in
   // one run may succeed in the other: the PSD noise is drawn differently).
-  const auto record_of = [](const MemorySink& sink, int id) -> const servo::Record& {
+  const auto record_of = [](const MemorySink& sink, int id) -> const records::Record& {
     for (const auto& r : sink.records) {
       if (r.id == id) return r;
     }
@@ -162,7 +162,7 @@ TEST(DriversSession, LoopbackSessionGivesTheInProcessDatasetWithinNoise) {
   const double tolerance_mm = options.fine.tolerance_mm;
   const double psd_sigma_mm = scenario.noise.psd_mm;
   const BeamFromTruth truth(scenario);
-  const auto expect_beam_where_read = [&](const servo::Record& r, const char* run) {
+  const auto expect_beam_where_read = [&](const records::Record& r, const char* run) {
     const auto predicted = truth.crossings(r.joints);
     for (const auto& [id, reading] : r.psd) {
       ASSERT_TRUE(predicted.count(id)) << run << " record " << r.id << ": the true beam misses " << id;
@@ -185,13 +185,13 @@ TEST(DriversSession, LoopbackSessionGivesTheInProcessDatasetWithinNoise) {
     EXPECT_EQ(pa.target, pb.target);
     if (!pa.record_id || !pb.record_id) continue;
     ++matched;
-    const servo::Record& ra = record_of(sink_a, *pa.record_id);
-    const servo::Record& rb = record_of(sink_b, *pb.record_id);
+    const records::Record& ra = record_of(sink_a, *pa.record_id);
+    const records::Record& rb = record_of(sink_b, *pb.record_id);
     EXPECT_EQ(ra.target, rb.target);
     ASSERT_EQ(ra.psd.size(), rb.psd.size()) << "pose " << i;
     for (const auto& [id, reading] : rb.psd) {
       ASSERT_TRUE(ra.psd.count(id)) << "pose " << i << ": " << id << " lit in one run only";
-      const servo::PsdReading& other = ra.psd.at(id);
+      const records::PsdReading& other = ra.psd.at(id);
       // Each run stopped within the tolerance of the centre on readings with
       // their own noise: they differ by at most two tolerances and 5 sigma of
       // the difference of two noisy readings.
@@ -216,11 +216,11 @@ struct CuttingSink final : servo::RecordSink {
   datasets::DatasetWriter writer;
   peers::EgmControllerPeer* controller = nullptr;
   explicit CuttingSink(datasets::DatasetWriter w) : writer(std::move(w)) {}
-  void append(const servo::Record& r) override {
+  void append(const records::Record& r) override {
     writer.append(r);
     controller->set_silent(true);
   }
-  void append_frame(const cv::Mat&, servo::CameraFrame) override {}
+  void append_frame(const cv::Mat&, records::CameraFrame) override {}
   std::string save_record_image(const cv::Mat&, int) override { return ""; }
 };
 

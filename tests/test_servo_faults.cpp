@@ -53,8 +53,8 @@ TEST(ArmGuardFaults, RefusedAndShortMovesAreRecommandedWithinTheStepLimitAndNote
   ASSERT_TRUE(result.has_value()) << guard.last_refusal();
   EXPECT_EQ(*result, Eigen::VectorXd(target));
   ASSERT_EQ(log.events().size(), 2u);
-  EXPECT_EQ(log.events()[0].kind, servo::fault_kind::move_refused);
-  EXPECT_EQ(log.events()[1].kind, servo::fault_kind::move_stopped_short);
+  EXPECT_EQ(log.events()[0].kind, records::fault_kind::move_refused);
+  EXPECT_EQ(log.events()[1].kind, records::fault_kind::move_stopped_short);
   ASSERT_EQ(arm.commands.size(), 3u);
   for (std::size_t i = 0; i < arm.commands.size(); ++i) {
     EXPECT_EQ(arm.commands[i], Eigen::VectorXd(target));
@@ -96,9 +96,9 @@ const char* kScenario = POINTCAL_SOURCE_DIR "/data/scenarios/irb120-dual-psd.yam
 struct TruthSink final : servo::RecordSink {
   sim::World* world = nullptr;
   const kinematics::Fixture* fixture = nullptr;
-  std::vector<servo::Record> records;
+  std::vector<records::Record> records;
   std::vector<double> worst_vs_truth_mm;  // recorded chain reading minus the noiseless one, worst coordinate
-  void append(const servo::Record& r) override {
+  void append(const records::Record& r) override {
     records.push_back(r);
     const auto ideal = world->ideal_psd_readings();
     double worst = 0;
@@ -112,7 +112,7 @@ struct TruthSink final : servo::RecordSink {
     }
     worst_vs_truth_mm.push_back(worst);
   }
-  void append_frame(const cv::Mat&, servo::CameraFrame) override {}
+  void append_frame(const cv::Mat&, records::CameraFrame) override {}
   std::string save_record_image(const cv::Mat&, int) override { return {}; }
 };
 
@@ -158,7 +158,7 @@ void expect_faults_in_records(const Faulted& f) {
     in_poses += pose.faults.size();
     if (!pose.record_id) continue;
     const auto it = std::find_if(f.sink.records.begin(), f.sink.records.end(),
-                                 [&](const servo::Record& r) { return r.id == *pose.record_id; });
+                                 [&](const records::Record& r) { return r.id == *pose.record_id; });
     ASSERT_NE(it, f.sink.records.end());
     ASSERT_TRUE(it->alignment.has_value());
     EXPECT_EQ(it->alignment->pose_index, pose.pose_index);
@@ -176,8 +176,8 @@ TEST(SessionFaults, PsdDropoutsAndSpikesAreReportedAndNeverRecorded) {
   run_faulted(rates, 3, f);
   ASSERT_TRUE(f.summary.fixture_found) << f.summary.fixture_message;
   ASSERT_GT(f.injected["psd_dropout"] + f.injected["psd_spike"], 0);
-  const auto reported = servo::count_faults(f.summary.faults);
-  EXPECT_GT(reported.count(servo::fault_kind::psd_dropout) + reported.count(servo::fault_kind::psd_spike), 0u);
+  const auto reported = records::count_faults(f.summary.faults);
+  EXPECT_GT(reported.count(records::fault_kind::psd_dropout) + reported.count(records::fault_kind::psd_spike), 0u);
   // Reported faults are real ones: never more PSD faults than the world injected.
   EXPECT_LE(reported.count("psd_spike") ? reported.at("psd_spike") : 0, f.injected["psd_spike"] + f.injected["psd_dropout"]);
   ASSERT_GT(f.sink.records.size(), 0u);
@@ -198,14 +198,14 @@ TEST(SessionFaults, RefusedMovesAndLostFramesAreAllReportedAndNoCommandIsUnsafe)
   Faulted f;
   run_faulted(rates, 5, f);
   ASSERT_TRUE(f.summary.fixture_found) << f.summary.fixture_message;
-  const auto reported = servo::count_faults(f.summary.faults);
+  const auto reported = records::count_faults(f.summary.faults);
   auto n = [](const std::map<std::string, int>& m, const char* k) { return m.count(k) ? m.at(k) : 0; };
   ASSERT_GT(f.injected["move_refused"] + f.injected["frame_lost"], 0);
   // The session sees every refusal and every lost frame: the device says so.
-  EXPECT_EQ(n(reported, servo::fault_kind::move_refused), f.injected["move_refused"]);
-  EXPECT_EQ(n(reported, servo::fault_kind::frame_lost), f.injected["frame_lost"]);
+  EXPECT_EQ(n(reported, records::fault_kind::move_refused), f.injected["move_refused"]);
+  EXPECT_EQ(n(reported, records::fault_kind::frame_lost), f.injected["frame_lost"]);
   // A stop short is seen when it exceeds the arrival tolerance: never more often than injected.
-  EXPECT_LE(n(reported, servo::fault_kind::move_stopped_short), f.injected["move_short"]);
+  EXPECT_LE(n(reported, records::fault_kind::move_stopped_short), f.injected["move_short"]);
   EXPECT_EQ(f.unsafe, 0);
   EXPECT_GT(f.commands, 0);
   for (double worst : f.sink.worst_vs_truth_mm) EXPECT_LT(worst, 0.02);

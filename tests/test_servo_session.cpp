@@ -25,11 +25,11 @@ using namespace pointcal;
 const char* kScenario = POINTCAL_SOURCE_DIR "/data/scenarios/irb120-dual-psd.yaml";
 
 struct MemorySink final : servo::RecordSink {
-  std::vector<servo::Record> records;
+  std::vector<records::Record> records;
   std::vector<double> true_error_mm;  // noiseless largest chain coordinate at each record
   sim::World* world = nullptr;
   const kinematics::Fixture* fixture = nullptr;
-  void append(const servo::Record& r) override {
+  void append(const records::Record& r) override {
     records.push_back(r);
     const auto ideal = world->ideal_psd_readings();
     double worst = 0;
@@ -37,7 +37,7 @@ struct MemorySink final : servo::RecordSink {
       worst = std::max({worst, std::abs(ideal.at(id)->x_mm), std::abs(ideal.at(id)->y_mm)});
     true_error_mm.push_back(worst);
   }
-  void append_frame(const cv::Mat&, servo::CameraFrame) override {}
+  void append_frame(const cv::Mat&, records::CameraFrame) override {}
   std::string save_record_image(const cv::Mat&, int) override { return {}; }
 };
 
@@ -186,7 +186,7 @@ struct DyingPsd final : servo::PsdArray {
   std::string id;
   int lit_reads;
   DyingPsd(servo::PsdArray& p, std::string psd, int reads) : inner(p), id(std::move(psd)), lit_reads(reads) {}
-  std::map<std::string, std::optional<servo::PsdReading>> read() override {
+  std::map<std::string, std::optional<records::PsdReading>> read() override {
     auto r = inner.read();
     if (r.at(id) && lit_reads-- <= 0) r.at(id).reset();
     return r;
@@ -220,7 +220,7 @@ struct FlippingPsd final : servo::PsdArray {
   double radius_mm;
   bool flipped = false;
   FlippingPsd(servo::PsdArray& p, std::string psd, double r) : inner(p), id(std::move(psd)), radius_mm(r) {}
-  std::map<std::string, std::optional<servo::PsdReading>> read() override {
+  std::map<std::string, std::optional<records::PsdReading>> read() override {
     auto r = inner.read();
     auto& reading = r.at(id);
     if (!reading) return r;
@@ -299,7 +299,7 @@ struct FaultyPsds final : servo::PsdArray {
   servo::PsdArray& inner;
   std::mt19937 rng;
   FaultyPsds(servo::PsdArray& p, unsigned seed) : inner(p), rng(seed) {}
-  std::map<std::string, std::optional<servo::PsdReading>> read() override {
+  std::map<std::string, std::optional<records::PsdReading>> read() override {
     auto r = inner.read();
     std::uniform_real_distribution<double> u(0, 1);
     for (auto& [id, reading] : r) {

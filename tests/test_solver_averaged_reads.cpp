@@ -21,14 +21,14 @@ using namespace pointcal;
 
 namespace {
 
-solver::CalibrationProblem problem_of(const test::TrueWorld& world, std::vector<servo::Record> records,
+solver::CalibrationProblem problem_of(const test::TrueWorld& world, std::vector<records::Record> records,
                                       const test::GeneratorNoise& noise) {
   solver::CalibrationProblem problem = test::nominal_problem(world, std::move(records), noise);
   problem.T_base_fixture_guess = world.T_base_fixture;
   return problem;
 }
 
-void set_reads(std::vector<servo::Record>& records, int reads) {
+void set_reads(std::vector<records::Record>& records, int reads) {
   for (auto& r : records)
     for (auto& [id, reading] : r.psd) reading.reads = reads;
 }
@@ -39,12 +39,12 @@ TEST(AveragedReads, MeanOfNReadsWeighsAsNCopiesOfTheRecord) {
   test::GeneratorNoise noise;
   noise.joint_rad = 0.0;  // N copies of a record carry the same information as N reads only without joint noise
   const auto specs = test::random_pose_specs(world.fixture, {6, 6, 5}, seed);
-  std::vector<servo::Record> records = test::aligned_records(world, specs, noise, seed + 1000);
+  std::vector<records::Record> records = test::aligned_records(world, specs, noise, seed + 1000);
   constexpr int kReads = 4;
 
-  std::vector<servo::Record> averaged = records;
+  std::vector<records::Record> averaged = records;
   set_reads(averaged, kReads);
-  std::vector<servo::Record> copies;
+  std::vector<records::Record> copies;
   for (const auto& r : records)
     for (int c = 0; c < kReads; ++c) {
       copies.push_back(r);
@@ -89,7 +89,7 @@ TEST(AveragedReads, ChiSquareFitsTheNoiseOnlyWhenTheReadsAreDeclared) {
     test::GeneratorNoise stated = generated;
     stated.psd_mm = 0.002;  // noise.psd_mm is the single read's
     const auto specs = test::random_pose_specs(world.fixture, {8, 8, 6}, seed);
-    std::vector<servo::Record> records = test::aligned_records(world, specs, generated, seed + 1000);
+    std::vector<records::Record> records = test::aligned_records(world, specs, generated, seed + 1000);
     const solver::CalibrationResult undeclared = solver::calibrate(problem_of(world, records, stated), {});
     set_reads(records, kReads);
     const solver::CalibrationResult declared = solver::calibrate(problem_of(world, records, stated), {});
@@ -134,7 +134,7 @@ TEST(AveragedReads, ReadsRoundTripThroughTheDatasetAndBadCountsAreNamed) {
   fs::remove_all(dir);
 
   const test::TrueWorld world = test::default_world(3);
-  std::vector<servo::Record> records =
+  std::vector<records::Record> records =
       test::aligned_records(world, test::random_pose_specs(world.fixture, {4, 4, 4}, 3), {}, 4);
   records[2].psd.begin()->second.reads = -3;
   try {

@@ -14,7 +14,7 @@ using namespace pointcal;
 using pointcal::test::TrueWorld;
 
 namespace {
-solver::CalibrationProblem problem_of(const TrueWorld& world, std::vector<servo::Record> records,
+solver::CalibrationProblem problem_of(const TrueWorld& world, std::vector<records::Record> records,
                                       const test::GeneratorNoise& noise) {
   return test::nominal_problem(world, std::move(records), noise);
 }

@@ -8,7 +8,7 @@
 using namespace pointcal;
 
 namespace {
-solver::CalibrationProblem problem_of(const test::TrueWorld& world, std::vector<servo::Record> records) {
+solver::CalibrationProblem problem_of(const test::TrueWorld& world, std::vector<records::Record> records) {
   solver::CalibrationProblem p;
   p.robot = world.robot;
   p.laser = world.laser;

@@ -26,7 +26,7 @@ double rotation_error_rad(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b
 }
 
 /// Weights for problems of exact records (the solver needs a noise > 0).
-const servo::HardwareNoise kWeights{1e-5, 0.002};
+const records::HardwareNoise kWeights{1e-5, 0.002};
 
 /// The default cell at zero offsets, laser and PSDs exactly as drawn.
 TrueWorld exact_world() {

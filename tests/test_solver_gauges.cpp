@@ -21,7 +21,7 @@ solver::CalibrationProblem problem_of(const test::TrueWorld& world, unsigned see
   p.laser = test::default_laser();
   p.fixture = test::dual_psd_fixture();
   p.records = test::aligned_records(world, test::random_pose_specs(world.fixture, {8, 8, 6}, seed), noise, seed + 7);
-  p.noise = servo::HardwareNoise{noise.joint_rad, noise.psd_mm};
+  p.noise = records::HardwareNoise{noise.joint_rad, noise.psd_mm};
   p.T_base_fixture_guess = world.T_base_fixture;
   return p;
 }

@@ -23,7 +23,7 @@ TEST(SolverGeometry, FreeGeometryIsUnbiasedWhereTheDrawingTrustingModelIsNot) {
     problem.laser = test::default_laser();
     problem.fixture = test::dual_psd_fixture();  // the drawing
     problem.records = test::aligned_records(world, specs, noise, seed + 7);
-    problem.noise = servo::HardwareNoise{noise.joint_rad, noise.psd_mm};
+    problem.noise = records::HardwareNoise{noise.joint_rad, noise.psd_mm};
     problem.T_base_fixture_guess = world.T_base_fixture;
 
     const solver::CalibrationResult trusting = solver::calibrate(problem);

@@ -35,7 +35,7 @@ solver::CalibrationProblem noiseless_problem(const std::vector<int>& per_target,
   zero.joint_rad = 0;
   zero.psd_mm = 0;
   p.records = test::aligned_records(world, specs, zero, seed + 1);
-  p.noise = servo::HardwareNoise{noise.joint_rad, noise.psd_mm};  // the noise the weights assume
+  p.noise = records::HardwareNoise{noise.joint_rad, noise.psd_mm};  // the noise the weights assume
   p.T_base_fixture_guess = world.T_base_fixture;
   return p;
 }

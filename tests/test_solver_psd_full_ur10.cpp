@@ -75,7 +75,7 @@ solver::CalibrationProblem ur10_problem(const test::GeneratorNoise& noise, unsig
   solver::CalibrationProblem p =
       test::nominal_problem(world, test::aligned_records(world, specs, noise, noise_seed, nullptr, ur10_start()), noise);
   p.robot = ur10(false);
-  p.noise = servo::HardwareNoise{test::GeneratorNoise{}.joint_rad, test::GeneratorNoise{}.psd_mm};  // also for noise-free records
+  p.noise = records::HardwareNoise{test::GeneratorNoise{}.joint_rad, test::GeneratorNoise{}.psd_mm};  // also for noise-free records
   p.T_base_fixture_guess = world.T_base_fixture;
   return p;
 }

@@ -18,7 +18,7 @@ TEST(SolverResidual, JetDerivativesEqualCentralFiniteDifferences) {
   auto robot = std::make_shared<const kinematics::RobotModel>(world.robot);
   std::mt19937 rng(1);
   std::normal_distribution<double> unit(0, 1);
-  for (const servo::Record& record : records) {
+  for (const records::Record& record : records) {
     const kinematics::Target& target = world.fixture.targets[world.fixture.target_index(record.target)];
     std::vector<Eigen::Isometry3d> drawn;
     std::vector<bool> lit;

@@ -30,7 +30,7 @@ Trials run(bool joint_noise_in_weights, int count) {
     problem.laser = test::default_laser();
     problem.fixture = test::dual_psd_fixture();
     problem.records = test::aligned_records(world, specs, noise, seed + 1000);
-    problem.noise = servo::HardwareNoise{noise.joint_rad, noise.psd_mm};
+    problem.noise = records::HardwareNoise{noise.joint_rad, noise.psd_mm};
     problem.T_base_fixture_guess = world.T_base_fixture;
     solver::SolverOptions options;
     options.joint_noise_in_weights = joint_noise_in_weights;

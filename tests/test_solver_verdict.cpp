@@ -47,7 +47,7 @@ Eigen::Isometry3d vision_estimate(const Eigen::Isometry3d& T) {
   return out;
 }
 
-solver::CalibrationProblem problem_of(const TrueWorld& world, std::vector<servo::Record> records,
+solver::CalibrationProblem problem_of(const TrueWorld& world, std::vector<records::Record> records,
                                       const kinematics::Fixture& drawing = test::dual_psd_fixture(),
                                       const kinematics::LaserBeam& laser = test::default_laser()) {
   solver::CalibrationProblem p = test::nominal_problem(world, std::move(records), kNoise);
@@ -71,7 +71,7 @@ solver::CrossValidation held_out(const solver::CalibrationProblem& p, solver::Ch
 
 // The verdict as the calibrate job gives it: in sample, then (with 20 records
 // or more, as the job's 5 folds need) the held-out test.
-solver::CheckedCalibration solve(const TrueWorld& world, std::vector<servo::Record> records,
+solver::CheckedCalibration solve(const TrueWorld& world, std::vector<records::Record> records,
                                  const kinematics::Fixture& drawing = test::dual_psd_fixture(),
                                  const kinematics::LaserBeam& laser = test::default_laser(), bool with_held_out = true) {
   const solver::CalibrationProblem p = problem_of(world, std::move(records), drawing, laser);

@@ -55,7 +55,7 @@ inline std::vector<PoseSpec> two_plus_two_specs(unsigned seed) {
 }
 
 /// The four records in `world` with `noise` (seeded).
-inline std::vector<servo::Record> two_plus_two_records(const TrueWorld& world, const GeneratorNoise& noise,
+inline std::vector<records::Record> two_plus_two_records(const TrueWorld& world, const GeneratorNoise& noise,
                                                        unsigned seed) {
   return aligned_records(world, two_plus_two_specs(seed), noise, seed + 1);
 }

@@ -133,7 +133,7 @@ datasets::ResultFile result_file_with_comparison(const CalibrationJob& job, cons
 // Frame i's image, decoded and of the camera's size; anything else is an
 // error naming the dataset file and the frame (CONTRACT.md §7).
 cv::Mat read_frame_image(const datasets::Dataset& dataset, const std::filesystem::path& dataset_dir, std::size_t i) {
-  const servo::CameraFrame& frame = dataset.frames[i];
+  const records::CameraFrame& frame = dataset.frames[i];
   const std::string file = (dataset_dir / "dataset.yaml").string();
   const std::string where = "frames[" + std::to_string(i) + "].image";
   vision::ImageFile read = vision::read_image_file(dataset_dir / frame.image);
@@ -190,7 +190,7 @@ solver::CalibrationProblem problem_from_dataset(const datasets::Dataset& dataset
   p.laser = dataset.laser;
   p.fixture = dataset.fixture;
   p.records = dataset.records;
-  p.noise = dataset.noise.value_or(servo::HardwareNoise{});
+  p.noise = dataset.noise.value_or(records::HardwareNoise{});
   if (options.joint_noise_rad) p.noise.joint_rad = *options.joint_noise_rad;
   if (options.psd_noise_mm) p.noise.psd_mm = *options.psd_noise_mm;
   if (options.solver.full_model) {
@@ -213,7 +213,7 @@ VisionSummary fixture_from_frames(const datasets::Dataset& dataset, const std::f
   vision::TagDetector detector(dataset.fixture);
   std::vector<Eigen::Isometry3d> poses;
   for (std::size_t i = 0; i < dataset.frames.size(); ++i) {
-    const servo::CameraFrame& frame = dataset.frames[i];
+    const records::CameraFrame& frame = dataset.frames[i];
     if (frame.laser_on) continue;  // laser-on frames carry the spot; the pose comes from the dark ones
     const cv::Mat image = read_frame_image(dataset, dataset_dir, i);
     const auto detections = detector.detect(image);
@@ -257,7 +257,7 @@ Eigen::Isometry3d hand_eye_from_frames(const datasets::Dataset& dataset, const s
   std::vector<vision::HandEyeView> views;
   vision::TagDetector detector(dataset.fixture);
   for (std::size_t i = 0; i < dataset.frames.size(); ++i) {
-    const servo::CameraFrame& frame = dataset.frames[i];
+    const records::CameraFrame& frame = dataset.frames[i];
     if (frame.laser_on) continue;
     const cv::Mat image = read_frame_image(dataset, dataset_dir, i);
     views.push_back({kinematics::flange_pose(dataset.robot, frame.joints), detector.detect(image)});

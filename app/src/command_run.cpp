@@ -34,8 +34,8 @@ class CellDatasetSink final : public servo::RecordSink {
  public:
   explicit CellDatasetSink(datasets::DatasetWriter writer, int record_images = 0)
       : writer_(std::move(writer)), images_(record_images) {}
-  void append(const servo::Record& record) override { writer_.append(record); }
-  void append_frame(const cv::Mat&, servo::CameraFrame) override {}
+  void append(const records::Record& record) override { writer_.append(record); }
+  void append_frame(const cv::Mat&, records::CameraFrame) override {}
   std::string save_record_image(const cv::Mat& image, int record_id) override {
     char name[48];
     std::snprintf(name, sizeof name, "images/r%04d_%d.png", record_id, images_++);
@@ -145,7 +145,7 @@ int full_run(const drivers::CellConfig& cell, const std::filesystem::path& out_d
     std::cout << "aligned " << summary.aligned << " of " << summary.planned << " poses, " << summary.moves
               << " moves; dataset " << (out_dir / "dataset.yaml").string() << "\n";
     if (summary.skipped) std::cout << "  " << summary.skipped << " planned poses already recorded were skipped\n";
-    for (const auto& [kind, n] : servo::count_faults(summary.faults)) std::cout << "  fault " << kind << ": " << n << "\n";
+    for (const auto& [kind, n] : records::count_faults(summary.faults)) std::cout << "  fault " << kind << ": " << n << "\n";
     for (const auto& pose : summary.poses) {
       if (pose.result != servo::PoseResult::aligned) {
         std::cout << "  pose " << pose.pose_index + 1 << " (" << pose.target << "): " << pose.message << "\n";

@@ -56,7 +56,7 @@ int run_simulate(const SimulateArgs& args) {
   }
   if (!s.faults.empty()) {
     std::string counts;
-    for (const auto& [kind, n] : servo::count_faults(s.faults)) counts += (counts.empty() ? "" : ", ") + kind + " " + std::to_string(n);
+    for (const auto& [kind, n] : records::count_faults(s.faults)) counts += (counts.empty() ? "" : ", ") + kind + " " + std::to_string(n);
     std::fprintf(stderr, "simulate: faults met: %s\n", counts.c_str());
   }
   return job.records > 0 ? 0 : 1;

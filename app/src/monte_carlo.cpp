@@ -147,14 +147,14 @@ bool true_crossings(const sim::WorldTruth& truth, const kinematics::Target& targ
 // then the noiseless crossings moved to a point drawn uniformly within the
 // fine tolerance (the residual the servo stops at), then read through the
 // simulator (joint scatter, quantisation, PSD noise, optics).
-std::vector<servo::Record> truth_aligned_records(sim::World& world, const servo::PosePlan& plan,
+std::vector<records::Record> truth_aligned_records(sim::World& world, const servo::PosePlan& plan,
                                                  const servo::SessionOptions& session, std::uint64_t seed,
                                                  std::string& skipped) {
   const sim::WorldTruth& truth = world.truth();
   std::mt19937_64 rng(splitmix64(seed ^ 0x616c69676eULL));
   const double tol = session.fine.tolerance_mm;
   std::uniform_real_distribution<double> within(-tol, tol);
-  std::vector<servo::Record> records;
+  std::vector<records::Record> records;
   int unreachable = 0, dark = 0;
   world.laser().set_on(true);
   for (const servo::PlannedPose& pose : plan.poses) {
@@ -232,7 +232,7 @@ std::vector<servo::Record> truth_aligned_records(sim::World& world, const servo:
       ++unreachable;
       continue;
     }
-    servo::Record record;
+    records::Record record;
     record.id = static_cast<int>(records.size());
     record.target = target.id;
     record.joints = world.arm().move_to(q_command);
@@ -255,10 +255,10 @@ std::vector<servo::Record> truth_aligned_records(sim::World& world, const servo:
 // A record sink that keeps everything in memory (the --session path).
 class MemorySink : public servo::RecordSink {
  public:
-  void append(const servo::Record& record) override { records.push_back(record); }
-  void append_frame(const cv::Mat&, servo::CameraFrame) override {}
+  void append(const records::Record& record) override { records.push_back(record); }
+  void append_frame(const cv::Mat&, records::CameraFrame) override {}
   std::string save_record_image(const cv::Mat&, int) override { return {}; }
-  std::vector<servo::Record> records;
+  std::vector<records::Record> records;
 };
 
 std::string number(double v) {

@@ -4,13 +4,13 @@
 #include <string>
 
 #include "pointcal/app/calibration_job.hpp"
-#include "pointcal/app/observability_planner.hpp"
+#include "pointcal/servo/observability_planner.hpp"
 #include "pointcal/servo/pose_planner.hpp"
 #include "pointcal/solver/observability.hpp"
 
 namespace pointcal::app {
 
-servo::SessionOptions session_options_from_plan(const datasets::SessionPlan& session, const servo::HardwareNoise& noise) {
+servo::SessionOptions session_options_from_plan(const datasets::SessionPlan& session, const records::HardwareNoise& noise) {
   servo::SessionOptions options;
   options.view_joints = session.view_joints;
   for (const auto& [target, count] : session.poses_per_target) options.plan.poses_per_target[target] = count;
@@ -27,15 +27,20 @@ servo::SessionOptions session_options_from_plan(const datasets::SessionPlan& ses
   const std::string planner = session.planner.empty() ? kDefaultPlanner : session.planner;
   if (planner == "observability") {
     const servo::PosePlanOptions plan = options.plan;
-    solver::SolverOptions solver = default_job_solver_options();
-    solver.full_model = session.model == "full";  // poses for the origin errors too
-    options.planner = [plan, noise, solver](const servo::CellModel& model, const Eigen::Isometry3d& T_base_fixture,
+    servo::ObservabilityModel estimated;
+    estimated.solver = default_job_solver_options();
+    estimated.solver.full_model = session.model == "full";  // poses for the origin errors too
+    if (estimated.solver.full_model) {  // with the calibration job's priors of the origin errors
+      estimated.link_tolerance_mm = CalibrationJobOptions{}.link_tolerance_mm;
+      estimated.link_tolerance_rad = CalibrationJobOptions{}.link_tolerance_rad;
+    }
+    options.planner = [plan, noise, estimated](const servo::CellModel& model, const Eigen::Isometry3d& T_base_fixture,
                                             const Eigen::VectorXd& q) {
       // Candidates that cannot identify the offsets together (a singular
       // information) leave nothing to rank: spread them and say so; the
       // calibration then reports what the records can identify.
       try {
-        return plan_poses_by_observability(model, T_base_fixture, q, plan, noise, solver);
+        return servo::plan_poses_by_observability(model, T_base_fixture, q, plan, noise, estimated);
       } catch (const solver::SingularInformation& e) {
         servo::PosePlan spread = servo::plan_poses(model, T_base_fixture, q, plan);
         spread.messages.insert(spread.messages.begin(),

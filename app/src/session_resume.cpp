@@ -39,7 +39,7 @@ ResumePoint resume_point(const datasets::Dataset& recorded, const datasets::Data
 
   ResumePoint point;
   for (std::size_t i = 0; i < recorded.records.size(); ++i) {
-    const servo::Record& r = recorded.records[i];
+    const records::Record& r = recorded.records[i];
     const std::string path = where + ": records[" + std::to_string(i) + "] (id " + std::to_string(r.id) + ")";
     if (!r.alignment || !r.alignment->pose_index)
       throw std::invalid_argument(path + ": cannot resume: no alignment.pose (the planned pose it records)");

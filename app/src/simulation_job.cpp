@@ -8,7 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "pointcal/app/calibration_job.hpp"
-#include "pointcal/app/observability_planner.hpp"
+#include "pointcal/servo/observability_planner.hpp"
 #include "pointcal/app/session_options.hpp"
 #include "pointcal/app/session_resume.hpp"
 #include "pointcal/datasets/atomic_file.hpp"
@@ -27,10 +27,10 @@ class DatasetSink : public servo::RecordSink {
   DatasetSink(datasets::DatasetWriter writer, bool save_images, int frames = 0, int record_images = 0)
       : writer_(std::move(writer)), save_images_(save_images), frame_count_(frames), record_image_count_(record_images) {}
 
-  void append(const servo::Record& record) override { writer_.append(record); }
+  void append(const records::Record& record) override { writer_.append(record); }
   void set_fixture_estimate(const Eigen::Isometry3d& T_base_fixture) { writer_.set_fixture_estimate(T_base_fixture); }
 
-  void append_frame(const cv::Mat& image, servo::CameraFrame frame) override {
+  void append_frame(const cv::Mat& image, records::CameraFrame frame) override {
     if (!save_images_) return;
     char name[32];
     std::snprintf(name, sizeof name, "images/f%04d.png", frame_count_++);

@@ -123,7 +123,7 @@ int subset(const std::filesystem::path& in, const std::filesystem::path& out, in
     throw std::invalid_argument(in.string() + ": asked for " + std::to_string(count) + " records, it has " +
                                 std::to_string(dataset.records.size()));
   // Evenly spaced, so every target of the plan keeps its share.
-  std::vector<servo::Record> kept;
+  std::vector<records::Record> kept;
   const std::size_t total = dataset.records.size();
   for (int k = 0; k < count; ++k) kept.push_back(dataset.records[static_cast<std::size_t>(k) * total / count]);
   for (auto& r : kept) r.images.clear();

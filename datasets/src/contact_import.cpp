@@ -100,7 +100,7 @@ Dataset import_contact_folder(const std::filesystem::path& folder, const kinemat
   Dataset dataset;
   dataset.robot = robot;
   if (options.joint_noise_rad) {
-    servo::HardwareNoise noise;
+    records::HardwareNoise noise;
     noise.joint_rad = *options.joint_noise_rad;
     dataset.noise = noise;
   }
@@ -118,7 +118,7 @@ Dataset import_contact_folder(const std::filesystem::path& folder, const kinemat
         contact.distances.push_back({previous, socket, *options.socket_distance_mm});
       previous = socket;
       for (const Eigen::VectorXd& joints : read_joint_csv(file, robot.joint_count())) {
-        servo::Record record;
+        records::Record record;
         record.id = next_id++;
         record.target = socket;
         record.joints = joints;

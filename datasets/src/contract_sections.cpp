@@ -281,8 +281,8 @@ kinematics::Fixture read_fixture(const YamlNode& node) {
   return fixture;
 }
 
-servo::HardwareNoise read_noise(const YamlNode& node) {
-  servo::HardwareNoise noise;
+records::HardwareNoise read_noise(const YamlNode& node) {
+  records::HardwareNoise noise;
   noise.joint_rad = read_non_negative(node["joint_rad"]);
   noise.psd_mm = read_non_negative(node["psd_mm"]);
   return noise;
@@ -427,7 +427,7 @@ void emit(YAML::Emitter& out, const kinematics::Fixture& fixture) {
   out << YAML::EndMap;
 }
 
-void emit(YAML::Emitter& out, const servo::HardwareNoise& noise) {
+void emit(YAML::Emitter& out, const records::HardwareNoise& noise) {
   out << YAML::Flow << YAML::BeginMap;
   emit_key_double(out, "joint_rad", noise.joint_rad);
   emit_key_double(out, "psd_mm", noise.psd_mm);

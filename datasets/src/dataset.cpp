@@ -57,7 +57,7 @@ void check_image_exists(const std::filesystem::path& dir, const std::string& ima
 }
 
 // A contact record (§5b): its target names a socket, and it has no PSD readings.
-void check_contact_record(const ContactSetup& contact, const servo::Record& record, const std::string& path,
+void check_contact_record(const ContactSetup& contact, const records::Record& record, const std::string& path,
                           const std::string& file) {
   if (contact.socket_index(record.target) < 0) {
     std::vector<std::string> ids;
@@ -72,7 +72,7 @@ void check_contact_record(const ContactSetup& contact, const servo::Record& reco
 
 // Everything a record must satisfy against the dataset's header; `seen_ids`
 // maps the ids of the records before it to their index.
-void check_record(const Dataset& dataset, const servo::Record& record, std::size_t index,
+void check_record(const Dataset& dataset, const records::Record& record, std::size_t index,
                   const std::map<int, std::size_t>& seen_ids, const std::string& file) {
   const std::string path = record_path(index, record.id);
   if (auto it = seen_ids.find(record.id); it != seen_ids.end()) {
@@ -106,7 +106,7 @@ void check_record(const Dataset& dataset, const servo::Record& record, std::size
     check_image_name(record.images[k], file, path + ".images[" + std::to_string(k) + "]");
   }
   if (record.alignment) {
-    const servo::AlignmentLog& log = *record.alignment;
+    const records::AlignmentLog& log = *record.alignment;
     if (log.moves < 0) throw FileError(file, path + ".alignment.moves", "expected a count >= 0");
     if (!std::isfinite(log.seconds) || log.seconds < 0.0) {
       throw FileError(file, path + ".alignment.seconds", "expected a finite number >= 0");
@@ -125,22 +125,22 @@ void check_record(const Dataset& dataset, const servo::Record& record, std::size
   }
 }
 
-void check_frame(const Dataset& dataset, const servo::CameraFrame& frame, std::size_t index, const std::string& file) {
+void check_frame(const Dataset& dataset, const records::CameraFrame& frame, std::size_t index, const std::string& file) {
   check_image_name(frame.image, file, frame_path(index) + ".image");
   check_joints(frame.joints, dataset.robot.joint_count(), file, frame_path(index) + ".joints");
 }
 
 // --- reading -----------------------------------------------------------------
 
-servo::Record parse_record(const YamlNode& node) {
-  servo::Record record;
+records::Record parse_record(const YamlNode& node) {
+  records::Record record;
   record.id = node["id"].as_int();
   const YamlNode labelled = node.labelled(" (id " + std::to_string(record.id) + ")");
   record.target = labelled["target"].as_string();
   record.joints = labelled["joints"].as_doubles();
   if (auto psd = labelled.optional("psd")) {
     for (const auto& [psd_id, value] : psd->entries()) {
-      servo::PsdReading reading;
+      records::PsdReading reading;
       reading.x_mm = value["x"].as_double();
       reading.y_mm = value["y"].as_double();
       if (auto intensity = value.optional("intensity")) reading.intensity = intensity->as_double();
@@ -153,7 +153,7 @@ servo::Record parse_record(const YamlNode& node) {
   }
   if (auto time = labelled.optional("time")) record.time = time->as_string();
   if (auto alignment = labelled.optional("alignment")) {
-    servo::AlignmentLog log;
+    records::AlignmentLog log;
     log.moves = (*alignment)["moves"].as_int();
     log.seconds = (*alignment)["seconds"].as_double();
     if (auto errors = alignment->optional("error_mm")) {
@@ -170,8 +170,8 @@ servo::Record parse_record(const YamlNode& node) {
   return record;
 }
 
-servo::CameraFrame parse_frame(const YamlNode& node) {
-  servo::CameraFrame frame;
+records::CameraFrame parse_frame(const YamlNode& node) {
+  records::CameraFrame frame;
   frame.image = node["image"].as_string();
   frame.joints = node["joints"].as_doubles();
   const YamlNode laser = node["laser"];
@@ -189,7 +189,7 @@ servo::CameraFrame parse_frame(const YamlNode& node) {
 
 // --- writing -----------------------------------------------------------------
 
-void emit_record(YAML::Emitter& out, const servo::Record& record) {
+void emit_record(YAML::Emitter& out, const records::Record& record) {
   out << YAML::BeginMap;
   out << YAML::Key << "id" << YAML::Value << record.id;
   out << YAML::Key << "target" << YAML::Value;
@@ -250,7 +250,7 @@ void emit_record(YAML::Emitter& out, const servo::Record& record) {
 }
 
 // §5b: {id, target, joints}, plus time when recorded.
-void emit_contact_record(YAML::Emitter& out, const servo::Record& record) {
+void emit_contact_record(YAML::Emitter& out, const records::Record& record) {
   out << YAML::Flow << YAML::BeginMap;
   out << YAML::Key << "id" << YAML::Value << record.id;
   out << YAML::Key << "target" << YAML::Value;
@@ -261,7 +261,7 @@ void emit_contact_record(YAML::Emitter& out, const servo::Record& record) {
   out << YAML::EndMap;
 }
 
-void emit_frame(YAML::Emitter& out, const servo::CameraFrame& frame) {
+void emit_frame(YAML::Emitter& out, const records::CameraFrame& frame) {
   out << YAML::Flow << YAML::BeginMap;
   out << YAML::Key << "image" << YAML::Value;
   emit_string(out, frame.image);
@@ -339,7 +339,7 @@ Dataset read_dataset(const std::filesystem::path& dir) {
   }
   if (auto noise = root.optional("noise")) {
     if (dataset.contact) {  // §5b: {joint_rad, contact_mm}
-      servo::HardwareNoise joint_noise;
+      records::HardwareNoise joint_noise;
       read_contact_noise(*noise, joint_noise.joint_rad, *dataset.contact);
       dataset.noise = joint_noise;
     } else {
@@ -465,7 +465,7 @@ DatasetWriter DatasetWriter::resume(const std::filesystem::path& dir) { return D
 
 void DatasetWriter::write_or_throw() { write_file_atomically(dataset_file(dir_), dataset_to_yaml(dataset_)); }
 
-void DatasetWriter::append(const servo::Record& record) {
+void DatasetWriter::append(const records::Record& record) {
   const std::string file = dataset_file(dir_).string();
   std::map<int, std::size_t> seen_ids;
   for (std::size_t i = 0; i < dataset_.records.size(); ++i) seen_ids.emplace(dataset_.records[i].id, i);
@@ -483,7 +483,7 @@ void DatasetWriter::append(const servo::Record& record) {
   }
 }
 
-void DatasetWriter::append_frame(const servo::CameraFrame& frame) {
+void DatasetWriter::append_frame(const records::CameraFrame& frame) {
   const std::string file = dataset_file(dir_).string();
   const std::size_t index = dataset_.frames.size();
   check_frame(dataset_, frame, index, file);

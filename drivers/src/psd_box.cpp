@@ -108,7 +108,7 @@ void PsdBox::take_line(const std::string& text) {
   s.seq = line::to_uint(w[2], name_, what + " seq");
   s.box_time_s = line::to_double(w[3], name_, what + " time");
   if (w.size() == 7) {
-    servo::PsdReading r;
+    records::PsdReading r;
     r.x_mm = line::to_double(w[4], name_, what + " x");
     r.y_mm = line::to_double(w[5], name_, what + " y");
     r.intensity = line::to_double(w[6], name_, what + " intensity");
@@ -147,7 +147,7 @@ void PsdBox::check_locked(Clock::time_point started) const {
   }
 }
 
-std::map<std::string, std::optional<servo::PsdReading>> PsdBox::read() {
+std::map<std::string, std::optional<records::PsdReading>> PsdBox::read() {
   const auto started = Clock::now();
   std::unique_lock lock(mutex_);
   std::map<std::string, long long> wanted;
@@ -159,7 +159,7 @@ std::map<std::string, std::optional<servo::PsdReading>> PsdBox::read() {
     if (all) break;
     changed_.wait_for(lock, std::chrono::milliseconds(10));
   }
-  std::map<std::string, std::optional<servo::PsdReading>> out;
+  std::map<std::string, std::optional<records::PsdReading>> out;
   for (const auto& [id, t] : tracks_) out[id] = t.sample.reading;
   return out;
 }

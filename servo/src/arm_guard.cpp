@@ -65,7 +65,7 @@ std::optional<Eigen::VectorXd> ArmGuard::move(const Eigen::VectorXd& q_target, M
     } catch (const DeviceRefusal& e) {
       wall_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       last_fault = std::string("the arm refused the move: ") + e.what();
-      if (faults_) faults_->note(fault_kind::move_refused, last_fault);
+      if (faults_) faults_->note(records::fault_kind::move_refused, last_fault);
       current_ = arm_.read_joints();
       continue;
     }
@@ -80,7 +80,7 @@ std::optional<Eigen::VectorXd> ArmGuard::move(const Eigen::VectorXd& q_target, M
     s << "the arm settled " << miss << " rad from the target (arrival tolerance " << options_.arrival_tolerance_rad
       << " rad)";
     last_fault = s.str();
-    if (faults_) faults_->note(fault_kind::move_stopped_short, last_fault);
+    if (faults_) faults_->note(records::fault_kind::move_stopped_short, last_fault);
   }
   return refuse(last_fault + " after " + std::to_string(options_.max_move_retries) + " re-commands");
 }

@@ -138,12 +138,12 @@ class Run {
         image = d_.camera.grab();
         break;
       } catch (const DeviceRefusal& e) {
-        faults_.note(fault_kind::frame_lost, std::string("camera frame lost: ") + e.what());
+        faults_.note(records::fault_kind::frame_lost, std::string("camera frame lost: ") + e.what());
         if (attempt >= o_.max_frame_retries)
           throw PoseAbort{PoseResult::device_fault, "the camera lost " + std::to_string(attempt + 1) + " frames in a row"};
       }
     }
-    if (sink_.wants_images()) sink_.append_frame(image, CameraFrame{"", guard_.current(), laser_on});
+    if (sink_.wants_images()) sink_.append_frame(image, records::CameraFrame{"", guard_.current(), laser_on});
     return image;
   }
 
@@ -207,19 +207,19 @@ class Run {
     const auto detections = detector_.detect(image, &refused);
     const auto pose = vision::estimate_fixture_pose(model_.camera, model_.fixture, detections);
     for (const auto& r : pose.tags_rejected)
-      faults_.note(fault_kind::tag_rejected, "tag " + std::to_string(r.id) + " refused by the pose fit: " + r.reason);
+      faults_.note(records::fault_kind::tag_rejected, "tag " + std::to_string(r.id) + " refused by the pose fit: " + r.reason);
     // An id decoded more than once: a false tag somewhere (the detector refuses every copy).
     std::set<int> doubled;
     for (const auto& r : refused)
       if (std::count_if(refused.begin(), refused.end(), [&](const auto& o) { return o.id == r.id; }) > 1 &&
           doubled.insert(r.id).second)
-        faults_.note(fault_kind::tag_rejected, "tag " + std::to_string(r.id) + " refused: " + r.reason);
+        faults_.note(records::fault_kind::tag_rejected, "tag " + std::to_string(r.id) + " refused: " + r.reason);
     if (pose.status == vision::PoseStatus::ok) {
       for (const auto& tag : model_.fixture.tags) {
         const bool seen = doubled.count(tag.id) ||
                           std::any_of(detections.begin(), detections.end(), [&](const auto& d) { return d.id == tag.id; });
         if (!seen && tag_expected(pose.T_camera_fixture, tag))
-          faults_.note(fault_kind::tag_missing, "tag " + std::to_string(tag.id) + " in view but not detected");
+          faults_.note(records::fault_kind::tag_missing, "tag " + std::to_string(tag.id) + " in view but not detected");
       }
     }
     return fixture_view(model_, guard_.current(), pose, o_.fusion, why);
@@ -243,9 +243,9 @@ class Run {
            hi.y() <= model_.camera.height_px - 1 - m && (hi - lo).minCoeff() >= o_.min_tag_px;
   }
 
-  using PsdMap = std::map<std::string, std::optional<PsdReading>>;
+  using PsdMap = std::map<std::string, std::optional<records::PsdReading>>;
 
-  bool agree(const std::optional<PsdReading>& a, const std::optional<PsdReading>& b) const {
+  bool agree(const std::optional<records::PsdReading>& a, const std::optional<records::PsdReading>& b) const {
     if (a.has_value() != b.has_value()) return false;
     return !a || (std::abs(a->x_mm - b->x_mm) <= o_.psd_agreement_mm && std::abs(a->y_mm - b->y_mm) <= o_.psd_agreement_mm);
   }
@@ -257,7 +257,7 @@ class Run {
     std::vector<PsdMap> reads{d_.psds.read(), d_.psds.read()};
     auto get = [](const PsdMap& m, const std::string& id) {
       const auto it = m.find(id);
-      return it == m.end() ? std::optional<PsdReading>{} : it->second;
+      return it == m.end() ? std::optional<records::PsdReading>{} : it->second;
     };
     std::set<std::string> ids;
     // Per PSD: the index of the first read in an agreeing pair, or -1.
@@ -281,7 +281,7 @@ class Run {
     for (const auto& id : ids) {
       const int pick = decide(id);
       if (pick < 0) {
-        faults_.note(fault_kind::psd_unstable,
+        faults_.note(records::fault_kind::psd_unstable,
                      id + ": no two of " + std::to_string(reads.size()) + " readings agree; taken as dark");
         out[id] = std::nullopt;
         continue;
@@ -292,13 +292,13 @@ class Run {
         const auto r = get(m, id);
         if (agree(chosen, r)) continue;
         if (chosen && !r) {
-          faults_.note(fault_kind::psd_dropout, id + " read dark once, lit at (" + fmt(chosen->x_mm) + ", " +
+          faults_.note(records::fault_kind::psd_dropout, id + " read dark once, lit at (" + fmt(chosen->x_mm) + ", " +
                                                     fmt(chosen->y_mm) + ") mm by two agreeing reads");
         } else if (!chosen) {
-          faults_.note(fault_kind::psd_spike, id + " read lit once at (" + fmt(r->x_mm) + ", " + fmt(r->y_mm) +
+          faults_.note(records::fault_kind::psd_spike, id + " read lit once at (" + fmt(r->x_mm) + ", " + fmt(r->y_mm) +
                                                   ") mm, dark by two agreeing reads");
         } else {
-          faults_.note(fault_kind::psd_spike, id + " read (" + fmt(r->x_mm) + ", " + fmt(r->y_mm) + ") mm once, (" +
+          faults_.note(records::fault_kind::psd_spike, id + " read (" + fmt(r->x_mm) + ", " + fmt(r->y_mm) + ") mm once, (" +
                                                   fmt(chosen->x_mm) + ", " + fmt(chosen->y_mm) + ") mm by two agreeing reads");
         }
       }
@@ -307,7 +307,7 @@ class Run {
   }
 
   std::vector<std::optional<Eigen::Vector2d>> chain_readings(const kinematics::Target& target,
-                                                             std::map<std::string, PsdReading>* lit = nullptr) {
+                                                             std::map<std::string, records::PsdReading>* lit = nullptr) {
     const auto all = confirmed_read();
     std::vector<std::optional<Eigen::Vector2d>> r;
     for (const auto& id : target.chain) {
@@ -328,9 +328,9 @@ class Run {
   // sigma of the mean of the tolerance, or while most reads of a PSD do not
   // agree (spikes), more reads decide.
   std::vector<std::optional<Eigen::Vector2d>> observe(const kinematics::Target& target, double tolerance_mm,
-                                                      std::map<std::string, PsdReading>& lit) {
+                                                      std::map<std::string, records::PsdReading>& lit) {
     const std::size_t chain = target.chain.size();
-    std::vector<std::vector<PsdReading>> reads(chain);
+    std::vector<std::vector<records::PsdReading>> reads(chain);
     const double sigma = o_.noise ? o_.noise->psd_mm : 0.002;
     const double gate = std::max(6.0 * sigma, 0.02);
     int taken = 0;
@@ -353,14 +353,14 @@ class Run {
           all_lit = false;
           continue;
         }
-        auto median = [&](double PsdReading::*field) {
+        auto median = [&](double records::PsdReading::*field) {
           std::vector<double> v;
           for (const auto& x : r) v.push_back(x.*field);
           std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
           return v[v.size() / 2];
         };
-        const double mx = median(&PsdReading::x_mm), my = median(&PsdReading::y_mm);
-        PsdReading mean{0.0, 0.0, 0.0};
+        const double mx = median(&records::PsdReading::x_mm), my = median(&records::PsdReading::y_mm);
+        records::PsdReading mean{0.0, 0.0, 0.0};
         int kept = 0;
         for (const auto& x : r)
           if (std::abs(x.x_mm - mx) <= gate && std::abs(x.y_mm - my) <= gate) {
@@ -369,10 +369,10 @@ class Run {
           }
         consistent = consistent && 2 * kept > static_cast<int>(r.size());  // most reads agree
         if (static_cast<int>(r.size()) < taken)
-          faults_.note(fault_kind::psd_dropout, target.chain[k] + " dark in " + std::to_string(taken - static_cast<int>(r.size())) +
+          faults_.note(records::fault_kind::psd_dropout, target.chain[k] + " dark in " + std::to_string(taken - static_cast<int>(r.size())) +
                                                     " of " + std::to_string(taken) + " reads, lit in the others");
         if (kept < static_cast<int>(r.size()))
-          faults_.note(fault_kind::psd_spike, target.chain[k] + ": " + std::to_string(static_cast<int>(r.size()) - kept) +
+          faults_.note(records::fault_kind::psd_spike, target.chain[k] + ": " + std::to_string(static_cast<int>(r.size()) - kept) +
                                                   " of " + std::to_string(r.size()) + " reads beyond " + fmt(gate) +
                                                   " mm of the median (" + fmt(mx) + ", " + fmt(my) + ") mm, not averaged in");
         if (kept == 0) {  // the coordinate-wise median is no read's: take the read nearest it
@@ -454,7 +454,7 @@ class Run {
           d_.laser.set_on(true);
           spot = vision::find_laser_spot(on, off, o_.spot);
           if (!spot && attempt < o_.max_spot_retries)
-            faults_.note(fault_kind::spot_not_found, "no single laser spot in a frame pair (none, or a rival); grabbed again");
+            faults_.note(records::fault_kind::spot_not_found, "no single laser spot in a frame pair (none, or a rival); grabbed again");
         }
         if (!spot) return fail(outcome, PoseResult::spot_not_found, "no laser spot in the image for " + where.str(), moves0, seconds0);
         std::string why;
@@ -505,7 +505,7 @@ class Run {
       fo.reading_noise_mm = o_.noise->psd_mm / std::sqrt(static_cast<double>(o_.reads_per_observation));
     }
     FineAlignment fine(chain_model, guard_.limits(), fo);
-    std::map<std::string, PsdReading> lit;
+    std::map<std::string, records::PsdReading> lit;
     for (;;) {
       const auto readings = observe(target, fo.tolerance_mm, lit);
       const FineStatus status = fine.update(guard_.current(), readings);
@@ -542,12 +542,12 @@ class Run {
     outcome.error_mm = fine.error_history();
     outcome.final_error_mm = fine.error().cwiseAbs().maxCoeff();
 
-    Record record;
+    records::Record record;
     record.id = next_record_id_++;
     record.target = target.id;
     record.joints = guard_.read_joints();
     record.psd = lit;
-    AlignmentLog log;
+    records::AlignmentLog log;
     log.moves = guard_.moves() - moves0;
     log.seconds = guard_.seconds() - seconds0;
     log.error_mm = fine.error_history();

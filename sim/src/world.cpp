@@ -108,8 +108,8 @@ std::vector<LaserSpot> World::spots() const {
   return out;
 }
 
-std::map<std::string, std::optional<servo::PsdReading>> World::ideal_psd_readings() const {
-  std::map<std::string, std::optional<servo::PsdReading>> out;
+std::map<std::string, std::optional<records::PsdReading>> World::ideal_psd_readings() const {
+  std::map<std::string, std::optional<records::PsdReading>> out;
   for (const auto& psd : truth_.fixture.psds) out[psd.id] = std::nullopt;
   if (!laser_on_) return out;
   // A lateral-effect PSD reports the centroid of all the light on it.
@@ -122,7 +122,7 @@ std::map<std::string, std::optional<servo::PsdReading>> World::ideal_psd_reading
   }
   for (const auto& [index, s] : sums) {
     if (!(s.z() > 0)) continue;
-    out[truth_.fixture.psds[index].id] = servo::PsdReading{s.x() / s.z(), s.y() / s.z(), s.z()};
+    out[truth_.fixture.psds[index].id] = records::PsdReading{s.x() / s.z(), s.y() / s.z(), s.z()};
   }
   return out;
 }
@@ -179,7 +179,7 @@ Eigen::VectorXd World::Arm::move_to(const Eigen::VectorXd& q_target) {
   return w->q_reading_;
 }
 
-std::map<std::string, std::optional<servo::PsdReading>> World::Psds::read() {
+std::map<std::string, std::optional<records::PsdReading>> World::Psds::read() {
   auto readings = w->ideal_psd_readings();
   const WorldOptions& o = w->options_;
   std::normal_distribution<double> unit(0.0, 1.0);

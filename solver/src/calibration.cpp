@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -558,38 +559,36 @@ void select_full_model(FullModel& model, State& state, Freedom& freedom, const S
 /// `result.parameters` (the free ones) and the selection's held flags, and
 /// the origin corrections they make.
 void fill_link_parameters(const kinematics::RobotModel& robot, CalibrationResult& result) {
+  std::map<std::string, const NamedParameter*> free;
+  for (const NamedParameter& q : result.parameters) free[q.name] = &q;
+  std::vector<double> values;
   for (LinkParameter& p : result.link_parameters) {
-    if (p.held) continue;
-    const auto it = std::find_if(result.parameters.begin(), result.parameters.end(),
-                                 [&](const NamedParameter& q) { return q.name == p.name; });
-    if (it == result.parameters.end()) continue;
-    p.value = it->value;
-    p.sigma = it->sigma;
-    bool weak = false;
-    for (const WeakDirection& w : result.weak_directions)
-      for (const auto& [name, component] : w.components)
-        if (name == p.name && std::abs(component) > 0.3) weak = true;
-    if (!p.sigma) {
-      p.identifiability = !result.converged ? "not converged"
-                          : result.parameter_covariance.size() == 0 && result.singular_values.size() == 0
-                              ? "estimated (not analysed)"
-                              : "covariance failed (rank deficient)";
-    } else if (weak) {
-      p.identifiability = "weakly determined: it takes part in a weak direction of the records";
-    } else if (it->prior_sigma && *p.sigma > 0.7 * *it->prior_sigma) {
-      p.identifiability = "mostly its prior: sigma is above 0.7 of the tolerance, the records add little";
-    } else {
-      p.identifiable = true;
-      p.identifiability = "identified";
+    const auto it = p.held ? free.end() : free.find(p.name);
+    if (it != free.end()) {
+      const NamedParameter& q = *it->second;
+      p.value = q.value;
+      p.sigma = q.sigma;
+      bool weak = false;
+      for (const WeakDirection& w : result.weak_directions)
+        for (const auto& [name, component] : w.components)
+          if (name == p.name && std::abs(component) > 0.3) weak = true;
+      if (!p.sigma) {
+        p.identifiability = !result.converged ? "not converged"
+                            : result.parameter_covariance.size() == 0 && result.singular_values.size() == 0
+                                ? "estimated (not analysed)"
+                                : "covariance failed (rank deficient)";
+      } else if (weak) {
+        p.identifiability = "weakly determined: it takes part in a weak direction of the records";
+      } else if (q.prior_sigma && *p.sigma > 0.7 * *q.prior_sigma) {
+        p.identifiability = "mostly its prior: sigma is above 0.7 of the tolerance, the records add little";
+      } else {
+        p.identifiable = true;
+        p.identifiability = "identified";
+      }
     }
+    values.push_back(p.value);
   }
-  const auto axes = link_tilt_axes(robot);
-  result.origin_corrections.clear();
-  for (std::size_t i = 0; i < axes.size(); ++i) {
-    double v[kLinkComponents];
-    for (int k = 0; k < kLinkComponents; ++k) v[k] = result.link_parameters[kLinkComponents * i + static_cast<std::size_t>(k)].value;
-    result.origin_corrections.push_back(origin_correction(v, axes[i]));
-  }
+  result.origin_corrections = origin_corrections_of(robot, values);
 }
 
 // Fixes the free offset most aligned with a null direction of the
@@ -973,19 +972,16 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
 
 kinematics::RobotModel calibrated_model(const kinematics::RobotModel& robot, const CalibrationResult& result) {
   if (result.link_parameters.empty()) return robot;
-  const int n = robot.joint_count();
-  if (static_cast<int>(result.link_parameters.size()) != kLinkComponents * n)
-    throw std::invalid_argument("calibrated model: the result has " + std::to_string(result.link_parameters.size()) +
-                                " origin errors, the robot " + std::to_string(n) + " joints");
+  // The free parameters' values by name (cross-validation moves them there), the held ones' from the list.
+  std::map<std::string, std::size_t> index;
   std::vector<double> values;
-  for (const LinkParameter& p : result.link_parameters) values.push_back(p.value);
+  for (const LinkParameter& p : result.link_parameters) {
+    index[p.name] = values.size();
+    values.push_back(p.value);
+  }
   for (const NamedParameter& p : result.parameters)
-    for (std::size_t k = 0; k < result.link_parameters.size(); ++k)
-      if (p.name == result.link_parameters[k].name) values[k] = p.value;
-  const auto axes = link_tilt_axes(robot);
-  std::vector<Eigen::Isometry3d> E;
-  for (int i = 0; i < n; ++i) E.push_back(origin_correction(&values[static_cast<std::size_t>(kLinkComponents * i)], axes[static_cast<std::size_t>(i)]));
-  return kinematics::with_origin_corrections(robot, E);
+    if (const auto it = index.find(p.name); it != index.end()) values[it->second] = p.value;
+  return kinematics::with_origin_corrections(robot, origin_corrections_of(robot, values));
 }
 
 }  // namespace pointcal::solver

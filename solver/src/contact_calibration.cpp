@@ -58,9 +58,8 @@ Layout make_layout(const ContactProblem& problem, const std::vector<bool>& offse
     layout.names.push_back("delta_" + std::to_string(i + 1));
   }
   if (!link_free.empty()) {
-    const kinematics::RobotModel general = kinematics::to_general_chain(problem.robot);
+    layout.tilt_axes = link_tilt_axes(problem.robot);
     for (int i = 0; i < n; ++i) {
-      layout.tilt_axes.push_back(kinematics::axis_perpendiculars(general.joints[static_cast<std::size_t>(i)].axis));
       std::array<int, kLinkComponents> cols;
       for (int k = 0; k < kLinkComponents; ++k) {
         cols[k] = link_free[i][k] ? layout.size++ : -1;

@@ -128,7 +128,7 @@ std::vector<std::size_t> step_candidates(const CalibrationProblem& problem, cons
   std::map<int, const RecordResidual*> by_id;
   for (const RecordResidual& r : fit.records) by_id[r.record_id] = &r;
   std::vector<const RecordResidual*> ordered;
-  for (const servo::Record& rec : problem.records)
+  for (const records::Record& rec : problem.records)
     if (by_id.count(rec.id)) ordered.push_back(by_id[rec.id]);
   const std::size_t n = ordered.size(), margin = 3;
   if (n < 2 * margin) return {};
@@ -226,8 +226,8 @@ double rank_correlation(const std::vector<double>& a, const std::vector<double>&
 /// "The residuals grow with reach" when the records' whitened residuals
 /// rank-correlate with the flange's distance from the base.
 std::optional<std::string> reach_trend(const CalibrationProblem& problem, const CalibrationResult& fit) {
-  std::map<int, const servo::Record*> by_id;
-  for (const servo::Record& r : problem.records) by_id[r.id] = &r;
+  std::map<int, const records::Record*> by_id;
+  for (const records::Record& r : problem.records) by_id[r.id] = &r;
   std::vector<double> residual, reach;
   for (const RecordResidual& r : fit.records) {
     if (!by_id.count(r.record_id)) continue;
@@ -281,7 +281,7 @@ void diagnose(const CalibrationProblem& problem, const SolverOptions& options, c
               const CalibrationResult& fit, Verdict& v) {
   std::vector<Tried> tried;
   std::set<std::string> used;
-  for (const servo::Record& r : problem.records)
+  for (const records::Record& r : problem.records)
     for (const auto& [id, reading] : r.psd) used.insert(id);
   for (std::size_t k = 0; k < problem.fixture.psds.size(); ++k)
     if (used.count(problem.fixture.psds[k].id)) tried.push_back(try_psd(problem, options, vo, fit, k));
@@ -294,7 +294,7 @@ namespace {
 
 /// The record under an alternative reading of it, solved with the others:
 /// its own p-value there, and the whole fit's.
-std::optional<std::pair<double, double>> fits_as(const CalibrationProblem& others, const servo::Record& changed,
+std::optional<std::pair<double, double>> fits_as(const CalibrationProblem& others, const records::Record& changed,
                                                  const SolverOptions& options, const CalibrationResult& fit) {
   CalibrationProblem p = others;
   p.records.push_back(changed);
@@ -316,7 +316,7 @@ std::string chain_text(const kinematics::Target& t) {
   return "[" + s + "]";
 }
 
-std::optional<std::string> alternative_reading(const CalibrationProblem& others, const servo::Record& record,
+std::optional<std::string> alternative_reading(const CalibrationProblem& others, const records::Record& record,
                                                const SolverOptions& options, const VerdictOptions& vo,
                                                const CalibrationResult& fit) {
   auto plausible = [&](const std::optional<std::pair<double, double>>& f) {
@@ -324,13 +324,13 @@ std::optional<std::string> alternative_reading(const CalibrationProblem& others,
   };
   for (const kinematics::Target& t : others.fixture.targets) {
     if (t.id == record.target) continue;
-    servo::Record relabelled = record;
+    records::Record relabelled = record;
     relabelled.target = t.id;
     if (plausible(fits_as(others, relabelled, options, fit)))
       return "it fits target " + t.id + "'s chain " + chain_text(t) + ": filed under the wrong target?";
   }
   if (record.psd.size() == 2) {
-    servo::Record swapped = record;
+    records::Record swapped = record;
     auto first = swapped.psd.begin(), second = std::next(first);
     std::swap(first->second, second->second);
     if (plausible(fits_as(others, swapped, options, fit)))
@@ -352,7 +352,7 @@ void explain_outliers(const CalibrationProblem& problem, const SolverOptions& op
   for (auto& [id, reason] : reasons) {
     if (explained++ >= kMostExplained) break;
     const auto record = std::find_if(problem.records.begin(), problem.records.end(),
-                                     [id = id](const servo::Record& r) { return r.id == id; });
+                                     [id = id](const records::Record& r) { return r.id == id; });
     if (record == problem.records.end()) continue;
     const auto why = alternative_reading(others, *record, options, vo, fit);
     reason += why ? "; " + *why : "; a glitch in one of its joint or PSD readings, or the arm was disturbed";

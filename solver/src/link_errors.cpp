@@ -1,6 +1,8 @@
 #include "pointcal/solver/link_errors.hpp"
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/QR>
 
@@ -45,6 +47,19 @@ Eigen::Isometry3d origin_correction(const double* values, const std::pair<Eigen:
   E.translation() = Eigen::Vector3d(values[0], values[1], values[2]);
   const Eigen::Vector3d r = values[3] * axes.first + values[4] * axes.second;
   if (r.norm() > 0) E.linear() = Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix();
+  return E;
+}
+
+std::vector<Eigen::Isometry3d> origin_corrections_of(const kinematics::RobotModel& robot,
+                                                     const std::vector<double>& values) {
+  const int n = robot.joint_count();
+  if (static_cast<int>(values.size()) != kLinkComponents * n)
+    throw std::invalid_argument("origin corrections: " + std::to_string(values.size()) + " origin errors for " +
+                                std::to_string(n) + " joints (" + std::to_string(kLinkComponents * n) + " expected)");
+  const auto axes = link_tilt_axes(robot);
+  std::vector<Eigen::Isometry3d> E;
+  for (int i = 0; i < n; ++i)
+    E.push_back(origin_correction(&values[static_cast<std::size_t>(kLinkComponents * i)], axes[static_cast<std::size_t>(i)]));
   return E;
 }
 

@@ -18,7 +18,7 @@ std::vector<PreparedRecord> prepare_records(const CalibrationProblem& problem, s
       !problem.laser.origin_flange_mm.allFinite())
     throw std::invalid_argument("laser: origin and a non-zero direction must be finite");
   std::vector<PreparedRecord> out;
-  for (const servo::Record& record : problem.records) {
+  for (const records::Record& record : problem.records) {
     const std::string where = "record " + std::to_string(record.id);
     const int t = fixture.target_index(record.target);
     if (t < 0) throw std::invalid_argument(where + ": target '" + record.target + "' is not a fixture target");

@@ -35,7 +35,7 @@ std::size_t outlier_limit(const VerdictOptions& options, std::size_t records) {
 CalibrationProblem without_records(const CalibrationProblem& problem, const std::set<int>& record_ids) {
   CalibrationProblem reduced = problem;
   reduced.records.clear();
-  for (const servo::Record& r : problem.records)
+  for (const records::Record& r : problem.records)
     if (!record_ids.count(r.id)) reduced.records.push_back(r);
   return reduced;
 }
@@ -122,7 +122,7 @@ void set_aside_outliers(const CalibrationProblem& problem, const SolverOptions& 
   }
 }
 
-bool lights_its_chain(const CalibrationProblem& problem, const servo::Record& r) {
+bool lights_its_chain(const CalibrationProblem& problem, const records::Record& r) {
   const int t = problem.fixture.target_index(r.target);
   if (t < 0) return false;
   for (const std::string& id : problem.fixture.targets[static_cast<std::size_t>(t)].chain)
@@ -158,7 +158,7 @@ void set_aside_unreachable(const CalibrationProblem& problem, const SolverOption
   out.result = std::move(reduced);
   for (int id : best) {
     const auto& r = *std::find_if(problem.records.begin(), problem.records.end(),
-                                  [id](const servo::Record& rec) { return rec.id == id; });
+                                  [id](const records::Record& rec) { return rec.id == id; });
     reasons[id] = "its beam cannot reach target " + r.target + "'s chain at the fixture's pose (the light cannot "
                   "meet those PSDs in that order)";
   }

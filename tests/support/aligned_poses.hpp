@@ -25,7 +25,7 @@
 #include "pointcal/kinematics/laser_beam.hpp"
 #include "pointcal/kinematics/target_geometry.hpp"
 #include "pointcal/kinematics/transform.hpp"
-#include "pointcal/servo/record.hpp"
+#include "pointcal/records/record.hpp"
 #include "cell_builder.hpp"
 #include "test_robots.hpp"
 
@@ -120,7 +120,7 @@ inline int true_crossings(const TrueWorld& world, const kinematics::Target& targ
 /// inverse kinematics starts from `start_theta`, by default a posture
 /// pointing the IRB 120's flange down in front of its base (other arms pass
 /// their own).
-inline std::vector<servo::Record> aligned_records(const TrueWorld& world, const std::vector<PoseSpec>& specs,
+inline std::vector<records::Record> aligned_records(const TrueWorld& world, const std::vector<PoseSpec>& specs,
                                                   const GeneratorNoise& noise, unsigned seed,
                                                   std::vector<Eigen::VectorXd>* true_theta = nullptr,
                                                   std::optional<Eigen::VectorXd> start_theta = std::nullopt) {
@@ -130,7 +130,7 @@ inline std::vector<servo::Record> aligned_records(const TrueWorld& world, const 
   Eigen::VectorXd seed_theta = Eigen::VectorXd::Zero(n);
   if (n == 6) seed_theta << 0.0, 0.3, 0.2, 0.0, 1.0, 0.0;
   if (start_theta) seed_theta = *start_theta;
-  std::vector<servo::Record> records;
+  std::vector<records::Record> records;
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const PoseSpec& spec = specs[i];
     const int t = world.fixture.target_index(spec.target);
@@ -152,13 +152,13 @@ inline std::vector<servo::Record> aligned_records(const TrueWorld& world, const 
     Eigen::VectorXd landed = *theta;
     for (int j = 0; j < n; ++j) landed[j] += noise.landing_rad * unit(rng);
     true_crossings(world, target, landed, crossings);
-    servo::Record r;
+    records::Record r;
     r.id = static_cast<int>(i);
     r.target = spec.target;
     r.joints.resize(n);
     for (int j = 0; j < n; ++j) r.joints[j] = landed[j] - world.delta_rad[j] - noise.joint_rad * unit(rng);
     for (std::size_t k = 0; k < target.chain.size(); ++k) {
-      servo::PsdReading reading;
+      records::PsdReading reading;
       reading.x_mm = crossings[k].x() + noise.psd_mm * unit(rng);
       reading.y_mm = crossings[k].y() + noise.psd_mm * unit(rng);
       reading.intensity = 1.0;

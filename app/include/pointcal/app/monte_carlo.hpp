@@ -32,7 +32,7 @@
 #include <Eigen/Geometry>
 
 #include "pointcal/datasets/yaml_node.hpp"
-#include "pointcal/servo/record.hpp"
+#include "pointcal/records/record.hpp"
 #include "pointcal/sim/scenario.hpp"
 #include "pointcal/solver/calibration.hpp"
 

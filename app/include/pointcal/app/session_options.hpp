@@ -4,7 +4,7 @@
 /// file): its view joints, poses per target, distance, roll and cone ranges
 /// and fine tolerance on top of servo's defaults, the hardware's noise, and
 /// its planner (session.planner: "observability" chooses the poses by the
-/// identification Jacobian, app/observability_planner.hpp; "spread" is
+/// identification Jacobian, servo/observability_planner.hpp; "spread" is
 /// servo's farthest-point spread; absent: the default of docs/PROTOCOLS.md).
 
 #include "pointcal/datasets/session_plan.hpp"
@@ -15,6 +15,6 @@ namespace pointcal::app {
 /// session.planner when the file does not say (docs/PROTOCOLS.md).
 inline constexpr const char* kDefaultPlanner = "observability";
 
-servo::SessionOptions session_options_from_plan(const datasets::SessionPlan& plan, const servo::HardwareNoise& noise);
+servo::SessionOptions session_options_from_plan(const datasets::SessionPlan& plan, const records::HardwareNoise& noise);
 
 }  // namespace pointcal::app

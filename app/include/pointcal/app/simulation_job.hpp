@@ -39,7 +39,7 @@ datasets::Dataset dataset_header_of(const sim::Scenario& scenario);
 /// The session's options from a scenario: its view joints, poses per target,
 /// distance and roll ranges, on top of servo's defaults, and its planner
 /// (session.planner: "observability" chooses the poses by the identification
-/// Jacobian, app/observability_planner.hpp; "spread" is servo's farthest-point
+/// Jacobian, servo/observability_planner.hpp; "spread" is servo's farthest-point
 /// spread; absent: the default of docs/PROTOCOLS.md).
 servo::SessionOptions session_options_from_scenario(const sim::Scenario& scenario);
 

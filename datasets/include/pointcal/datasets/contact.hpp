@@ -39,7 +39,7 @@ struct ContactSetup {
   std::vector<SocketDistance> distances;
   /// `noise.contact_mm` of the dataset (§5b): the ball's play in a socket,
   /// 1-sigma per axis, mm; absent when the file has none. Kept here, not in
-  /// servo::HardwareNoise, which describes the PSD hardware.
+  /// records::HardwareNoise, which describes the PSD hardware.
   std::optional<double> contact_noise_mm;
 
   /// Index of the socket `id` in `sockets`, -1 when absent.

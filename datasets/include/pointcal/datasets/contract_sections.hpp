@@ -13,7 +13,7 @@
 #include "pointcal/kinematics/fixture.hpp"
 #include "pointcal/kinematics/laser_beam.hpp"
 #include "pointcal/kinematics/robot_model.hpp"
-#include "pointcal/servo/record.hpp"
+#include "pointcal/records/record.hpp"
 #include "pointcal/vision/camera_model.hpp"
 
 namespace pointcal::datasets {
@@ -43,7 +43,7 @@ vision::CameraModel read_camera(const YamlNode& node);
 /// every chain non-empty and naming declared PSDs; tags optional.
 kinematics::Fixture read_fixture(const YamlNode& node);
 /// §5 `noise:` {joint_rad, psd_mm}, both finite and >= 0.
-servo::HardwareNoise read_noise(const YamlNode& node);
+records::HardwareNoise read_noise(const YamlNode& node);
 
 /// Emit a double as yaml_double() writes it (yaml_scalars.hpp); non-finite -> std::invalid_argument.
 void emit_double(YAML::Emitter& out, double value);
@@ -60,6 +60,6 @@ void emit(YAML::Emitter& out, const kinematics::RobotModel& robot);
 void emit(YAML::Emitter& out, const kinematics::LaserBeam& laser);
 void emit(YAML::Emitter& out, const vision::CameraModel& camera);
 void emit(YAML::Emitter& out, const kinematics::Fixture& fixture);
-void emit(YAML::Emitter& out, const servo::HardwareNoise& noise);
+void emit(YAML::Emitter& out, const records::HardwareNoise& noise);
 
 }  // namespace pointcal::datasets

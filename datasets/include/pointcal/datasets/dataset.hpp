@@ -13,7 +13,7 @@
 #include "pointcal/kinematics/fixture.hpp"
 #include "pointcal/kinematics/laser_beam.hpp"
 #include "pointcal/kinematics/robot_model.hpp"
-#include "pointcal/servo/record.hpp"
+#include "pointcal/records/record.hpp"
 #include "pointcal/vision/camera_model.hpp"
 
 namespace pointcal::datasets {
@@ -29,9 +29,9 @@ struct Dataset {
   kinematics::LaserBeam laser;
   std::optional<vision::CameraModel> camera;
   kinematics::Fixture fixture;
-  std::optional<servo::HardwareNoise> noise;
-  std::vector<servo::Record> records;
-  std::vector<servo::CameraFrame> frames;
+  std::optional<records::HardwareNoise> noise;
+  std::vector<records::Record> records;
+  std::vector<records::CameraFrame> frames;
   std::optional<GroundTruth> ground_truth;
   /// Optional key `T_base_fixture_estimate` (an extension of CONTRACT.md §5):
   /// the session's own vision estimate of the fixture pose, so that an
@@ -78,9 +78,9 @@ class DatasetWriter {
   /// Validates `record` against the dataset (id unused, target known, joint
   /// count, PSD ids, finite readings, image files present in the directory)
   /// and writes it. On failure nothing changes, in memory or on disk.
-  void append(const servo::Record& record);
+  void append(const records::Record& record);
   /// Same for a camera frame (its image must already exist in the directory).
-  void append_frame(const servo::CameraFrame& frame);
+  void append_frame(const records::CameraFrame& frame);
   /// Sets the ground truth (simulator only) and writes.
   void set_ground_truth(const GroundTruth& truth);
   /// Records the session's vision estimate of T_base_fixture (durable on return).

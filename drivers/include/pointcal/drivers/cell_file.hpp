@@ -20,7 +20,7 @@
 #include "pointcal/datasets/session_plan.hpp"
 #include "pointcal/servo/cell_model.hpp"
 #include "pointcal/servo/devices.hpp"
-#include "pointcal/servo/record.hpp"
+#include "pointcal/records/record.hpp"
 
 namespace pointcal::drivers {
 
@@ -31,7 +31,7 @@ enum class LaserDriver { robot_tcp, psd_box };
 struct CellConfig {
   std::string file;                ///< where it was read from, for messages
   servo::CellModel model;          ///< nominal robot, laser mount, camera, fixture drawing
-  servo::HardwareNoise noise;      ///< `noise:` (defaults when absent)
+  records::HardwareNoise noise;      ///< `noise:` (defaults when absent)
   datasets::SessionPlan session;   ///< `session:`, read as a scenario's (poses_per_target optional)
 
   RobotDriver robot_driver = RobotDriver::egm;

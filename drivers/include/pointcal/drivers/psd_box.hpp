@@ -42,7 +42,7 @@ struct PsdBoxOptions {
 
 /// One PSD sample as the box sent it.
 struct PsdSample {
-  std::optional<servo::PsdReading> reading;  ///< nullopt: not lit ("dark")
+  std::optional<records::PsdReading> reading;  ///< nullopt: not lit ("dark")
   unsigned long long seq = 0;
   double box_time_s = 0.0;
 };
@@ -56,7 +56,7 @@ class PsdBox final : public servo::PsdArray {
   PsdBox(const PsdBox&) = delete;
   PsdBox& operator=(const PsdBox&) = delete;
 
-  std::map<std::string, std::optional<servo::PsdReading>> read() override;
+  std::map<std::string, std::optional<records::PsdReading>> read() override;
   /// The latest sample of every PSD, as they are (no freshness wait); waits
   /// up to timeout_s for a first sample of each.
   std::map<std::string, PsdSample> latest();

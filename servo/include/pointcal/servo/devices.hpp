@@ -18,7 +18,7 @@
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
-#include "pointcal/servo/record.hpp"
+#include "pointcal/records/record.hpp"
 #include "pointcal/vision/camera_model.hpp"
 
 namespace pointcal::servo {
@@ -54,7 +54,7 @@ class PsdArray {
   /// Every PSD of the fixture by id: where the light crosses its active face
   /// (x, y in mm, PSD frame, CONTRACT.md §4) and the relative intensity, or
   /// std::nullopt when no light falls on its active area ("not lit").
-  virtual std::map<std::string, std::optional<PsdReading>> read() = 0;
+  virtual std::map<std::string, std::optional<records::PsdReading>> read() = 0;
 };
 
 /// The wrist camera.

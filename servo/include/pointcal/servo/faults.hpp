@@ -4,7 +4,8 @@
 /// stopped short, a PSD that dropped out or spiked for one reading, a tag
 /// the model says is in view but is not seen, a tag refused by the pose fit,
 /// no single laser spot), and the log in which each one is noted with the
-/// pose it happened in. Every fault ends up in its pose's record
+/// pose it happened in (the kinds and the event are the data's:
+/// records/fault_event.hpp). Every fault ends up in its pose's record
 /// (`alignment.faults`, an optional extension of CONTRACT.md §5) and in the
 /// session summary.
 
@@ -14,6 +15,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "pointcal/records/fault_event.hpp"
 
 namespace pointcal::servo {
 
@@ -25,28 +28,6 @@ class DeviceRefusal : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// The kinds the session reports (the file carries the string).
-namespace fault_kind {
-inline constexpr const char* move_refused = "move_refused";          ///< the arm refused a move (DeviceRefusal)
-inline constexpr const char* move_stopped_short = "move_stopped_short";  ///< settled farther than the arrival tolerance from the target
-inline constexpr const char* frame_lost = "frame_lost";              ///< the camera delivered no frame (DeviceRefusal)
-inline constexpr const char* psd_dropout = "psd_dropout";            ///< a PSD dark in one reading, lit in the others
-inline constexpr const char* psd_spike = "psd_spike";                ///< one reading far from the others of the same pose
-inline constexpr const char* psd_unstable = "psd_unstable";          ///< three readings, no two agreeing
-inline constexpr const char* tag_missing = "tag_missing";            ///< a tag the pose puts well inside the image was not detected
-inline constexpr const char* tag_rejected = "tag_rejected";          ///< a detected tag refused by the pose fit (or not on the fixture)
-inline constexpr const char* spot_not_found = "spot_not_found";      ///< no single laser spot in a frame pair (none, or a rival)
-}  // namespace fault_kind
-
-/// One fault: its kind (fault_kind) and what exactly happened.
-struct FaultEvent {
-  std::string kind;
-  std::string message;
-};
-
-/// Counts by kind.
-std::map<std::string, int> count_faults(const std::vector<FaultEvent>& faults);
-
 /// Faults noted during a session, in order; the session takes those of each
 /// pose when it ends.
 class FaultLog {
@@ -54,13 +35,13 @@ class FaultLog {
   void note(std::string kind, std::string message) { events_.push_back({std::move(kind), std::move(message)}); }
   /// Index of the next event; events from a mark on are since(mark).
   std::size_t mark() const { return events_.size(); }
-  std::vector<FaultEvent> since(std::size_t mark) const {
+  std::vector<records::FaultEvent> since(std::size_t mark) const {
     return {events_.begin() + static_cast<std::ptrdiff_t>(std::min(mark, events_.size())), events_.end()};
   }
-  const std::vector<FaultEvent>& events() const { return events_; }
+  const std::vector<records::FaultEvent>& events() const { return events_; }
 
  private:
-  std::vector<FaultEvent> events_;
+  std::vector<records::FaultEvent> events_;
 };
 
 /// Optional, on a device (found by dynamic_cast, like MotionCounter): told

@@ -28,7 +28,7 @@
 #include "pointcal/servo/fine_alignment.hpp"
 #include "pointcal/servo/fixture_localisation.hpp"
 #include "pointcal/servo/pose_planner.hpp"
-#include "pointcal/servo/record.hpp"
+#include "pointcal/records/record.hpp"
 #include "pointcal/vision/laser_spot.hpp"
 
 namespace pointcal::servo {
@@ -38,10 +38,10 @@ namespace pointcal::servo {
 class RecordSink {
  public:
   virtual ~RecordSink() = default;
-  virtual void append(const Record& record) = 0;
+  virtual void append(const records::Record& record) = 0;
   /// A camera frame; the sink stores `image` and fills frame.image. Called
   /// only when wants_images().
-  virtual void append_frame(const cv::Mat& image, CameraFrame frame) = 0;
+  virtual void append_frame(const cv::Mat& image, records::CameraFrame frame) = 0;
   /// Stores an image of a record; returns its path relative to the dataset.
   virtual std::string save_record_image(const cv::Mat& image, int record_id) = 0;
   virtual bool wants_images() const { return false; }
@@ -89,7 +89,7 @@ struct SessionOptions {
   /// The hardware's noise (the dataset's `noise:`): with it the fine stage
   /// filters the landing scatter (FineAlignmentOptions::joint_noise_rad) and
   /// gates PSD reads by their noise. Absent: no noise model.
-  std::optional<HardwareNoise> noise;
+  std::optional<records::HardwareNoise> noise;
   /// Fine observations average this many PSD reads (robust: the median's
   /// neighbourhood, a PSD dark in most reads is dark) ...
   int reads_per_observation = 4;
@@ -142,7 +142,7 @@ struct PoseOutcome {
   std::optional<double> final_error_mm;
   std::vector<double> error_mm; ///< chain error norm at each fine observation
   std::optional<int> record_id;
-  std::vector<FaultEvent> faults;  ///< met during this pose (also in its record)
+  std::vector<records::FaultEvent> faults;  ///< met during this pose (also in its record)
 };
 
 struct SessionSummary {
@@ -158,7 +158,7 @@ struct SessionSummary {
   double seconds = 0.0;
   int guard_refusals = 0;
   double largest_servo_step_rad = 0.0;
-  std::vector<FaultEvent> faults;        ///< every fault, localisation included, in order
+  std::vector<records::FaultEvent> faults;        ///< every fault, localisation included, in order
   int skipped = 0;                       ///< planned poses skipped as already recorded (resume)
 };
 

@@ -20,7 +20,7 @@
 #include "pointcal/kinematics/fixture.hpp"
 #include "pointcal/kinematics/laser_beam.hpp"
 #include "pointcal/kinematics/robot_model.hpp"
-#include "pointcal/servo/record.hpp"
+#include "pointcal/records/record.hpp"
 #include "pointcal/sim/world.hpp"
 #include "pointcal/vision/camera_model.hpp"
 
@@ -54,7 +54,7 @@ struct Scenario {
   kinematics::LaserBeam laser;         ///< nominal mount
   vision::CameraModel camera;          ///< nominal intrinsics and hand-eye
   kinematics::Fixture fixture;         ///< the drawing
-  servo::HardwareNoise noise;          ///< joint repeatability and PSD noise
+  records::HardwareNoise noise;          ///< joint repeatability and PSD noise
   ScenarioTruth truth;
   SessionPlan session;
   std::uint64_t seed = 1;

@@ -114,7 +114,7 @@ class World {
   std::vector<BeamHit> trace() const;                 ///< where the light goes (laser on or not)
   std::vector<LaserSpot> spots() const;               ///< what the camera would see lit; empty when off
   /// The noiseless readings: intensity-weighted crossing of every lit PSD.
-  std::map<std::string, std::optional<servo::PsdReading>> ideal_psd_readings() const;
+  std::map<std::string, std::optional<records::PsdReading>> ideal_psd_readings() const;
   /// The frame the camera would take now (same as grab(), without advancing the frame counter).
   cv::Mat render_frame(std::uint64_t frame_seed) const;
 
@@ -132,7 +132,7 @@ class World {
   struct Psds final : servo::PsdArray {
     World* w;
     explicit Psds(World* world) : w(world) {}
-    std::map<std::string, std::optional<servo::PsdReading>> read() override;
+    std::map<std::string, std::optional<records::PsdReading>> read() override;
   };
   struct Cam final : servo::Camera {
     World* w;

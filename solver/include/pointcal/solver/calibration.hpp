@@ -20,7 +20,7 @@
 #include "pointcal/kinematics/laser_beam.hpp"
 #include "pointcal/kinematics/robot_model.hpp"
 #include "pointcal/solver/link_errors.hpp"
-#include "pointcal/servo/record.hpp"
+#include "pointcal/records/record.hpp"
 
 namespace pointcal::solver {
 
@@ -29,8 +29,8 @@ struct CalibrationProblem {
   kinematics::RobotModel robot;        ///< nominal kinematics (any joint count)
   kinematics::LaserBeam laser;         ///< nominal mount; its tolerance is the prior when freed
   kinematics::Fixture fixture;         ///< the drawing; PSD tolerances are priors when freed
-  std::vector<servo::Record> records;  ///< aligned poses; readings of the target chain's PSDs
-  servo::HardwareNoise noise;          ///< 1-sigma joint (rad) and PSD (mm) noise
+  std::vector<records::Record> records;  ///< aligned poses; readings of the target chain's PSDs
+  records::HardwareNoise noise;          ///< 1-sigma joint (rad) and PSD (mm) noise
   std::optional<Eigen::Isometry3d> T_base_fixture_guess;  ///< e.g. from vision; tried first, then the closed-form starts
   /// `--model full` only: 1-sigma priors of each joint origin's error per
   /// translation component (mm) and per tilt of the axis (rad); absent or 0:

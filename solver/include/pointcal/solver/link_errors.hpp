@@ -48,6 +48,12 @@ std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> link_tilt_axes(const ki
 /// joint's five values: the PSD solver's parametrisation, exact at any size.
 Eigen::Isometry3d origin_correction(const double* values, const std::pair<Eigen::Vector3d, Eigen::Vector3d>& axes);
 
+/// Every joint's E_i from the 5 n values (joint then component order) of an
+/// n-joint arm, tilts on link_tilt_axes(robot). Throws std::invalid_argument
+/// when there are not 5 n values.
+std::vector<Eigen::Isometry3d> origin_corrections_of(const kinematics::RobotModel& robot,
+                                                     const std::vector<double>& values);
+
 /// The right Jacobian of SO(3) at the rotation vector r: Exp(r + dr) =
 /// Exp(r) Exp(J_r(r) dr) to first order.
 Eigen::Matrix3d so3_right_jacobian(const Eigen::Vector3d& r);

@@ -1,51 +1,48 @@
-#include "pointcal/app/observability_planner.hpp"
-
-#include "pointcal/app/calibration_job.hpp"
+#include "pointcal/servo/observability_planner.hpp"
 
 #include <limits>
 #include <map>
 #include <string>
 
-namespace pointcal::app {
+namespace pointcal::servo {
 
-std::vector<servo::PlannedPose> candidate_poses(const servo::CellModel& model, const Eigen::Isometry3d& T_base_fixture,
-                                                const Eigen::VectorXd& q_reference,
-                                                const servo::PosePlanOptions& options) {
+std::vector<PlannedPose> candidate_poses(const CellModel& model, const Eigen::Isometry3d& T_base_fixture,
+                                         const Eigen::VectorXd& q_reference, const PosePlanOptions& options) {
   // The planner returns every feasible candidate when asked for more poses
   // than it has.
-  servo::PosePlanOptions all = options;
+  PosePlanOptions all = options;
   constexpr int kAll = 1 << 20;
   all.default_poses_per_target = options.default_poses_per_target > 0 ? kAll : 0;
   for (auto& [target, count] : all.poses_per_target) count = count > 0 ? kAll : 0;
-  return servo::plan_poses(model, T_base_fixture, q_reference, all).poses;
+  return plan_poses(model, T_base_fixture, q_reference, all).poses;
 }
 
-std::vector<servo::Record> aligned_stand_ins(const servo::CellModel& model, const std::vector<servo::PlannedPose>& poses) {
-  std::vector<servo::Record> records;
+std::vector<records::Record> aligned_stand_ins(const CellModel& model, const std::vector<PlannedPose>& poses) {
+  std::vector<records::Record> records;
   for (std::size_t k = 0; k < poses.size(); ++k) {
-    servo::Record r;
+    records::Record r;
     r.id = static_cast<int>(k);
     r.target = poses[k].target;
     r.joints = poses[k].joints;
     for (const auto& id : model.fixture.targets.at(static_cast<std::size_t>(poses[k].target_index)).chain)
-      r.psd[id] = servo::PsdReading{0.0, 0.0, 1.0};
+      r.psd[id] = records::PsdReading{0.0, 0.0, 1.0};
     records.push_back(r);
   }
   return records;
 }
 
-servo::PosePlan plan_poses_by_observability(const servo::CellModel& model, const Eigen::Isometry3d& T_base_fixture,
-                                            const Eigen::VectorXd& q_reference, const servo::PosePlanOptions& options,
-                                            const servo::HardwareNoise& noise, const solver::SolverOptions& solver_options,
-                                            solver::PredictedUncertainty* predicted) {
-  const std::vector<servo::PlannedPose> candidates = candidate_poses(model, T_base_fixture, q_reference, options);
+PosePlan plan_poses_by_observability(const CellModel& model, const Eigen::Isometry3d& T_base_fixture,
+                                     const Eigen::VectorXd& q_reference, const PosePlanOptions& options,
+                                     const records::HardwareNoise& noise, const ObservabilityModel& estimated,
+                                     solver::PredictedUncertainty* predicted) {
+  const std::vector<PlannedPose> candidates = candidate_poses(model, T_base_fixture, q_reference, options);
   std::map<std::string, int> wanted, available;
   for (const auto& target : model.fixture.targets) {
     const auto found = options.poses_per_target.find(target.id);
     wanted[target.id] = found != options.poses_per_target.end() ? found->second : options.default_poses_per_target;
   }
   for (const auto& pose : candidates) ++available[pose.target];
-  servo::PosePlan plan;
+  PosePlan plan;
   plan.feasible_candidates = available;
   for (const auto& [target, count] : wanted)
     if (count > available[target])
@@ -60,11 +57,11 @@ servo::PosePlan plan_poses_by_observability(const servo::CellModel& model, const
   problem.records = aligned_stand_ins(model, candidates);
   problem.noise = noise;
   problem.T_base_fixture_guess = T_base_fixture;
-  if (solver_options.full_model) {  // the calibration job's priors of the origin errors
-    problem.link_tolerance_mm = CalibrationJobOptions{}.link_tolerance_mm;
-    problem.link_tolerance_rad = CalibrationJobOptions{}.link_tolerance_rad;
+  if (estimated.solver.full_model) {  // the calibration's priors of the origin errors
+    problem.link_tolerance_mm = estimated.link_tolerance_mm;
+    problem.link_tolerance_rad = estimated.link_tolerance_rad;
   }
-  const solver::ObservabilitySelection selection = solver::select_by_observability(problem, wanted, solver_options);
+  const solver::ObservabilitySelection selection = solver::select_by_observability(problem, wanted, estimated.solver);
   if (predicted) *predicted = selection.predicted;
 
   // Nearest-neighbour tour from the reference keeps each transfer move short.
@@ -85,4 +82,4 @@ servo::PosePlan plan_poses_by_observability(const servo::CellModel& model, const
   return plan;
 }
 
-}  // namespace pointcal::app
+}  // namespace pointcal::servo

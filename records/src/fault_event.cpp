@@ -1,6 +1,6 @@
-#include "pointcal/servo/faults.hpp"
+#include "pointcal/records/fault_event.hpp"
 
-namespace pointcal::servo {
+namespace pointcal::records {
 
 std::map<std::string, int> count_faults(const std::vector<FaultEvent>& faults) {
   std::map<std::string, int> counts;
@@ -8,4 +8,4 @@ std::map<std::string, int> count_faults(const std::vector<FaultEvent>& faults) {
   return counts;
 }
 
-}  // namespace pointcal::servo
+}  // namespace pointcal::records

@@ -1,6 +1,7 @@
 #pragma once
 /// What a calibration session records (CONTRACT.md §5): one record per
-/// aligned pose, camera frames, and the noise of the hardware.
+/// aligned pose, camera frames, and the noise of the hardware. The servo
+/// writes these, datasets reads and writes them, the solver fits them.
 
 #include <map>
 #include <optional>
@@ -9,9 +10,9 @@
 
 #include <Eigen/Core>
 
-#include "pointcal/servo/faults.hpp"
+#include "pointcal/records/fault_event.hpp"
 
-namespace pointcal::servo {
+namespace pointcal::records {
 
 /// A PSD reading: where the beam crosses the active face, in the PSD frame (mm).
 struct PsdReading {
@@ -60,4 +61,4 @@ struct HardwareNoise {
   double psd_mm = 0.002;      ///< PSD reading
 };
 
-}  // namespace pointcal::servo
+}  // namespace pointcal::records
