@@ -129,18 +129,16 @@ class ChainResidual {
     // The arm in double, its derivative by the joint twists: the beam's
     // velocity for joint i is z_i x (x - o_i) (the geometric Jacobian), exact,
     // and far cheaper than forward kinematics on Jets (which auto-diff would
-    // repeat for every Jet stride, most of them not touching the arm).
-    Eigen::VectorXd joints(n);
-    for (int i = 0; i < n; ++i) joints[i] = q_[i] + value_of(parameters[i][0]);
-    std::optional<kinematics::RobotModel> corrected;
-    if (with_links()) corrected = corrected_arm(parameters[n + 3 + m]);
-    const kinematics::RobotModel& arm = corrected ? *corrected : *robot_;
-    const Eigen::Isometry3d T_base_flange = kinematics::flange_pose(arm, joints);
+    // repeat for every Jet stride, most of them not touching the arm). The
+    // strides of one evaluation share the arm (ArmState).
+    constexpr bool derivatives = !std::is_same_v<T, double>;
+    const ArmState& arm = arm_at(parameters, derivatives);
+    const Eigen::Isometry3d& T_base_flange = arm.T_base_flange;
     const kinematics::Ray<T> beam_flange = deviated_laser<T>(laser_, laser_basis_, parameters[n + 2 + m]);
     kinematics::Ray<T> beam_base{T_base_flange.linear() * beam_flange.origin + T_base_flange.translation(),
                                  T_base_flange.linear() * beam_flange.direction};
-    if constexpr (!std::is_same_v<T, double>) {
-      const kinematics::Matrix6X J = kinematics::geometric_jacobian(arm, joints);
+    if constexpr (derivatives) {
+      const kinematics::Matrix6X& J = arm.J;
       Eigen::Vector3d origin, direction;
       for (int c = 0; c < 3; ++c) {
         origin[c] = value_of(beam_base.origin[c]);
@@ -158,7 +156,7 @@ class ChainResidual {
       };
       const Eigen::Vector3d p_flange = T_base_flange.translation();
       for (int i = 0; i < n; ++i) add_twist(J.col(i).head<3>(), J.col(i).tail<3>(), p_flange, parameters[i][0]);
-      if (corrected) add_link_twists(arm, joints, parameters[n + 3 + m], add_twist);
+      if (with_links()) add_link_twists(arm, parameters[n + 3 + m], add_twist);
     }
 
     const Eigen::Quaternion<T> q_base_fixture(parameters[n][3], parameters[n][0], parameters[n][1], parameters[n][2]);
@@ -195,14 +193,54 @@ class ChainResidual {
   }
 
  private:
-  /// The nominal arm with the origin errors of `links` (their values).
-  template <typename T> kinematics::RobotModel corrected_arm(const T* links) const {
-    std::vector<Eigen::Isometry3d> E;
-    for (int i = 0; i < joint_count(); ++i) {
-      double v[kLinkComponents];
-      for (int k = 0; k < kLinkComponents; ++k) v[k] = value_of(links[kLinkComponents * i + k]);
-      E.push_back(origin_correction(v, tilt_axes_[static_cast<std::size_t>(i)]));
+  /// The arm at one evaluation's values: joints q + delta and (full model)
+  /// the origin errors' values; its flange pose and, for Jet evaluations,
+  /// the geometric Jacobian and the link frames.
+  struct ArmState {
+    Eigen::VectorXd joints;
+    std::vector<double> links;
+    std::optional<kinematics::RobotModel> corrected;  ///< with links: the corrected general chain
+    Eigen::Isometry3d T_base_flange = Eigen::Isometry3d::Identity();
+    kinematics::Matrix6X J;
+    std::vector<Eigen::Isometry3d> frames;  ///< with links: kinematics::link_frames
+    bool with_derivatives = false;
+    bool valid = false;
+  };
+
+  /// The arm at `parameters`' values, computed again only when they differ
+  /// from the last evaluation's (dynamic auto-diff calls the functor once
+  /// per Jet stride with the same values). Not for concurrent use: Ceres
+  /// never evaluates one residual block from two threads at once, and the
+  /// solver runs with num_threads = 1.
+  template <typename T> const ArmState& arm_at(T const* const* parameters, bool derivatives) const {
+    const int n = joint_count(), m = chain_length();
+    Eigen::VectorXd joints(n);
+    for (int i = 0; i < n; ++i) joints[i] = q_[i] + value_of(parameters[i][0]);
+    std::vector<double> links;
+    if (with_links())
+      for (int k = 0; k < kLinkComponents * n; ++k) links.push_back(value_of(parameters[n + 3 + m][k]));
+    ArmState& a = arm_;
+    if (a.valid && (a.with_derivatives || !derivatives) && a.joints == joints && a.links == links) return a;
+    a.joints = std::move(joints);
+    a.links = std::move(links);
+    a.corrected.reset();
+    if (with_links()) a.corrected = corrected_arm(a.links);
+    const kinematics::RobotModel& model = a.corrected ? *a.corrected : *robot_;
+    a.T_base_flange = kinematics::flange_pose(model, a.joints);
+    a.with_derivatives = derivatives;
+    if (derivatives) {
+      a.J = kinematics::geometric_jacobian(model, a.joints);
+      if (with_links()) a.frames = kinematics::link_frames(model, a.joints);
     }
+    a.valid = true;
+    return a;
+  }
+
+  /// The nominal arm with the origin errors of `links` (their values).
+  kinematics::RobotModel corrected_arm(const std::vector<double>& links) const {
+    std::vector<Eigen::Isometry3d> E;
+    for (int i = 0; i < joint_count(); ++i)
+      E.push_back(origin_correction(&links[static_cast<std::size_t>(kLinkComponents * i)], tilt_axes_[static_cast<std::size_t>(i)]));
     return kinematics::with_origin_corrections(*general_, E);  // the general chain once, not per evaluation
   }
 
@@ -212,13 +250,11 @@ class ChainResidual {
   /// (R_Oi = R' R_E^T, the frame before E); a tilt moves it by the rotation
   /// R' J_r(r) u (or v) about o' (J_r the right Jacobian of SO(3)): exact.
   template <typename T, typename AddTwist>
-  void add_link_twists(const kinematics::RobotModel& arm, const Eigen::VectorXd& joints, const T* links,
-                       AddTwist& add_twist) const {
-    const std::vector<Eigen::Isometry3d> frames = kinematics::link_frames(arm, joints);
+  void add_link_twists(const ArmState& arm, const T* links, AddTwist& add_twist) const {
     for (int i = 0; i < joint_count(); ++i) {
-      const kinematics::JointDh& j = arm.joints[static_cast<std::size_t>(i)];
-      const Eigen::Matrix3d R = frames[static_cast<std::size_t>(i)].linear() * j.origin_rotation;
-      const Eigen::Vector3d o = frames[static_cast<std::size_t>(i)] * j.origin_translation_mm;
+      const kinematics::JointDh& j = arm.corrected->joints[static_cast<std::size_t>(i)];
+      const Eigen::Matrix3d R = arm.frames[static_cast<std::size_t>(i)].linear() * j.origin_rotation;
+      const Eigen::Vector3d o = arm.frames[static_cast<std::size_t>(i)] * j.origin_translation_mm;
       const auto& [u, v] = tilt_axes_[static_cast<std::size_t>(i)];
       const T* x = links + kLinkComponents * i;
       const Eigen::Vector3d r = value_of(x[3]) * u + value_of(x[4]) * v;
@@ -242,6 +278,7 @@ class ChainResidual {
   std::vector<Eigen::Vector2d> readings_;
   Eigen::MatrixXd sqrt_information_;
   std::shared_ptr<const kinematics::RobotModel> general_;  // with links: the arm as a general chain
+  mutable ArmState arm_;                                    // the last evaluation's arm (arm_at)
 };
 
 }  // namespace pointcal::solver
