@@ -70,10 +70,8 @@ class Parameters {
   std::vector<int> psd_;
 };
 
-}  // namespace
-
-RefinedCell refine_cell(const CellModel& nominal, const Eigen::Isometry3d& T_base_fixture,
-                        const std::vector<AlignedBeam>& beams, const CellRefinementOptions& o) {
+// Checks the beams and the options; the number of reading residuals (two per PSD of each beam's chain).
+int reading_rows(const CellModel& nominal, const std::vector<AlignedBeam>& beams, const CellRefinementOptions& o) {
   const int n_joints = nominal.robot.joint_count();
   int rows = 0;
   for (std::size_t b = 0; b < beams.size(); ++b) {
@@ -94,19 +92,22 @@ RefinedCell refine_cell(const CellModel& nominal, const Eigen::Isometry3d& T_bas
   if (!(o.reading_sigma_mm > 0 && o.fixture_sigma_mm > 0 && o.fixture_sigma_rad > 0 && o.joint_offset_sigma_rad > 0) ||
       o.max_iterations < 1)
     throw std::invalid_argument("refine_cell: sigmas must be positive and max_iterations at least 1");
+  return rows;
+}
 
-  const Parameters params(nominal, o);
-  const int n = params.size();
-  RefinedCell out;
-  out.model = nominal;
-  out.T_base_fixture = T_base_fixture;
-  out.joint_offsets_rad = Eigen::VectorXd::Zero(n_joints);
-  out.beams = static_cast<int>(beams.size());
-  if (beams.empty()) return out;
+// The least-squares problem: the beams' readings against the model at parameters p, then the priors.
+struct Problem {
+  const CellModel& nominal;
+  const Eigen::Isometry3d& T_base_fixture;
+  const std::vector<AlignedBeam>& beams;
+  const CellRefinementOptions& o;
+  const Parameters& params;
+  int rows;  // reading residuals; the n priors follow
 
   // Whitened residuals: the beams' readings, then the priors. A beam the
   // model cannot trace at p counts as far off (the step is then shortened).
-  auto residuals = [&](const Eigen::VectorXd& p, Eigen::VectorXd& r) {
+  bool residuals(const Eigen::VectorXd& p, Eigen::VectorXd& r) const {
+    const int n = params.size();
     CellModel model;
     Eigen::Isometry3d T;
     Eigen::VectorXd offsets;
@@ -124,19 +125,17 @@ RefinedCell refine_cell(const CellModel& nominal, const Eigen::Isometry3d& T_bas
           r.segment<2>(row).setConstant(1e3);
           continue;
         }
-        r.segment<2>(row) = (predicted->segment<2>(2 * static_cast<Eigen::Index>(k)) - beam.readings_mm[k]) / o.reading_sigma_mm;
+        r.segment<2>(row) =
+            (predicted->segment<2>(2 * static_cast<Eigen::Index>(k)) - beam.readings_mm[k]) / o.reading_sigma_mm;
       }
     }
     for (int i = 0; i < n; ++i) r[rows + i] = p[i] / params.sigma()[static_cast<std::size_t>(i)];
     return traced;
-  };
+  }
 
-  Eigen::VectorXd p = Eigen::VectorXd::Zero(n), r, r_trial;
-  residuals(p, r);
-  double cost = r.squaredNorm();
-  double lambda = 1e-6;
-  for (int it = 0; it < o.max_iterations; ++it) {
-    out.iterations = it + 1;
+  // Central-difference Jacobian of the residuals at p, steps of 1e-4 prior sigma.
+  Eigen::MatrixXd jacobian(const Eigen::VectorXd& p) const {
+    const int n = params.size();
     Eigen::MatrixXd J(rows + n, n);
     for (int i = 0; i < n; ++i) {
       const double h = 1e-4 * params.sigma()[static_cast<std::size_t>(i)];
@@ -147,30 +146,67 @@ RefinedCell refine_cell(const CellModel& nominal, const Eigen::Isometry3d& T_bas
       residuals(pm, rm);
       J.col(i) = (rp - rm) / (2 * h);
     }
-    const Eigen::MatrixXd H = J.transpose() * J;
-    const Eigen::VectorXd g = J.transpose() * r;
-    bool improved = false;
-    for (int attempt = 0; attempt < 6 && !improved; ++attempt) {
-      Eigen::MatrixXd A = H;
-      A.diagonal() *= 1.0 + lambda;
-      const Eigen::VectorXd dp = -A.ldlt().solve(g);
-      const Eigen::VectorXd p_trial = p + dp;
-      if (!dp.allFinite()) break;
-      const bool traced = residuals(p_trial, r_trial);
-      const double trial = r_trial.squaredNorm();
-      if (traced && trial < cost) {
-        const double gain = cost - trial;
-        p = p_trial;
-        r = r_trial;
-        cost = trial;
-        lambda = std::max(1e-9, lambda * 0.1);
-        improved = true;
-        if (gain < 1e-6 * (1 + cost)) it = o.max_iterations;  // converged
-      } else {
-        lambda *= 10;
-      }
+    return J;
+  }
+};
+
+// One Levenberg-Marquardt iteration: up to six damped steps until one lowers the cost; false when none does.
+// On success p, r, cost and lambda move on, and `converged` says whether the gain was negligible.
+bool damped_step(const Problem& problem, Eigen::VectorXd& p, Eigen::VectorXd& r, double& cost, double& lambda,
+                 bool& converged) {
+  const Eigen::MatrixXd J = problem.jacobian(p);
+  const Eigen::MatrixXd H = J.transpose() * J;
+  const Eigen::VectorXd g = J.transpose() * r;
+  Eigen::VectorXd r_trial;
+  bool improved = false;
+  for (int attempt = 0; attempt < 6 && !improved; ++attempt) {
+    Eigen::MatrixXd A = H;
+    A.diagonal() *= 1.0 + lambda;
+    const Eigen::VectorXd dp = -A.ldlt().solve(g);
+    const Eigen::VectorXd p_trial = p + dp;
+    if (!dp.allFinite()) break;
+    const bool traced = problem.residuals(p_trial, r_trial);
+    const double trial = r_trial.squaredNorm();
+    if (traced && trial < cost) {
+      const double gain = cost - trial;
+      p = p_trial;
+      r = r_trial;
+      cost = trial;
+      lambda = std::max(1e-9, lambda * 0.1);
+      improved = true;
+      if (gain < 1e-6 * (1 + cost)) converged = true;
+    } else {
+      lambda *= 10;
     }
-    if (!improved) break;
+  }
+  return improved;
+}
+
+}  // namespace
+
+RefinedCell refine_cell(const CellModel& nominal, const Eigen::Isometry3d& T_base_fixture,
+                        const std::vector<AlignedBeam>& beams, const CellRefinementOptions& o) {
+  const int n_joints = nominal.robot.joint_count();
+  const int rows = reading_rows(nominal, beams, o);
+
+  const Parameters params(nominal, o);
+  const int n = params.size();
+  RefinedCell out;
+  out.model = nominal;
+  out.T_base_fixture = T_base_fixture;
+  out.joint_offsets_rad = Eigen::VectorXd::Zero(n_joints);
+  out.beams = static_cast<int>(beams.size());
+  if (beams.empty()) return out;
+
+  const Problem problem{nominal, T_base_fixture, beams, o, params, rows};
+  Eigen::VectorXd p = Eigen::VectorXd::Zero(n), r;
+  problem.residuals(p, r);
+  double cost = r.squaredNorm();
+  double lambda = 1e-6;
+  for (int it = 0; it < o.max_iterations; ++it) {
+    out.iterations = it + 1;
+    bool converged = false;
+    if (!damped_step(problem, p, r, cost, lambda, converged) || converged) break;
   }
   params.apply(nominal, T_base_fixture, p, out.model, out.T_base_fixture, out.joint_offsets_rad);
   out.rms_mm = rows ? o.reading_sigma_mm * r.head(rows).norm() / std::sqrt(static_cast<double>(rows)) : 0.0;

@@ -121,6 +121,118 @@ double saturate_step(const Eigen::VectorXd& q, Eigen::VectorXd& step, double max
   return scale;
 }
 
+// ------------------------------------------------------------ update's steps
+
+namespace {
+
+using ChainReadings = std::vector<std::optional<Eigen::Vector2d>>;
+
+// Argument check: one joint per limit and two model rows per reading of the chain.
+void check_update_sizes(const Eigen::VectorXd& q, const ChainReadings& readings,
+                        const std::vector<std::pair<double, double>>& limits, const ReadingModel& model) {
+  if (q.size() != static_cast<Eigen::Index>(limits.size()))
+    throw std::invalid_argument("FineAlignment::update: " + std::to_string(q.size()) + " joints, limits for " +
+                                std::to_string(limits.size()));
+  if (static_cast<int>(readings.size()) * 2 != model.rows())
+    throw std::invalid_argument("FineAlignment::update: " + std::to_string(readings.size()) + " readings for a chain of " +
+                                std::to_string(model.rows() / 2));
+}
+
+// Search spiral: the centre, then `rings` rings `ring_mm` apart with 6 more points per ring.
+void build_spiral(std::vector<Eigen::Vector2d>& points, int rings, double ring_mm) {
+  points.push_back(Eigen::Vector2d::Zero());
+  for (int ring = 1; ring <= rings; ++ring)
+    for (int k = 0; k < 6 * ring; ++k) {
+      const double a = 2 * 3.141592653589793 * k / (6 * ring);
+      points.push_back(ring * ring_mm * Eigen::Vector2d(std::cos(a), std::sin(a)));
+    }
+}
+
+// Spiral search for the dark PSDs: moves on to the next point once it is reached and offsets the dark rows of `e`
+// by it; false when the spiral is exhausted.
+bool steer_search(const ChainReadings& readings, const FineAlignmentOptions& options,
+                  std::vector<Eigen::Vector2d>& points, std::size_t& index, Eigen::VectorXd& e) {
+  const std::size_t chain = readings.size();
+  if (points.empty()) build_spiral(points, options.search_rings, options.search_ring_mm);
+  bool reached = true;
+  for (std::size_t k = 0; k < chain; ++k) {
+    if (readings[k]) continue;
+    const Eigen::Index row = 2 * static_cast<Eigen::Index>(k);
+    reached = reached && (e.segment<2>(row) - points[index]).norm() <= options.search_reached_mm;
+  }
+  for (std::size_t k = 0; k < chain && reached; ++k)
+    if (readings[k]) reached = e.segment<2>(2 * static_cast<Eigen::Index>(k)).norm() <= options.search_reached_mm;
+  if (reached && ++index >= points.size()) return false;
+  for (std::size_t k = 0; k < chain; ++k)
+    if (!readings[k]) e.segment<2>(2 * static_cast<Eigen::Index>(k)) -= points[index];
+  return true;
+}
+
+// Broyden update: corrects the Jacobian J so that it reproduces the observed motion from (q_before, e_before).
+void broyden_update(const Eigen::MatrixXd& J, const Eigen::VectorXd& q, const Eigen::VectorXd& q_before,
+                    const Eigen::VectorXd& e, const Eigen::VectorXd& e_before, double min_motion_mm,
+                    Eigen::MatrixXd& correction) {
+  const Eigen::VectorXd dq = q - q_before;
+  if ((J * dq).norm() >= min_motion_mm) {
+    const Eigen::VectorXd mismatch = (e - e_before) - J * dq;
+    correction += mismatch * dq.transpose() / dq.squaredNorm();
+  }
+}
+
+// Kalman update of the aim (the error at the commanded joints) by a landing `e` at q with covariance R.
+void filter_aim(const Eigen::VectorXd& e, const Eigen::VectorXd& q, const Eigen::MatrixXd& R, const Eigen::MatrixXd& J,
+                const Eigen::VectorXd& aim_q, double motion_model_error, Eigen::VectorXd& aim,
+                Eigen::MatrixXd& aim_covariance) {
+  const Eigen::VectorXd motion = J * (q - aim_q);
+  const Eigen::VectorXd predicted_aim = aim + motion;
+  const double model_sigma = motion_model_error * motion.norm();
+  const Eigen::MatrixXd P = aim_covariance + model_sigma * model_sigma * Eigen::MatrixXd::Identity(R.rows(), R.rows());
+  const Eigen::MatrixXd K = (P + R).ldlt().solve(P.transpose()).transpose();  // P (P + R)^-1, P and R symmetric
+  aim = predicted_aim + K * (e - predicted_aim);
+  aim_covariance = (Eigen::MatrixXd::Identity(R.rows(), R.rows()) - K) * P;
+}
+
+// Secondary task: adds to `step` the null-space motion that holds the model's secondary quantities at `target`
+// (their first values).
+void hold_secondary(const ReadingModel& model, const Eigen::VectorXd& q, const Eigen::MatrixXd& J,
+                    double secondary_gain, Eigen::VectorXd& target, Eigen::VectorXd& step) {
+  const Eigen::VectorXd s = model.secondary(q);
+  if (!s.size()) return;
+  if (target.size() != s.size()) target = s;
+  Eigen::MatrixXd J2(s.size(), q.size());
+  for (Eigen::Index i = 0; i < q.size(); ++i) {
+    Eigen::VectorXd qp = q, qm = q;
+    qp[i] += 1e-6;
+    qm[i] -= 1e-6;
+    J2.col(i) = (model.secondary(qp) - model.secondary(qm)) / 2e-6;
+  }
+  const Eigen::MatrixXd J_pinv = J.completeOrthogonalDecomposition().pseudoInverse();
+  const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(q.size(), q.size()) - J_pinv * J;
+  const Eigen::MatrixXd J2P = J2 * P;
+  const Eigen::VectorXd e2 = s - target;
+  step += J2P.completeOrthogonalDecomposition().pseudoInverse() * (-secondary_gain * e2 - J2 * step);
+}
+
+// Reading-step limit: scales `step` so no lit PSD's light moves more than max_mm (as J predicts).
+void limit_reading_step(const Eigen::MatrixXd& J, const ChainReadings& readings, double max_mm, Eigen::VectorXd& step) {
+  const Eigen::VectorXd motion = J * step;
+  double largest = 0.0;
+  for (std::size_t k = 0; k < readings.size(); ++k)
+    if (readings[k]) largest = std::max(largest, motion.segment<2>(2 * static_cast<Eigen::Index>(k)).norm());
+  if (largest > max_mm) step *= max_mm / largest;
+}
+
+// The first joint (1-based) at a limit less the margin, or 0 when none is.
+int joint_at_limit(const Eigen::VectorXd& q, const std::vector<std::pair<double, double>>& limits, double margin_rad) {
+  for (std::size_t i = 0; i < limits.size(); ++i)
+    if (q[static_cast<Eigen::Index>(i)] <= limits[i].first + margin_rad + 1e-9 ||
+        q[static_cast<Eigen::Index>(i)] >= limits[i].second - margin_rad - 1e-9)
+      return static_cast<int>(i) + 1;
+  return 0;
+}
+
+}  // namespace
+
 // ------------------------------------------------------------- FineAlignment
 
 FineAlignment::FineAlignment(std::shared_ptr<const ReadingModel> model,
@@ -171,16 +283,13 @@ void FineAlignment::restart(double gain_scale) {
   message_.clear();
 }
 
-FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std::optional<Eigen::Vector2d>>& readings) {
-  if (q.size() != static_cast<Eigen::Index>(limits_.size()))
-    throw std::invalid_argument("FineAlignment::update: " + std::to_string(q.size()) + " joints, limits for " +
-                                std::to_string(limits_.size()));
-  if (static_cast<int>(readings.size()) * 2 != model_->rows())
-    throw std::invalid_argument("FineAlignment::update: " + std::to_string(readings.size()) + " readings for a chain of " +
-                                std::to_string(model_->rows() / 2));
-  next_q_ = q;
+// The observation's stacked error: the lit readings, the model's prediction for the dark PSDs (offset by the search
+// point); a status when it stops the alignment.
+std::optional<FineStatus> FineAlignment::stack_error(const Eigen::VectorXd& q,
+                                                     const std::vector<std::optional<Eigen::Vector2d>>& readings,
+                                                     Eigen::VectorXd& e, bool& all_lit) {
   const std::size_t chain = readings.size();
-  bool all_lit = true;
+  all_lit = true;
   for (std::size_t k = 0; k < chain; ++k) {
     if (!readings[k] && ever_lit_[k])
       return stop(FineStatus::lost, "PSD " + std::to_string(k + 1) + " of the chain went dark");
@@ -188,7 +297,7 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
   }
   std::optional<Eigen::VectorXd> predicted;
   if (!all_lit) predicted = model_->predict(q);
-  Eigen::VectorXd e(model_->rows());
+  e.resize(model_->rows());
   for (std::size_t k = 0; k < chain; ++k) {
     const Eigen::Index row = 2 * static_cast<Eigen::Index>(k);
     if (readings[k]) {
@@ -202,28 +311,47 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
   }
   // Dark PSDs: once the model puts the light where the search point is and
   // the PSD is still dark, move on to the next point of the spiral.
-  if (!all_lit) {
-    if (search_points_.empty()) {
-      search_points_.push_back(Eigen::Vector2d::Zero());
-      for (int ring = 1; ring <= options_.search_rings; ++ring)
-        for (int k = 0; k < 6 * ring; ++k) {
-          const double a = 2 * 3.141592653589793 * k / (6 * ring);
-          search_points_.push_back(ring * options_.search_ring_mm * Eigen::Vector2d(std::cos(a), std::sin(a)));
-        }
-    }
-    bool reached = true;
-    for (std::size_t k = 0; k < chain; ++k) {
-      if (readings[k]) continue;
-      const Eigen::Index row = 2 * static_cast<Eigen::Index>(k);
-      reached = reached && (e.segment<2>(row) - search_points_[search_index_]).norm() <= options_.search_reached_mm;
-    }
-    for (std::size_t k = 0; k < chain && reached; ++k)
-      if (readings[k]) reached = e.segment<2>(2 * static_cast<Eigen::Index>(k)).norm() <= options_.search_reached_mm;
-    if (reached && ++search_index_ >= search_points_.size())
-      return stop(FineStatus::lost, "the search did not light every PSD of the chain");
-    for (std::size_t k = 0; k < chain; ++k)
-      if (!readings[k]) e.segment<2>(2 * static_cast<Eigen::Index>(k)) -= search_points_[search_index_];
+  if (!all_lit && !steer_search(readings, options_, search_points_, search_index_, e))
+    return stop(FineStatus::lost, "the search did not light every PSD of the chain");
+  return std::nullopt;
+}
+
+// The step from q on the current Jacobian: damped least squares, the secondary task, the reading and joint step
+// limits; stops when a joint limit blocks it.
+FineStatus FineAlignment::take_step(const Eigen::VectorXd& q,
+                                    const std::vector<std::optional<Eigen::Vector2d>>& readings, double norm) {
+  gain_ = gain_scale_ * (options_.adaptive ? options_.adaptive_gain(norm) : options_.gain);
+  Eigen::VectorXd step =
+      damped_step(jacobian_, aim_, gain_, options_.damping, options_.rank_tolerance, &rank_, &singular_values_);
+
+  if (options_.null_space == NullSpaceTask::hold_line)
+    hold_secondary(*model_, q, jacobian_, options_.secondary_gain, secondary_target_, step);
+
+  // A lit PSD's light moves at most max_reading_step_mm (predicted) per step.
+  if (std::isfinite(options_.max_reading_step_mm))
+    limit_reading_step(jacobian_, readings, options_.max_reading_step_mm, step);
+  // Blocked: a limit cuts the step to a hundredth of what the step limit allows
+  // (an arm a quantum inside its limit would otherwise creep on forever).
+  const double largest = step.cwiseAbs().maxCoeff();
+  const double step_scale = largest > options_.max_joint_step_rad ? options_.max_joint_step_rad / largest : 1.0;
+  const double scale = saturate_step(q, step, options_.max_joint_step_rad, limits_, options_.joint_limit_margin_rad);
+  if (scale < 0.01 * step_scale) {
+    const int joint = joint_at_limit(q, limits_, options_.joint_limit_margin_rad);
+    return stop(FineStatus::joint_limit, "the step is blocked by a joint limit" +
+                                             (joint ? " (joint " + std::to_string(joint) + ")" : std::string()));
   }
+  step_ = step;
+  next_q_ = q + step;
+  ++iterations_;
+  return status_ = FineStatus::stepping;
+}
+
+FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std::optional<Eigen::Vector2d>>& readings) {
+  check_update_sizes(q, readings, limits_, *model_);
+  next_q_ = q;
+  Eigen::VectorXd e;
+  bool all_lit = true;
+  if (const auto stopped = stack_error(q, readings, e, all_lit)) return *stopped;
   // A PSD lighting up swaps predicted rows for measured ones: the jump is
   // the model's error, not motion, so it neither updates J nor counts as divergence.
   const bool lit_set_changed = all_lit != all_lit_before_;
@@ -236,13 +364,8 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
   // Broyden: make the Jacobian reproduce the observed motion.
   // Predicted rows carry no news about the plant (and a search point that
   // moved would look like motion): only fully measured pairs update J.
-  if (options_.broyden && previous_q_ && jacobian_.size() && !lit_set_changed && all_lit) {
-    const Eigen::VectorXd dq = q - *previous_q_;
-    if ((jacobian_ * dq).norm() >= options_.broyden_min_motion_mm) {
-      const Eigen::VectorXd mismatch = (e - *previous_error_) - jacobian_ * dq;
-      correction_ += mismatch * dq.transpose() / dq.squaredNorm();
-    }
-  }
+  if (options_.broyden && previous_q_ && jacobian_.size() && !lit_set_changed && all_lit)
+    broyden_update(jacobian_, q, *previous_q_, e, *previous_error_, options_.broyden_min_motion_mm, correction_);
   // Only an observation with every PSD lit so far is a place to come back to.
   previous_q_ = q;
   previous_error_ = e;
@@ -265,14 +388,7 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
       aim_ = e;
       aim_covariance_ = R;
     } else {
-      const Eigen::VectorXd motion = jacobian_ * (q - *aim_q_);
-      const Eigen::VectorXd predicted_aim = aim_ + motion;
-      const double model_sigma = options_.motion_model_error * motion.norm();
-      const Eigen::MatrixXd P =
-          aim_covariance_ + model_sigma * model_sigma * Eigen::MatrixXd::Identity(R.rows(), R.rows());
-      const Eigen::MatrixXd K = (P + R).ldlt().solve(P.transpose()).transpose();  // P (P + R)^-1, P and R symmetric
-      aim_ = predicted_aim + K * (e - predicted_aim);
-      aim_covariance_ = (Eigen::MatrixXd::Identity(R.rows(), R.rows()) - K) * P;
+      filter_aim(e, q, R, jacobian_, *aim_q_, options_.motion_model_error, aim_, aim_covariance_);
     }
     aim_q_ = q;
   } else {
@@ -299,59 +415,7 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
 
   if (!J_model) return stop(FineStatus::model_failed, "the model cannot trace the chain at these joints");
   jacobian_ = J_here;
-
-  gain_ = gain_scale_ * (options_.adaptive ? options_.adaptive_gain(norm) : options_.gain);
-  Eigen::VectorXd step =
-      damped_step(jacobian_, aim_, gain_, options_.damping, options_.rank_tolerance, &rank_, &singular_values_);
-
-  if (options_.null_space == NullSpaceTask::hold_line) {
-    const Eigen::VectorXd s = model_->secondary(q);
-    if (s.size()) {
-      if (secondary_target_.size() != s.size()) secondary_target_ = s;
-      Eigen::MatrixXd J2(s.size(), q.size());
-      for (Eigen::Index i = 0; i < q.size(); ++i) {
-        Eigen::VectorXd qp = q, qm = q;
-        qp[i] += 1e-6;
-        qm[i] -= 1e-6;
-        J2.col(i) = (model_->secondary(qp) - model_->secondary(qm)) / 2e-6;
-      }
-      const Eigen::MatrixXd J_pinv = jacobian_.completeOrthogonalDecomposition().pseudoInverse();
-      const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(q.size(), q.size()) - J_pinv * jacobian_;
-      const Eigen::MatrixXd J2P = J2 * P;
-      const Eigen::VectorXd e2 = s - secondary_target_;
-      step += J2P.completeOrthogonalDecomposition().pseudoInverse() *
-              (-options_.secondary_gain * e2 - J2 * step);
-    }
-  }
-
-  // A lit PSD's light moves at most max_reading_step_mm (predicted) per step.
-  if (std::isfinite(options_.max_reading_step_mm)) {
-    const Eigen::VectorXd motion = jacobian_ * step;
-    double largest = 0.0;
-    for (std::size_t k = 0; k < chain; ++k)
-      if (readings[k]) largest = std::max(largest, motion.segment<2>(2 * static_cast<Eigen::Index>(k)).norm());
-    if (largest > options_.max_reading_step_mm) step *= options_.max_reading_step_mm / largest;
-  }
-  // Blocked: a limit cuts the step to a hundredth of what the step limit allows
-  // (an arm a quantum inside its limit would otherwise creep on forever).
-  const double largest = step.cwiseAbs().maxCoeff();
-  const double step_scale = largest > options_.max_joint_step_rad ? options_.max_joint_step_rad / largest : 1.0;
-  const double scale = saturate_step(q, step, options_.max_joint_step_rad, limits_, options_.joint_limit_margin_rad);
-  if (scale < 0.01 * step_scale) {
-    int joint = 0;
-    for (std::size_t i = 0; i < limits_.size(); ++i)
-      if (q[static_cast<Eigen::Index>(i)] <= limits_[i].first + options_.joint_limit_margin_rad + 1e-9 ||
-          q[static_cast<Eigen::Index>(i)] >= limits_[i].second - options_.joint_limit_margin_rad - 1e-9) {
-        joint = static_cast<int>(i) + 1;
-        break;
-      }
-    return stop(FineStatus::joint_limit, "the step is blocked by a joint limit" +
-                                             (joint ? " (joint " + std::to_string(joint) + ")" : std::string()));
-  }
-  step_ = step;
-  next_q_ = q + step;
-  ++iterations_;
-  return status_ = FineStatus::stepping;
+  return take_step(q, readings, norm);
 }
 
 }  // namespace pointcal::servo

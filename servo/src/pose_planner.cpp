@@ -198,6 +198,104 @@ void place_at(const CellModel& model, const Eigen::VectorXd& q, const PosePlanOp
   }
 }
 
+// The IK branches of `pose` (line, distance and roll set) that pass every check, appended to `candidates`.
+void add_branch_candidates(const CellModel& model, const Eigen::Isometry3d& T_base_fixture,
+                           const kinematics::Target& target, const Eigen::VectorXd& q_reference, PlannedPose pose,
+                           const PosePlanOptions& o, std::vector<PlannedPose>& candidates) {
+  std::vector<Eigen::VectorXd> kept;
+  for (const auto& q : joints_on_line(model, pose.line_base, pose.distance_mm, pose.roll_rad, o, q_reference)) {
+    if (static_cast<int>(kept.size()) >= o.ik_branches) break;
+    bool distinct = true;
+    for (const auto& k : kept) distinct = distinct && wrapped_distance(q, k) > o.branch_min_difference_rad;
+    if (!distinct) continue;
+    const int branch = static_cast<int>(kept.size());
+    kept.push_back(q);  // a refused solution still occupies its branch
+    if (check_pose(model, T_base_fixture, target, q, o) != PoseCheck::ok) continue;
+    // The margin is a six-joint flange twist; an arm with the roll
+    // free is re-planned on the beam alone, which the check cannot judge.
+    if (!roll_is_free(model) && !robustly_feasible(model, T_base_fixture, target, pose, q, o)) continue;
+    place_at(model, q, o, pose);
+    pose.branch = branch;
+    candidates.push_back(pose);
+  }
+}
+
+// Every feasible pose of target `t` over its beam directions, distances, rolls and IK branches.
+std::vector<PlannedPose> feasible_candidates(const CellModel& model, const Eigen::Isometry3d& T_base_fixture,
+                                             const Eigen::VectorXd& q_reference, std::size_t t,
+                                             const std::vector<double>& distances, const std::vector<double>& rolls,
+                                             const PosePlanOptions& o) {
+  const auto& target = model.fixture.targets[t];
+  std::vector<PlannedPose> candidates;
+  for (const Eigen::Vector3d& u_fixture : candidate_directions(model.fixture, target, o)) {
+    const auto line_fixture = kinematics::ideal_beam_fixture(model.fixture, target, u_fixture);
+    const kinematics::Ray<double> line_base{T_base_fixture * line_fixture.origin,
+                                            T_base_fixture.linear() * line_fixture.direction};
+    for (double distance : distances)
+      for (double roll : rolls) {
+        PlannedPose pose;
+        pose.target = target.id;
+        pose.target_index = static_cast<int>(t);
+        pose.distance_mm = distance;
+        pose.roll_rad = roll;
+        pose.direction_fixture = line_fixture.direction;
+        pose.line_base = line_base;
+        add_branch_candidates(model, T_base_fixture, target, q_reference, pose, o, candidates);
+      }
+  }
+  return candidates;
+}
+
+// Farthest-point selection in joint space, seeded by the candidate nearest the reference.
+std::vector<PlannedPose> select_spread(const std::vector<PlannedPose>& candidates, int wanted,
+                                       const Eigen::VectorXd& q_reference, const PosePlanOptions& o) {
+  std::vector<PlannedPose> chosen;
+  if (candidates.empty()) return chosen;
+  std::vector<double> nearest(candidates.size(), std::numeric_limits<double>::infinity());
+  std::size_t pick = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    const double d = (candidates[i].joints - q_reference).norm();
+    if (d < best) best = d, pick = i;
+  }
+  while (static_cast<int>(chosen.size()) < wanted &&
+         static_cast<int>(chosen.size()) < static_cast<int>(candidates.size())) {
+    chosen.push_back(candidates[pick]);
+    nearest[pick] = -1.0;
+    double far = -1.0;
+    for (std::size_t i = 0; i < candidates.size(); ++i) {
+      if (nearest[i] < 0) continue;
+      nearest[i] = std::min(nearest[i], (candidates[i].joints - candidates[pick].joints).norm());
+      if (nearest[i] > far) far = nearest[i], pick = i;
+    }
+    if (far < 0) break;
+    if (!o.spread_in_joint_space) {
+      // Next: the remaining candidate nearest the reference.
+      double near = std::numeric_limits<double>::infinity();
+      for (std::size_t i = 0; i < candidates.size(); ++i)
+        if (nearest[i] >= 0 && (candidates[i].joints - q_reference).norm() < near)
+          near = (candidates[i].joints - q_reference).norm(), pick = i;
+    }
+  }
+  return chosen;
+}
+
+// Nearest-neighbour tour from the reference keeps each transfer move short: `chosen_all` appended to `poses` in order.
+void append_tour(const std::vector<PlannedPose>& chosen_all, const Eigen::VectorXd& q_reference,
+                 std::vector<PlannedPose>& poses) {
+  Eigen::VectorXd at = q_reference;
+  std::vector<bool> used(chosen_all.size(), false);
+  for (std::size_t n = 0; n < chosen_all.size(); ++n) {
+    std::size_t next = 0;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < chosen_all.size(); ++i)
+      if (!used[i] && (chosen_all[i].joints - at).norm() < best) best = (chosen_all[i].joints - at).norm(), next = i;
+    used[next] = true;
+    poses.push_back(chosen_all[next]);
+    at = chosen_all[next].joints;
+  }
+}
+
 }  // namespace
 
 std::optional<PlannedPose> plan_single_pose(const CellModel& model, const Eigen::Isometry3d& T_base_fixture,
@@ -227,7 +325,8 @@ PosePlan plan_poses(const CellModel& model, const Eigen::Isometry3d& T_base_fixt
   require(q_reference.size() == model.robot.joint_count(),
           "q_reference has " + std::to_string(q_reference.size()) + " values, the robot " +
               std::to_string(model.robot.joint_count()) + " joints");
-  require(q_reference.allFinite() && T_base_fixture.matrix().allFinite(), "q_reference and T_base_fixture must be finite");
+  require(q_reference.allFinite() && T_base_fixture.matrix().allFinite(),
+          "q_reference and T_base_fixture must be finite");
 
   const auto distances = spread(o.distance_min_mm, o.distance_max_mm, o.distance_steps, false);
   const bool full_circle = o.roll_max_rad - o.roll_min_rad >= 2 * kPi - 1e-9;
@@ -244,88 +343,17 @@ PosePlan plan_poses(const CellModel& model, const Eigen::Isometry3d& T_base_fixt
     const int wanted = found != o.poses_per_target.end() ? found->second : o.default_poses_per_target;
     if (wanted == 0) continue;
 
-    std::vector<PlannedPose> candidates;
-    for (const Eigen::Vector3d& u_fixture : candidate_directions(model.fixture, target, o)) {
-      const auto line_fixture = kinematics::ideal_beam_fixture(model.fixture, target, u_fixture);
-      const kinematics::Ray<double> line_base{T_base_fixture * line_fixture.origin,
-                                              T_base_fixture.linear() * line_fixture.direction};
-      for (double distance : distances)
-        for (double roll : rolls) {
-          PlannedPose pose;
-          pose.target = target.id;
-          pose.target_index = static_cast<int>(t);
-          pose.distance_mm = distance;
-          pose.roll_rad = roll;
-          pose.direction_fixture = line_fixture.direction;
-          pose.line_base = line_base;
-          std::vector<Eigen::VectorXd> kept;
-          for (const auto& q : joints_on_line(model, line_base, distance, roll, o, q_reference)) {
-            if (static_cast<int>(kept.size()) >= o.ik_branches) break;
-            bool distinct = true;
-            for (const auto& k : kept) distinct = distinct && wrapped_distance(q, k) > o.branch_min_difference_rad;
-            if (!distinct) continue;
-            const int branch = static_cast<int>(kept.size());
-            kept.push_back(q);  // a refused solution still occupies its branch
-            if (check_pose(model, T_base_fixture, target, q, o) != PoseCheck::ok) continue;
-            // The margin is a six-joint flange twist; an arm with the roll
-            // free is re-planned on the beam alone, which the check cannot judge.
-            if (!roll_is_free(model) && !robustly_feasible(model, T_base_fixture, target, pose, q, o)) continue;
-            place_at(model, q, o, pose);
-            pose.branch = branch;
-            candidates.push_back(pose);
-          }
-        }
-    }
+    const std::vector<PlannedPose> candidates =
+        feasible_candidates(model, T_base_fixture, q_reference, t, distances, rolls, o);
     plan.feasible_candidates[target.id] = static_cast<int>(candidates.size());
-
-    // Farthest-point selection in joint space, seeded by the candidate nearest the reference.
-    std::vector<PlannedPose> chosen;
-    if (!candidates.empty()) {
-      std::vector<double> nearest(candidates.size(), std::numeric_limits<double>::infinity());
-      std::size_t pick = 0;
-      double best = std::numeric_limits<double>::infinity();
-      for (std::size_t i = 0; i < candidates.size(); ++i) {
-        const double d = (candidates[i].joints - q_reference).norm();
-        if (d < best) best = d, pick = i;
-      }
-      while (static_cast<int>(chosen.size()) < wanted && static_cast<int>(chosen.size()) < static_cast<int>(candidates.size())) {
-        chosen.push_back(candidates[pick]);
-        nearest[pick] = -1.0;
-        double far = -1.0;
-        for (std::size_t i = 0; i < candidates.size(); ++i) {
-          if (nearest[i] < 0) continue;
-          nearest[i] = std::min(nearest[i], (candidates[i].joints - candidates[pick].joints).norm());
-          if (nearest[i] > far) far = nearest[i], pick = i;
-        }
-        if (far < 0) break;
-        if (!o.spread_in_joint_space) {
-          // Next: the remaining candidate nearest the reference.
-          double near = std::numeric_limits<double>::infinity();
-          for (std::size_t i = 0; i < candidates.size(); ++i)
-            if (nearest[i] >= 0 && (candidates[i].joints - q_reference).norm() < near)
-              near = (candidates[i].joints - q_reference).norm(), pick = i;
-        }
-      }
-    }
+    const std::vector<PlannedPose> chosen = select_spread(candidates, wanted, q_reference, o);
     if (static_cast<int>(chosen.size()) < wanted)
       plan.messages.push_back("target " + target.id + ": " + std::to_string(chosen.size()) + " of " +
                               std::to_string(wanted) + " poses planned (" + std::to_string(candidates.size()) +
                               " feasible candidates)");
     chosen_all.insert(chosen_all.end(), chosen.begin(), chosen.end());
   }
-
-  // Nearest-neighbour tour from the reference keeps each transfer move short.
-  Eigen::VectorXd at = q_reference;
-  std::vector<bool> used(chosen_all.size(), false);
-  for (std::size_t n = 0; n < chosen_all.size(); ++n) {
-    std::size_t next = 0;
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < chosen_all.size(); ++i)
-      if (!used[i] && (chosen_all[i].joints - at).norm() < best) best = (chosen_all[i].joints - at).norm(), next = i;
-    used[next] = true;
-    plan.poses.push_back(chosen_all[next]);
-    at = chosen_all[next].joints;
-  }
+  append_tour(chosen_all, q_reference, plan.poses);
   return plan;
 }
 

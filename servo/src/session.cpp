@@ -39,10 +39,29 @@ std::string fmt(double v, int precision = 4) {
   return s.str();
 }
 
+// The pose in words, for messages: target, distance and roll.
+std::string pose_description(const kinematics::Target& target, const PlannedPose& planned) {
+  std::ostringstream where;
+  where << "target " << target.id << " at " << fmt(planned.distance_mm) << " mm, roll " << fmt(planned.roll_rad)
+        << " rad";
+  return where.str();
+}
+
 // A device that kept failing during a pose: the pose is given up with this message.
 struct PoseAbort {
   PoseResult result;
   std::string message;
+};
+
+// The pose in progress: what the steps of Run::align share.
+struct PoseRun {
+  int index;
+  const PlannedPose& planned;
+  const kinematics::Target& target;
+  int moves0;
+  double seconds0;
+  std::string where;  // pose_description
+  PoseOutcome outcome;
 };
 
 // One run of the session: devices, guard, the fixture estimate and the summary.
@@ -404,6 +423,195 @@ class Run {
     return outcome;
   }
 
+  // fail() for the pose in progress.
+  PoseOutcome fail(const PoseRun& p, PoseResult result, std::string message) {
+    return fail(p.outcome, result, std::move(message), p.moves0, p.seconds0);
+  }
+
+  // Transfer: re-plans under the current estimate, seeded by the planned joints, moves there and turns the laser on;
+  // the failed outcome when it cannot.
+  std::optional<PoseOutcome> transfer(PoseRun& p) {
+    PoseCheck refused = PoseCheck::ok;
+    const auto pose =
+        plan_single_pose(servo_model(), servo_T_base_fixture(), p.planned, p.planned.joints, o_.plan, &refused);
+    if (!pose)
+      return fail(p, PoseResult::ik_failure,
+                  "no IK solution inside the joint limits and clear of the fixture for " + p.where +
+                      " (nearest solution: " + to_string(refused) + ")");
+    report(p.index, p.target.id, "transfer", 0, std::nullopt);
+    if (!guard_.move(pose->joints, MoveKind::transfer))
+      return fail(p, PoseResult::guard_refused, guard_.last_refusal());
+    d_.laser.set_on(true);
+    return std::nullopt;
+  }
+
+  // Coarse options: the fine controller with a fixed gain on the camera's estimate, stopping on light.
+  FineAlignmentOptions coarse_options() const {
+    FineAlignmentOptions co = o_.fine;
+    co.adaptive = false;
+    co.gain = o_.coarse.gain;
+    co.max_joint_step_rad = std::min(o_.coarse.max_joint_step_rad, o_.guard.max_servo_step_rad * (1 - 1e-9));
+    co.max_iterations = o_.coarse.max_iterations;
+    co.tolerance_mm = 1e-9;  // coarse stops on light, not on the camera's estimate
+    co.divergence_ratio = 1e9;
+    // A camera estimate; the light is not on a PSD yet.
+    co.max_reading_step_mm = std::numeric_limits<double>::infinity();
+    return co;
+  }
+
+  // Spot search: a laser spot in a frame pair, grabbed again up to max_spot_retries times; `off` gets the last
+  // laser-off frame.
+  std::optional<vision::LaserSpotDetection> find_spot(cv::Mat& off) {
+    std::optional<vision::LaserSpotDetection> spot;
+    for (int attempt = 0; attempt <= o_.max_spot_retries && !spot; ++attempt) {
+      const cv::Mat on = grab(true);
+      off = grab(false);
+      d_.laser.set_on(true);
+      spot = vision::find_laser_spot(on, off, o_.spot);
+      if (!spot && attempt < o_.max_spot_retries)
+        faults_.note(records::fault_kind::spot_not_found,
+                     "no single laser spot in a frame pair (none, or a rival); grabbed again");
+    }
+    return spot;
+  }
+
+  // Spot reading: where the spot's ray meets psd0 (mm), the fixture seen in the laser-off frame when it shows the
+  // tags (kept to relocalise), else the estimate.
+  std::optional<Eigen::Vector2d> spot_reading(const cv::Mat& off, const vision::LaserSpotDetection& spot,
+                                              const kinematics::Psd& psd0) {
+    std::string why;
+    Eigen::Isometry3d T_camera_fixture =
+        camera_pose_base(model_, guard_.current()).inverse() * estimate_.T_base_fixture;
+    if (auto view = checked_view(off, &why)) {
+      T_camera_fixture = view->T_camera_fixture;
+      if (o_.relocalise_each_pose) relocalised_ = std::move(view);
+    }
+    const Eigen::Vector3d u_fixture =
+        estimate_.T_base_fixture.linear().transpose() * laser_ray_base(model_, guard_.current()).direction;
+    return spot_reading_on_psd(model_.camera, T_camera_fixture, psd0, spot.pixel_px, u_fixture,
+                               o_.coarse.housing_margin_mm);
+  }
+
+  // Coarse: the camera steers the spot onto the first PSD when it is dark; the failed outcome when it stays dark.
+  std::optional<PoseOutcome> coarse_align(PoseRun& p) {
+    const kinematics::Target first{p.target.id, {p.target.chain.front()}};
+    const auto& psd0 = model_.fixture.psds[static_cast<std::size_t>(model_.fixture.psd_index(p.target.chain.front()))];
+    if (chain_readings(first)[0]) return std::nullopt;
+    auto coarse_model = std::make_shared<ChainModel>(servo_model(), first, servo_T_base_fixture(), guard_.current());
+    FineAlignment coarse(coarse_model, guard_.limits(), coarse_options());
+    bool lit = false;
+    for (int k = 0; k <= o_.coarse.max_iterations && !lit; ++k) {
+      cv::Mat off;
+      const auto spot = find_spot(off);
+      if (!spot) return fail(p, PoseResult::spot_not_found, "no laser spot in the image for " + p.where);
+      const auto reading = spot_reading(off, *spot, psd0);
+      if (!reading) return fail(p, PoseResult::spot_not_found, "the spot's ray misses the fixture for " + p.where);
+      if (k == o_.coarse.max_iterations) break;
+      last_residual_mm_ = reading->cwiseAbs().maxCoeff();
+      const auto status = coarse.update(guard_.current(), {*reading});
+      report(p.index, p.target.id, "coarse", coarse.iterations(), reading->norm());
+      if (status != FineStatus::stepping)
+        return fail(p, status == FineStatus::joint_limit ? PoseResult::joint_limit : PoseResult::psd_not_lit,
+                    std::string("coarse alignment stopped (") + to_string(status) + ") with the spot " +
+                        fmt(reading->norm()) + " mm from " + psd0.id + " for " + p.where);
+      if (!guard_.move(coarse.next_joints(), MoveKind::servo))
+        return fail(p, PoseResult::guard_refused, guard_.last_refusal());
+      ++p.outcome.coarse_steps;
+      lit = chain_readings(first)[0].has_value();
+    }
+    if (!lit)
+      return fail(p, PoseResult::psd_not_lit,
+                  psd0.id + " still dark after " + std::to_string(p.outcome.coarse_steps) + " coarse steps for " +
+                      p.where);
+    return std::nullopt;
+  }
+
+  // Fine options: the session's, strictly inside the guard's step limit and with the known noise.
+  FineAlignmentOptions fine_options() const {
+    FineAlignmentOptions fo = o_.fine;
+    // Strictly inside the guard's limit: q + step - q may round above the step.
+    fo.max_joint_step_rad = std::min(fo.max_joint_step_rad, o_.guard.max_servo_step_rad * (1 - 1e-9));
+    if (o_.noise) {
+      fo.joint_noise_rad = o_.noise->joint_rad;
+      fo.reading_noise_mm = o_.noise->psd_mm / std::sqrt(static_cast<double>(o_.reads_per_observation));
+    }
+    return fo;
+  }
+
+  // Fine: PSD feedback to the tolerance, re-acquiring a lost PSD from the last good joints; the failed outcome when
+  // it does not converge. `lit` gets the chain's readings of the last observation.
+  std::optional<PoseOutcome> fine_align(PoseRun& p, FineAlignment& fine, double tolerance_mm,
+                                        std::map<std::string, records::PsdReading>& lit) {
+    for (;;) {
+      const auto readings = observe(p.target, tolerance_mm, lit);
+      const FineStatus status = fine.update(guard_.current(), readings);
+      if (fine.error().size()) last_residual_mm_ = fine.error().cwiseAbs().maxCoeff();
+      report(p.index, p.target.id, "fine", fine.iterations(),
+             fine.error().size() ? std::optional(fine.error_norm()) : std::nullopt);
+      if (status == FineStatus::converged) return std::nullopt;
+      if (status == FineStatus::settling) continue;
+      if (status == FineStatus::stepping) {
+        if (!guard_.move(fine.next_joints(), MoveKind::servo))
+          return fail(p, PoseResult::guard_refused, guard_.last_refusal());
+        continue;
+      }
+      p.outcome.fine_steps = fine.iterations();
+      p.outcome.error_mm = fine.error_history();
+      p.outcome.final_error_mm = last_residual_mm_;
+      if (status == FineStatus::lost) {
+        if (p.outcome.reacquisitions < o_.max_reacquisitions && fine.last_good_joints() &&
+            guard_.move(*fine.last_good_joints(), MoveKind::servo)) {
+          ++p.outcome.reacquisitions;
+          fine.restart(0.5);
+          continue;
+        }
+        return fail(p, PoseResult::psd_lost,
+                    fine.message() + " after " + std::to_string(p.outcome.reacquisitions) + " re-acquisitions for " +
+                        p.where);
+      }
+      const PoseResult result = status == FineStatus::diverged          ? PoseResult::diverged
+                                : status == FineStatus::iteration_limit ? PoseResult::not_converged
+                                : status == FineStatus::joint_limit     ? PoseResult::joint_limit
+                                                                        : PoseResult::model_failed;
+      return fail(p, result, fine.message() + " for " + p.where);
+    }
+  }
+
+  // Record: the aligned pose's record (joints, readings, alignment log, image) to the sink, its beam to the
+  // refinement; the outcome.
+  PoseOutcome record_pose(PoseRun& p, const FineAlignment& fine, const std::map<std::string, records::PsdReading>& lit,
+                          std::size_t fault_mark) {
+    p.outcome.fine_steps = fine.iterations();
+    p.outcome.error_mm = fine.error_history();
+    p.outcome.final_error_mm = fine.error().cwiseAbs().maxCoeff();
+
+    records::Record record;
+    record.id = next_record_id_++;
+    record.target = p.target.id;
+    record.joints = guard_.read_joints();
+    record.psd = lit;
+    records::AlignmentLog log;
+    log.moves = guard_.moves() - p.moves0;
+    log.seconds = guard_.seconds() - p.seconds0;
+    log.error_mm = fine.error_history();
+    log.pose_index = p.index;
+    if (sink_.wants_images()) record.images.push_back(sink_.save_record_image(grab(true), record.id));
+    log.faults = faults_.since(fault_mark);
+    record.alignment = log;
+    d_.laser.set_on(true);
+    sink_.append(record);
+    p.outcome.record_id = record.id;
+    if (o_.refine_from_aligned) {
+      AlignedBeam beam{p.planned.target_index, record.joints, {}};
+      for (const auto& id : p.target.chain) beam.readings_mm.emplace_back(lit.at(id).x_mm, lit.at(id).y_mm);
+      beams_.push_back(std::move(beam));
+      refined_ = refine_cell(model_, estimate_.T_base_fixture, beams_, o_.refinement);
+    }
+    p.outcome.moves = log.moves;
+    p.outcome.seconds = log.seconds;
+    return std::move(p.outcome);
+  }
+
   PoseOutcome align(int index, int count, const PlannedPose& planned, std::size_t fault_mark) {
     (void)count;
     const auto& target = model_.fixture.targets[static_cast<std::size_t>(planned.target_index)];
@@ -413,160 +621,22 @@ class Run {
     last_residual_mm_.reset();
     const int moves0 = guard_.moves();
     const double seconds0 = guard_.seconds();
-    std::ostringstream where;
-    where << "target " << target.id << " at " << fmt(planned.distance_mm) << " mm, roll " << fmt(planned.roll_rad)
-          << " rad";
+    PoseRun p{index, planned, target, moves0, seconds0, pose_description(target, planned), std::move(outcome)};
 
-    // Re-plan under the current estimate, seeded by the planned joints.
-    PoseCheck refused = PoseCheck::ok;
-    const auto pose = plan_single_pose(servo_model(), servo_T_base_fixture(), planned, planned.joints, o_.plan, &refused);
-    if (!pose)
-      return fail(outcome, PoseResult::ik_failure,
-                  "no IK solution inside the joint limits and clear of the fixture for " + where.str() +
-                      " (nearest solution: " + to_string(refused) + ")",
-                  moves0, seconds0);
-    report(index, target.id, "transfer", 0, std::nullopt);
-    if (!guard_.move(pose->joints, MoveKind::transfer))
-      return fail(outcome, PoseResult::guard_refused, guard_.last_refusal(), moves0, seconds0);
-    d_.laser.set_on(true);
-
-    // Coarse: the camera steers the spot onto the first PSD.
-    const kinematics::Target first{target.id, {target.chain.front()}};
-    const auto& psd0 = model_.fixture.psds[static_cast<std::size_t>(model_.fixture.psd_index(target.chain.front()))];
-    if (!chain_readings(first)[0]) {
-      auto coarse_model = std::make_shared<ChainModel>(servo_model(), first, servo_T_base_fixture(), guard_.current());
-      FineAlignmentOptions co = o_.fine;
-      co.adaptive = false;
-      co.gain = o_.coarse.gain;
-      co.max_joint_step_rad = std::min(o_.coarse.max_joint_step_rad, o_.guard.max_servo_step_rad * (1 - 1e-9));
-      co.max_iterations = o_.coarse.max_iterations;
-      co.tolerance_mm = 1e-9;  // coarse stops on light, not on the camera's estimate
-      co.divergence_ratio = 1e9;
-      co.max_reading_step_mm = std::numeric_limits<double>::infinity();  // a camera estimate; the light is not on a PSD yet
-      FineAlignment coarse(coarse_model, guard_.limits(), co);
-      bool lit = false;
-      for (int k = 0; k <= o_.coarse.max_iterations && !lit; ++k) {
-        std::optional<vision::LaserSpotDetection> spot;
-        cv::Mat off;
-        for (int attempt = 0; attempt <= o_.max_spot_retries && !spot; ++attempt) {
-          const cv::Mat on = grab(true);
-          off = grab(false);
-          d_.laser.set_on(true);
-          spot = vision::find_laser_spot(on, off, o_.spot);
-          if (!spot && attempt < o_.max_spot_retries)
-            faults_.note(records::fault_kind::spot_not_found, "no single laser spot in a frame pair (none, or a rival); grabbed again");
-        }
-        if (!spot) return fail(outcome, PoseResult::spot_not_found, "no laser spot in the image for " + where.str(), moves0, seconds0);
-        std::string why;
-        Eigen::Isometry3d T_camera_fixture =
-            camera_pose_base(model_, guard_.current()).inverse() * estimate_.T_base_fixture;
-        if (auto view = checked_view(off, &why)) {
-          T_camera_fixture = view->T_camera_fixture;
-          if (o_.relocalise_each_pose) relocalised_ = std::move(view);
-        }
-        const Eigen::Vector3d u_fixture =
-            estimate_.T_base_fixture.linear().transpose() * laser_ray_base(model_, guard_.current()).direction;
-        const auto reading = spot_reading_on_psd(model_.camera, T_camera_fixture, psd0, spot->pixel_px, u_fixture,
-                                                 o_.coarse.housing_margin_mm);
-        if (!reading)
-          return fail(outcome, PoseResult::spot_not_found, "the spot's ray misses the fixture for " + where.str(), moves0, seconds0);
-        if (k == o_.coarse.max_iterations) break;
-        last_residual_mm_ = reading->cwiseAbs().maxCoeff();
-        const auto status = coarse.update(guard_.current(), {*reading});
-        report(index, target.id, "coarse", coarse.iterations(), reading->norm());
-        if (status != FineStatus::stepping)
-          return fail(outcome, status == FineStatus::joint_limit ? PoseResult::joint_limit : PoseResult::psd_not_lit,
-                      std::string("coarse alignment stopped (") + to_string(status) + ") with the spot " +
-                          fmt(reading->norm()) + " mm from " + psd0.id + " for " + where.str(),
-                      moves0, seconds0);
-        if (!guard_.move(coarse.next_joints(), MoveKind::servo))
-          return fail(outcome, PoseResult::guard_refused, guard_.last_refusal(), moves0, seconds0);
-        ++outcome.coarse_steps;
-        lit = chain_readings(first)[0].has_value();
-      }
-      if (!lit)
-        return fail(outcome, PoseResult::psd_not_lit,
-                    psd0.id + " still dark after " + std::to_string(outcome.coarse_steps) + " coarse steps for " + where.str(),
-                    moves0, seconds0);
-    }
+    if (auto failed = transfer(p)) return *failed;
+    if (auto failed = coarse_align(p)) return *failed;
     if (relocalised_) {
       views_.push_back(std::move(*relocalised_));
       relocalised_.reset();
       estimate_ = fuse_fixture_views(views_);
     }
 
-    // Fine: PSD feedback to the tolerance.
     auto chain_model = std::make_shared<ChainModel>(servo_model(), target, servo_T_base_fixture(), guard_.current());
-    FineAlignmentOptions fo = o_.fine;
-    // Strictly inside the guard's limit: q + step - q may round above the step.
-    fo.max_joint_step_rad = std::min(fo.max_joint_step_rad, o_.guard.max_servo_step_rad * (1 - 1e-9));
-    if (o_.noise) {
-      fo.joint_noise_rad = o_.noise->joint_rad;
-      fo.reading_noise_mm = o_.noise->psd_mm / std::sqrt(static_cast<double>(o_.reads_per_observation));
-    }
+    const FineAlignmentOptions fo = fine_options();
     FineAlignment fine(chain_model, guard_.limits(), fo);
     std::map<std::string, records::PsdReading> lit;
-    for (;;) {
-      const auto readings = observe(target, fo.tolerance_mm, lit);
-      const FineStatus status = fine.update(guard_.current(), readings);
-      if (fine.error().size()) last_residual_mm_ = fine.error().cwiseAbs().maxCoeff();
-      report(index, target.id, "fine", fine.iterations(), fine.error().size() ? std::optional(fine.error_norm()) : std::nullopt);
-      if (status == FineStatus::converged) break;
-      if (status == FineStatus::settling) continue;
-      if (status == FineStatus::stepping) {
-        if (!guard_.move(fine.next_joints(), MoveKind::servo))
-          return fail(outcome, PoseResult::guard_refused, guard_.last_refusal(), moves0, seconds0);
-        continue;
-      }
-      outcome.fine_steps = fine.iterations();
-      outcome.error_mm = fine.error_history();
-      outcome.final_error_mm = last_residual_mm_;
-      if (status == FineStatus::lost) {
-        if (outcome.reacquisitions < o_.max_reacquisitions && fine.last_good_joints() &&
-            guard_.move(*fine.last_good_joints(), MoveKind::servo)) {
-          ++outcome.reacquisitions;
-          fine.restart(0.5);
-          continue;
-        }
-        return fail(outcome, PoseResult::psd_lost,
-                    fine.message() + " after " + std::to_string(outcome.reacquisitions) + " re-acquisitions for " + where.str(),
-                    moves0, seconds0);
-      }
-      const PoseResult result = status == FineStatus::diverged          ? PoseResult::diverged
-                                : status == FineStatus::iteration_limit ? PoseResult::not_converged
-                                : status == FineStatus::joint_limit     ? PoseResult::joint_limit
-                                                                        : PoseResult::model_failed;
-      return fail(outcome, result, fine.message() + " for " + where.str(), moves0, seconds0);
-    }
-    outcome.fine_steps = fine.iterations();
-    outcome.error_mm = fine.error_history();
-    outcome.final_error_mm = fine.error().cwiseAbs().maxCoeff();
-
-    records::Record record;
-    record.id = next_record_id_++;
-    record.target = target.id;
-    record.joints = guard_.read_joints();
-    record.psd = lit;
-    records::AlignmentLog log;
-    log.moves = guard_.moves() - moves0;
-    log.seconds = guard_.seconds() - seconds0;
-    log.error_mm = fine.error_history();
-    log.pose_index = index;
-    if (sink_.wants_images()) record.images.push_back(sink_.save_record_image(grab(true), record.id));
-    log.faults = faults_.since(fault_mark);
-    record.alignment = log;
-    d_.laser.set_on(true);
-    sink_.append(record);
-    outcome.record_id = record.id;
-    if (o_.refine_from_aligned) {
-      AlignedBeam beam{planned.target_index, record.joints, {}};
-      for (const auto& id : target.chain) beam.readings_mm.emplace_back(lit.at(id).x_mm, lit.at(id).y_mm);
-      beams_.push_back(std::move(beam));
-      refined_ = refine_cell(model_, estimate_.T_base_fixture, beams_, o_.refinement);
-    }
-    outcome.moves = log.moves;
-    outcome.seconds = log.seconds;
-    return outcome;
+    if (auto failed = fine_align(p, fine, fo.tolerance_mm, lit)) return *failed;
+    return record_pose(p, fine, lit, fault_mark);
   }
 
   const CellModel& model_;

@@ -183,6 +183,232 @@ void add_image_lights(cv::Mat& image, const RenderOptions& o) {
              [&](double d) { return g.peak_grey * std::exp(-0.5 * d * d / (g.sigma_px * g.sigma_px)); });
 }
 
+// The plate (priority 0), sized by plate_bounds.
+Panel plate_panel(const Eigen::Isometry3d& T_camera_fixture, const kinematics::Fixture& fixture,
+                  const RenderOptions& o) {
+  const Eigen::Vector4d b = plate_bounds(fixture, o);
+  Panel p = make_panel(PanelKind::plate, T_camera_fixture, Eigen::Vector2d(0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3])),
+                       Eigen::Vector2d(0.5 * (b[1] - b[0]), 0.5 * (b[3] - b[2])), 0);
+  p.albedo[0] = p.albedo[1] = o.plate_albedo;
+  p.albedo[2] = o.back_face_albedo;
+  return p;
+}
+
+// A PSD housing with its window (priority 1).
+Panel psd_panel(const Eigen::Isometry3d& T_camera_fixture, const kinematics::Psd& psd, const RenderOptions& o) {
+  const Eigen::Vector2d inner = 0.5 * psd.active_size_mm;
+  Panel p = make_panel(PanelKind::psd, T_camera_fixture * psd.T_fixture_psd, Eigen::Vector2d::Zero(),
+                       inner + Eigen::Vector2d::Constant(o.psd_housing_margin_mm), 1);
+  p.inner_half_mm = inner;
+  p.albedo[0] = o.psd_housing_albedo;
+  p.albedo[1] = o.psd_window_albedo;
+  p.albedo[2] = o.back_face_albedo;
+  return p;
+}
+
+// A tag36h11 tag with its code cells (priority 2); throws for another family or a size <= 0.
+Panel tag_panel(const Eigen::Isometry3d& T_camera_fixture, const kinematics::FixtureTag& tag, const RenderOptions& o) {
+  if (tag.family != "tag36h11")
+    throw std::invalid_argument("render: tag " + std::to_string(tag.id) + " has family '" + tag.family +
+                                "', only tag36h11 is drawn");
+  if (!(tag.size_mm > 0)) throw std::invalid_argument("render: tag " + std::to_string(tag.id) + " has size <= 0");
+  int total = 0, black = 0;
+  std::vector<std::uint8_t> cells = tag36h11_cells(tag.id, total, black);
+  const double cell = tag.size_mm / black;
+  Panel p = make_panel(PanelKind::tag, T_camera_fixture * tag.T_fixture_tag, Eigen::Vector2d::Zero(),
+                       Eigen::Vector2d::Constant(0.5 * total * cell), 2);
+  p.cells = std::move(cells);
+  p.total_width = total;
+  p.cell_mm = cell;
+  p.albedo[0] = o.tag_white_albedo;
+  p.albedo[1] = o.tag_black_albedo;
+  p.albedo[2] = o.back_face_albedo;
+  return p;
+}
+
+// The parts: the plate (priority 0), PSD housings with their windows (1), tags (2).
+std::vector<Panel> make_panels(const Eigen::Isometry3d& T_camera_fixture, const kinematics::Fixture& fixture,
+                               const RenderOptions& o) {
+  std::vector<Panel> panels;
+  panels.push_back(plate_panel(T_camera_fixture, fixture, o));
+  for (const auto& psd : fixture.psds) panels.push_back(psd_panel(T_camera_fixture, psd, o));
+  for (const auto& tag : fixture.tags) panels.push_back(tag_panel(T_camera_fixture, tag, o));
+  return panels;
+}
+
+// The laser spots in the camera frame, each with its peak grey and Gaussian fall-off.
+struct Spots {
+  std::vector<Eigen::Vector3d> camera;
+  std::vector<double> peak;
+  double reach2 = 0;          // squared distance beyond which a spot adds nothing
+  double inv_two_sigma2 = 0;  // 1 / (2 sigma^2)
+
+  // The grey all spots add at the camera-frame point p.
+  double term(const Eigen::Vector3d& p) const {
+    double sum = 0;
+    for (std::size_t k = 0; k < camera.size(); ++k) {
+      const double r2 = (p - camera[k]).squaredNorm();
+      if (r2 < reach2) sum += peak[k] * std::exp(-r2 * inv_two_sigma2);
+    }
+    return sum;
+  }
+};
+
+// Checks the spots and moves them into the camera frame.
+Spots make_spots(const Eigen::Isometry3d& T_camera_fixture, const std::vector<LaserSpot>& spots,
+                 const RenderOptions& o) {
+  Spots out;
+  for (const auto& s : spots) {
+    if (!s.position_fixture_mm.allFinite() || !std::isfinite(s.intensity) || s.intensity < 0)
+      throw std::invalid_argument("render: laser spot with non-finite position or negative intensity");
+    out.camera.push_back(T_camera_fixture * s.position_fixture_mm);
+    out.peak.push_back(o.spot_peak_grey * s.intensity);
+  }
+  out.reach2 = std::pow(5.0 * o.spot_sigma_mm, 2);
+  out.inv_two_sigma2 = 1.0 / (2.0 * o.spot_sigma_mm * o.spot_sigma_mm);
+  return out;
+}
+
+// What a frame shows: the parts, the spots on them and the ambient share of the light.
+struct Scene {
+  std::vector<Panel> panels;
+  Spots spots;
+  double ambient = 0;
+};
+
+// Grey of one sample before the image-space light gradient: surface term (-1: no part) and spot term.
+void shade(const Scene& scene, const Eigen::Vector3d& d, double& surface, double& spot) {
+  const Hit h = cast(scene.panels, d);
+  if (h.material < 0) {
+    surface = -1;
+    spot = 0;
+    return;
+  }
+  const Panel& p = scene.panels[h.material / 3];
+  surface = p.albedo[h.material % 3] * (scene.ambient + (1 - scene.ambient) * h.cos_incidence);
+  spot = scene.spots.camera.empty() ? 0.0 : scene.spots.term(h.t * d);
+}
+
+// What lies at each pixel corner: its material (-2: no ray) and whether a spot is near it.
+struct Corners {
+  std::vector<int> material;
+  std::vector<std::uint8_t> near_spot;
+};
+
+// Materials at every pixel corner decide where to supersample.
+Corners classify_corners(const Scene& scene, const std::vector<Eigen::Vector2d>& corner_xy) {
+  Corners corners;
+  corners.material.resize(corner_xy.size());
+  corners.near_spot.assign(corner_xy.size(), 0);
+  for (std::size_t idx = 0; idx < corner_xy.size(); ++idx) {
+    const Eigen::Vector2d& xy = corner_xy[idx];
+    if (!xy.allFinite()) {
+      corners.material[idx] = -2;
+      continue;
+    }
+    const Eigen::Vector3d d(xy.x(), xy.y(), 1.0);
+    const Hit h = cast(scene.panels, d);
+    corners.material[idx] = h.material;
+    if (h.material >= 0 && !scene.spots.camera.empty()) {
+      const Eigen::Vector3d p = h.t * d;
+      for (const auto& s : scene.spots.camera)
+        if ((p - s).squaredNorm() < scene.spots.reach2) corners.near_spot[idx] = 1;
+    }
+  }
+  return corners;
+}
+
+// A pixel one part (material m, < 0: none) covers whole: shaded at its centre xy on that part alone.
+double flat_pixel_grey(const Scene& scene, int m, const Eigen::Vector2d& xy, double light, const RenderOptions& o) {
+  const Eigen::Vector3d d(xy.x(), xy.y(), 1.0);
+  if (m < 0) return o.background_grey;
+  const Panel& p = scene.panels[m / 3];
+  const double cos_incidence = std::abs(p.normal_camera.dot(d)) / d.norm();
+  return light * o.exposure_grey * p.albedo[m % 3] * (scene.ambient + (1 - scene.ambient) * cos_incidence);
+}
+
+// A pixel across an edge or near a spot: the mean of n*n samples between its corners a, bb (top), cc, dd (bottom).
+double sampled_pixel_grey(const Scene& scene, const Eigen::Vector2d& a, const Eigen::Vector2d& bb,
+                          const Eigen::Vector2d& cc, const Eigen::Vector2d& dd, double light, const RenderOptions& o) {
+  const int n = o.supersampling;
+  const int count = n * n;
+  double sum = 0;
+  for (int s = 0; s < count; ++s) {
+    const double fx = (s + 0.5) / count;
+    const double fy = std::fmod(0.5 + s * 0.6180339887498949, 1.0);
+    const Eigen::Vector2d xy = (1 - fy) * ((1 - fx) * a + fx * bb) + fy * ((1 - fx) * cc + fx * dd);
+    double surface, spot;
+    shade(scene, Eigen::Vector3d(xy.x(), xy.y(), 1.0), surface, spot);
+    sum += surface < 0 ? o.background_grey : light * o.exposure_grey * surface + spot;
+  }
+  return sum / count;
+}
+
+// One pixel's grey from its corners (i00 top-left in a grid grid_w corners wide) at the light level `light`.
+double pixel_grey(const Scene& scene, const std::vector<Eigen::Vector2d>& corner_xy, const Corners& corners, int grid_w,
+                  std::size_t i00, double light, const RenderOptions& o) {
+  const std::size_t i10 = i00 + 1, i01 = i00 + grid_w, i11 = i01 + 1;
+  const std::vector<int>& material = corners.material;
+  const std::vector<std::uint8_t>& near_spot = corners.near_spot;
+  const int m = material[i00];
+  const bool invalid = m == -2 || material[i10] == -2 || material[i01] == -2 || material[i11] == -2;
+  if (invalid) return o.background_grey;
+  const Eigen::Vector2d &a = corner_xy[i00], &bb = corner_xy[i10], &cc = corner_xy[i01], &dd = corner_xy[i11];
+  const bool uniform = m == material[i10] && m == material[i01] && m == material[i11] &&
+                       !(near_spot[i00] | near_spot[i10] | near_spot[i01] | near_spot[i11]);
+  // n*n samples on a rank-1 lattice (x stratified in n*n steps, y by the golden
+  // ratio): unlike a square grid it resolves an axis-aligned edge to 1/(n*n) px.
+  if (uniform) return flat_pixel_grey(scene, m, 0.25 * (a + bb + cc + dd), light, o);
+  return sampled_pixel_grey(scene, a, bb, cc, dd, light, o);
+}
+
+// The W x H image of the scene under the light gradient, before the image-space effects.
+cv::Mat shade_image(const Scene& scene, const std::vector<Eigen::Vector2d>& corner_xy, const Corners& corners,
+                    int grid_w, int W, int H, const RenderOptions& o) {
+  cv::Mat image(H, W, CV_64FC1);
+  for (int r = 0; r < H; ++r) {
+    double* row = image.ptr<double>(r);
+    const double light_y = 1 + o.lighting_gradient.y() * ((r + 0.5) / H - 0.5);
+    for (int c = 0; c < W; ++c) {
+      const std::size_t i00 = static_cast<std::size_t>(r) * grid_w + c;
+      const double light = (1 + o.lighting_gradient.x() * ((c + 0.5) / W - 0.5)) * light_y;
+      row[c] = pixel_grey(scene, corner_xy, corners, grid_w, i00, light, o);
+    }
+  }
+  return image;
+}
+
+// Occluders: discs of their grey drawn over the image; throws for a non-finite one.
+void draw_occluders(cv::Mat& image, const RenderOptions& o) {
+  const int W = image.cols, H = image.rows;
+  for (const auto& occ : o.occluders) {
+    if (!occ.centre_px.allFinite() || !std::isfinite(occ.radius_px) || !std::isfinite(occ.grey))
+      throw std::invalid_argument("render: non-finite occluder");
+    const int c0 = std::max(0, static_cast<int>(std::floor(occ.centre_px.x() - occ.radius_px - 1)));
+    const int c1 = std::min(W - 1, static_cast<int>(std::ceil(occ.centre_px.x() + occ.radius_px + 1)));
+    const int r0 = std::max(0, static_cast<int>(std::floor(occ.centre_px.y() - occ.radius_px - 1)));
+    const int r1 = std::min(H - 1, static_cast<int>(std::ceil(occ.centre_px.y() + occ.radius_px + 1)));
+    for (int r = r0; r <= r1; ++r)
+      for (int c = c0; c <= c1; ++c) {
+        const double dist = std::hypot(c - occ.centre_px.x(), r - occ.centre_px.y());
+        const double cover = std::clamp(occ.radius_px - dist + 0.5, 0.0, 1.0);  // anti-aliased rim
+        double& v = image.at<double>(r, c);
+        v = (1 - cover) * v + cover * occ.grey;
+      }
+  }
+}
+
+// Sensor noise: one normal draw per pixel, row by row, from `seed`.
+void add_noise(cv::Mat& image, const RenderOptions& o, std::uint64_t seed) {
+  const int W = image.cols, H = image.rows;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, o.noise_grey);
+  for (int r = 0; r < H; ++r) {
+    double* row = image.ptr<double>(r);
+    for (int c = 0; c < W; ++c) row[c] += noise(rng);
+  }
+}
+
 }  // namespace
 
 Eigen::Vector3d laser_sensor_rgb(double wavelength_nm) {
@@ -293,172 +519,16 @@ cv::Mat CameraRenderer::render_grey(const Eigen::Isometry3d& T_camera_fixture, c
                                     std::uint64_t seed) const {
   if (!T_camera_fixture.matrix().allFinite()) throw std::invalid_argument("render: non-finite T_camera_fixture");
   const RenderOptions& o = options;
-
-  // The parts: the plate (priority 0), PSD housings with their windows (1), tags (2).
-  std::vector<Panel> panels;
-  const Eigen::Vector4d b = plate_bounds(fixture, o);
-  {
-    Panel p = make_panel(PanelKind::plate, T_camera_fixture, Eigen::Vector2d(0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3])),
-                         Eigen::Vector2d(0.5 * (b[1] - b[0]), 0.5 * (b[3] - b[2])), 0);
-    p.albedo[0] = p.albedo[1] = o.plate_albedo;
-    p.albedo[2] = o.back_face_albedo;
-    panels.push_back(std::move(p));
-  }
-  for (const auto& psd : fixture.psds) {
-    const Eigen::Vector2d inner = 0.5 * psd.active_size_mm;
-    Panel p = make_panel(PanelKind::psd, T_camera_fixture * psd.T_fixture_psd, Eigen::Vector2d::Zero(),
-                         inner + Eigen::Vector2d::Constant(o.psd_housing_margin_mm), 1);
-    p.inner_half_mm = inner;
-    p.albedo[0] = o.psd_housing_albedo;
-    p.albedo[1] = o.psd_window_albedo;
-    p.albedo[2] = o.back_face_albedo;
-    panels.push_back(std::move(p));
-  }
-  for (const auto& tag : fixture.tags) {
-    if (tag.family != "tag36h11")
-      throw std::invalid_argument("render: tag " + std::to_string(tag.id) + " has family '" + tag.family +
-                                  "', only tag36h11 is drawn");
-    if (!(tag.size_mm > 0)) throw std::invalid_argument("render: tag " + std::to_string(tag.id) + " has size <= 0");
-    int total = 0, black = 0;
-    std::vector<std::uint8_t> cells = tag36h11_cells(tag.id, total, black);
-    const double cell = tag.size_mm / black;
-    Panel p = make_panel(PanelKind::tag, T_camera_fixture * tag.T_fixture_tag, Eigen::Vector2d::Zero(),
-                         Eigen::Vector2d::Constant(0.5 * total * cell), 2);
-    p.cells = std::move(cells);
-    p.total_width = total;
-    p.cell_mm = cell;
-    p.albedo[0] = o.tag_white_albedo;
-    p.albedo[1] = o.tag_black_albedo;
-    p.albedo[2] = o.back_face_albedo;
-    panels.push_back(std::move(p));
-  }
-
-  std::vector<Eigen::Vector3d> spot_camera;
-  std::vector<double> spot_peak;
-  for (const auto& s : spots) {
-    if (!s.position_fixture_mm.allFinite() || !std::isfinite(s.intensity) || s.intensity < 0)
-      throw std::invalid_argument("render: laser spot with non-finite position or negative intensity");
-    spot_camera.push_back(T_camera_fixture * s.position_fixture_mm);
-    spot_peak.push_back(o.spot_peak_grey * s.intensity);
-  }
-  const double spot_reach2 = std::pow(5.0 * o.spot_sigma_mm, 2);
-  const double inv_two_sigma2 = 1.0 / (2.0 * o.spot_sigma_mm * o.spot_sigma_mm);
-  auto spot_term = [&](const Eigen::Vector3d& p) {
-    double sum = 0;
-    for (std::size_t k = 0; k < spot_camera.size(); ++k) {
-      const double r2 = (p - spot_camera[k]).squaredNorm();
-      if (r2 < spot_reach2) sum += spot_peak[k] * std::exp(-r2 * inv_two_sigma2);
-    }
-    return sum;
-  };
-  const double ambient = std::min(o.ambient_fraction, 1.0);
-  // Grey of one sample before the image-space light gradient: surface term and spot term.
-  auto shade = [&](const Eigen::Vector3d& d, double& surface, double& spot) {
-    const Hit h = cast(panels, d);
-    if (h.material < 0) {
-      surface = -1;
-      spot = 0;
-      return;
-    }
-    const Panel& p = panels[h.material / 3];
-    surface = p.albedo[h.material % 3] * (ambient + (1 - ambient) * h.cos_incidence);
-    spot = spot_camera.empty() ? 0.0 : spot_term(h.t * d);
-  };
-
-  // Materials at every pixel corner decide where to supersample.
-  const int W = camera_.width_px, H = camera_.height_px;
-  std::vector<int> corner_material(xy_.size());
-  std::vector<std::uint8_t> corner_near_spot(xy_.size(), 0);
-  for (std::size_t idx = 0; idx < xy_.size(); ++idx) {
-    const Eigen::Vector2d& xy = xy_[idx];
-    if (!xy.allFinite()) {
-      corner_material[idx] = -2;
-      continue;
-    }
-    const Eigen::Vector3d d(xy.x(), xy.y(), 1.0);
-    const Hit h = cast(panels, d);
-    corner_material[idx] = h.material;
-    if (h.material >= 0 && !spot_camera.empty()) {
-      const Eigen::Vector3d p = h.t * d;
-      for (const auto& s : spot_camera)
-        if ((p - s).squaredNorm() < spot_reach2) corner_near_spot[idx] = 1;
-    }
-  }
-
-  cv::Mat image(H, W, CV_64FC1);
-  const int n = o.supersampling;
-  for (int r = 0; r < H; ++r) {
-    double* row = image.ptr<double>(r);
-    const double light_y = 1 + o.lighting_gradient.y() * ((r + 0.5) / H - 0.5);
-    for (int c = 0; c < W; ++c) {
-      const std::size_t i00 = static_cast<std::size_t>(r) * grid_w_ + c, i10 = i00 + 1, i01 = i00 + grid_w_,
-                        i11 = i01 + 1;
-      const double light = (1 + o.lighting_gradient.x() * ((c + 0.5) / W - 0.5)) * light_y;
-      const int m = corner_material[i00];
-      const bool invalid = m == -2 || corner_material[i10] == -2 || corner_material[i01] == -2 ||
-                           corner_material[i11] == -2;
-      if (invalid) {
-        row[c] = o.background_grey;
-        continue;
-      }
-      const Eigen::Vector2d &a = xy_[i00], &bb = xy_[i10], &cc = xy_[i01], &dd = xy_[i11];
-      const bool uniform = m == corner_material[i10] && m == corner_material[i01] && m == corner_material[i11] &&
-                           !(corner_near_spot[i00] | corner_near_spot[i10] | corner_near_spot[i01] |
-                             corner_near_spot[i11]);
-      // n*n samples on a rank-1 lattice (x stratified in n*n steps, y by the golden
-      // ratio): unlike a square grid it resolves an axis-aligned edge to 1/(n*n) px.
-      if (uniform) {
-        // One part covers the whole pixel: shade it at the centre on that part alone.
-        const Eigen::Vector2d xy = 0.25 * (a + bb + cc + dd);
-        const Eigen::Vector3d d(xy.x(), xy.y(), 1.0);
-        if (m < 0) {
-          row[c] = o.background_grey;
-        } else {
-          const Panel& p = panels[m / 3];
-          const double cos_incidence = std::abs(p.normal_camera.dot(d)) / d.norm();
-          row[c] = light * o.exposure_grey * p.albedo[m % 3] * (ambient + (1 - ambient) * cos_incidence);
-        }
-        continue;
-      }
-      const int count = n * n;
-      double sum = 0;
-      for (int s = 0; s < count; ++s) {
-        const double fx = (s + 0.5) / count;
-        const double fy = std::fmod(0.5 + s * 0.6180339887498949, 1.0);
-        const Eigen::Vector2d xy = (1 - fy) * ((1 - fx) * a + fx * bb) + fy * ((1 - fx) * cc + fx * dd);
-        double surface, spot;
-        shade(Eigen::Vector3d(xy.x(), xy.y(), 1.0), surface, spot);
-        sum += surface < 0 ? o.background_grey : light * o.exposure_grey * surface + spot;
-      }
-      row[c] = sum / count;
-    }
-  }
-
-  for (const auto& occ : o.occluders) {
-    if (!occ.centre_px.allFinite() || !std::isfinite(occ.radius_px) || !std::isfinite(occ.grey))
-      throw std::invalid_argument("render: non-finite occluder");
-    const int c0 = std::max(0, static_cast<int>(std::floor(occ.centre_px.x() - occ.radius_px - 1)));
-    const int c1 = std::min(W - 1, static_cast<int>(std::ceil(occ.centre_px.x() + occ.radius_px + 1)));
-    const int r0 = std::max(0, static_cast<int>(std::floor(occ.centre_px.y() - occ.radius_px - 1)));
-    const int r1 = std::min(H - 1, static_cast<int>(std::ceil(occ.centre_px.y() + occ.radius_px + 1)));
-    for (int r = r0; r <= r1; ++r)
-      for (int c = c0; c <= c1; ++c) {
-        const double dist = std::hypot(c - occ.centre_px.x(), r - occ.centre_px.y());
-        const double cover = std::clamp(occ.radius_px - dist + 0.5, 0.0, 1.0);  // anti-aliased rim
-        double& v = image.at<double>(r, c);
-        v = (1 - cover) * v + cover * occ.grey;
-      }
-  }
+  Scene scene;
+  scene.panels = make_panels(T_camera_fixture, fixture, o);
+  scene.spots = make_spots(T_camera_fixture, spots, o);
+  scene.ambient = std::min(o.ambient_fraction, 1.0);
+  const Corners corners = classify_corners(scene, xy_);
+  cv::Mat image = shade_image(scene, xy_, corners, grid_w_, camera_.width_px, camera_.height_px, o);
+  draw_occluders(image, o);
   add_image_lights(image, o);
   if (o.blur_sigma_px > 0) cv::GaussianBlur(image, image, cv::Size(0, 0), o.blur_sigma_px, 0, cv::BORDER_REPLICATE);
-  if (o.noise_grey > 0) {
-    std::mt19937_64 rng(seed);
-    std::normal_distribution<double> noise(0.0, o.noise_grey);
-    for (int r = 0; r < H; ++r) {
-      double* row = image.ptr<double>(r);
-      for (int c = 0; c < W; ++c) row[c] += noise(rng);
-    }
-  }
+  if (o.noise_grey > 0) add_noise(image, o, seed);
   cv::Mat out;
   image.convertTo(out, CV_8UC1);  // rounds; the sensor saturates at 0 and 255
   return out;

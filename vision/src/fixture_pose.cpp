@@ -67,24 +67,25 @@ std::string format_px(double v) {
   return s.str();
 }
 
-}  // namespace
-
-FixturePose estimate_fixture_pose(const CameraModel& camera, const kinematics::Fixture& fixture,
-                                  const std::vector<TagDetection>& detections, const FixturePoseOptions& options) {
-  validate_camera(camera);
-  FixturePose result;
+/// The detections of the fixture's tags with their corners (fixture mm, image px); others are rejected.
+std::vector<TagCorners> fixture_tags(const kinematics::Fixture& fixture, const std::vector<TagDetection>& detections,
+                                     FixturePose& result) {
   std::vector<TagCorners> tags;
   for (const auto& det : detections) {
-    const auto it = std::find_if(fixture.tags.begin(), fixture.tags.end(), [&](const auto& t) { return t.id == det.id; });
+    const auto it =
+        std::find_if(fixture.tags.begin(), fixture.tags.end(), [&](const auto& t) { return t.id == det.id; });
     if (it == fixture.tags.end()) {
       result.tags_rejected.push_back({det.id, "not a tag of the fixture", 0.0});
       continue;
     }
     tags.push_back({det.id, it->corners_fixture_mm(), det.corners_px});
   }
+  return tags;
+}
 
-  // A tag whose own four corners do not fit a square of its drawn size is
-  // misdetected (occluded, cut, wrong size on the drawing): drop it first.
+/// The tags whose own four corners fit a square of their drawn size (px RMS within outlier_min_px); others rejected.
+std::vector<TagCorners> consistent_tags(const CameraModel& camera, const std::vector<TagCorners>& tags,
+                                        const FixturePoseOptions& options, FixturePose& result) {
   std::vector<TagCorners> consistent;
   for (const auto& tag : tags) {
     // IPPE is exact for a perfect square, so its closed form is enough to judge one.
@@ -94,11 +95,105 @@ FixturePose estimate_fixture_pose(const CameraModel& camera, const kinematics::F
       fits = solve_pnp_refined(camera, gather({tag}), options.max_iterations);
     const double rms = fits.empty() ? std::numeric_limits<double>::infinity() : fits.front().rms_px;
     if (rms > options.outlier_min_px)
-      result.tags_rejected.push_back({tag.id, "its corners do not fit a square of its size (" + format_px(rms) + ")", rms});
+      result.tags_rejected.push_back(
+          {tag.id, "its corners do not fit a square of its size (" + format_px(rms) + ")", rms});
     else
       consistent.push_back(tag);
   }
-  tags = consistent;
+  return consistent;
+}
+
+/// Leave-one-out test: rejects (and erases) the tag that is a px outlier against the others' pose; true if one was.
+bool reject_loo_outlier(const CameraModel& camera, std::vector<TagCorners>& tags, const FixturePoseOptions& options,
+                        FixturePose& result) {
+  std::size_t suspect = tags.size();
+  double others_best = std::numeric_limits<double>::infinity(), suspect_rms = 0;
+  for (std::size_t i = 0; i < tags.size(); ++i) {
+    std::vector<TagCorners> others = tags;
+    others.erase(others.begin() + i);
+    const auto fits_without = solve_pnp_refined(camera, gather(others), options.max_iterations);
+    if (fits_without.empty()) continue;
+    if (fits_without.front().rms_px < others_best) {
+      others_best = fits_without.front().rms_px;
+      suspect = i;
+      suspect_rms = tag_rms_px(camera, fits_without.front().T_camera_object, tags[i]);
+    }
+  }
+  const double loo_threshold = std::max(options.outlier_min_px, options.outlier_factor * others_best);
+  if (suspect < tags.size() && suspect_rms > loo_threshold) {
+    result.tags_rejected.push_back({tags[suspect].id,
+                                    "reprojection outlier against the other tags (" + format_px(suspect_rms) +
+                                        " > " + format_px(loo_threshold) + ")",
+                                    suspect_rms});
+    result.messages.push_back("tag " + std::to_string(tags[suspect].id) + " rejected as a reprojection outlier");
+    tags.erase(tags.begin() + suspect);
+    return true;
+  }
+  return false;
+}
+
+/// The joint fit's pose (T_camera_fixture), per-tag px RMS and covariance (corner sigma given or from the residuals).
+void set_joint_fit(FixturePose& result, const CameraModel& camera, const std::vector<TagCorners>& tags,
+                   const std::vector<double>& rms, const PointCorrespondences& all, const PnpSolution& best,
+                   const FixturePoseOptions& options) {
+  result.T_camera_fixture = best.T_camera_object;
+  result.reprojection_rms_px = best.rms_px;
+  for (std::size_t i = 0; i < tags.size(); ++i) {
+    result.tags_used.push_back(tags[i].id);
+    result.tag_rms_px.push_back(rms[i]);
+  }
+  const int n_residuals = 2 * static_cast<int>(all.points_mm.size());
+  const double sigma2 = options.corner_sigma_px
+                            ? *options.corner_sigma_px * *options.corner_sigma_px
+                            : best.rms_px * best.rms_px * n_residuals / std::max(1, n_residuals - 6);
+  const Eigen::Matrix<double, 6, 6> information = pose_information(camera, all, best.T_camera_object);
+  result.covariance = sigma2 * information.inverse();
+}
+
+/// The pose status: ambiguous for one tag (with IPPE's alternative), inconsistent if a tag disagrees, else ok.
+void set_status(FixturePose& result, const std::vector<PnpSolution>& fits, const std::vector<TagCorners>& tags,
+                const std::vector<double>& rms, std::size_t worst, double threshold) {
+  if (tags.size() == 1) {
+    // A single planar square seen under perspective has two poses that fit
+    // (IPPE); which one is true cannot be decided from its corners alone.
+    result.status = PoseStatus::ambiguous;
+    if (fits.size() > 1) {
+      result.T_camera_fixture_alternative = fits[1].T_camera_object;
+      result.alternative_rms_px = fits[1].rms_px;
+    }
+    result.messages.push_back("one tag only: two planar pose solutions, best first");
+  } else if (rms[worst] > threshold) {
+    result.status = PoseStatus::inconsistent;
+    result.messages.push_back("tag " + std::to_string(tags[worst].id) + " disagrees with the others (" +
+                              format_px(rms[worst]) + ") and no single tag explains it");
+  } else {
+    result.status = PoseStatus::ok;
+  }
+}
+
+/// Sorted ids for the caller; the per-tag RMS follows the same order.
+void sort_tags_by_id(FixturePose& result) {
+  std::vector<std::size_t> order(result.tags_used.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](auto a, auto b) { return result.tags_used[a] < result.tags_used[b]; });
+  std::vector<int> ids;
+  std::vector<double> tag_rms;
+  for (auto i : order) ids.push_back(result.tags_used[i]), tag_rms.push_back(result.tag_rms_px[i]);
+  result.tags_used = ids;
+  result.tag_rms_px = tag_rms;
+}
+
+}  // namespace
+
+FixturePose estimate_fixture_pose(const CameraModel& camera, const kinematics::Fixture& fixture,
+                                  const std::vector<TagDetection>& detections, const FixturePoseOptions& options) {
+  validate_camera(camera);
+  FixturePose result;
+  std::vector<TagCorners> tags = fixture_tags(fixture, detections, result);
+
+  // A tag whose own four corners do not fit a square of its drawn size is
+  // misdetected (occluded, cut, wrong size on the drawing): drop it first.
+  tags = consistent_tags(camera, tags, options, result);
   if (tags.empty()) {
     result.status = PoseStatus::no_tags;
     result.messages.push_back("no fixture tag accepted");
@@ -119,72 +214,14 @@ FixturePose estimate_fixture_pose(const CameraModel& camera, const kinematics::F
     const std::size_t worst = std::max_element(rms.begin(), rms.end()) - rms.begin();
     const double threshold = std::max(options.outlier_min_px, options.outlier_factor * median(rms));
 
-    if (tags.size() >= 3 && rms[worst] > options.outlier_min_px) {
-      // A bad tag pulls the joint fit towards itself and spreads its error over
-      // the good ones, so judge each tag against the pose of the others.
-      std::size_t suspect = tags.size();
-      double others_best = std::numeric_limits<double>::infinity(), suspect_rms = 0;
-      for (std::size_t i = 0; i < tags.size(); ++i) {
-        std::vector<TagCorners> others = tags;
-        others.erase(others.begin() + i);
-        const auto fits_without = solve_pnp_refined(camera, gather(others), options.max_iterations);
-        if (fits_without.empty()) continue;
-        if (fits_without.front().rms_px < others_best) {
-          others_best = fits_without.front().rms_px;
-          suspect = i;
-          suspect_rms = tag_rms_px(camera, fits_without.front().T_camera_object, tags[i]);
-        }
-      }
-      const double loo_threshold = std::max(options.outlier_min_px, options.outlier_factor * others_best);
-      if (suspect < tags.size() && suspect_rms > loo_threshold) {
-        result.tags_rejected.push_back({tags[suspect].id,
-                                        "reprojection outlier against the other tags (" + format_px(suspect_rms) +
-                                            " > " + format_px(loo_threshold) + ")",
-                                        suspect_rms});
-        result.messages.push_back("tag " + std::to_string(tags[suspect].id) + " rejected as a reprojection outlier");
-        tags.erase(tags.begin() + suspect);
-        continue;
-      }
-    }
+    // A bad tag pulls the joint fit towards itself and spreads its error over
+    // the good ones, so judge each tag against the pose of the others.
+    if (tags.size() >= 3 && rms[worst] > options.outlier_min_px && reject_loo_outlier(camera, tags, options, result))
+      continue;
 
-    result.T_camera_fixture = best.T_camera_object;
-    result.reprojection_rms_px = best.rms_px;
-    for (std::size_t i = 0; i < tags.size(); ++i) {
-      result.tags_used.push_back(tags[i].id);
-      result.tag_rms_px.push_back(rms[i]);
-    }
-    const int n_residuals = 2 * static_cast<int>(all.points_mm.size());
-    const double sigma2 = options.corner_sigma_px
-                              ? *options.corner_sigma_px * *options.corner_sigma_px
-                              : best.rms_px * best.rms_px * n_residuals / std::max(1, n_residuals - 6);
-    const Eigen::Matrix<double, 6, 6> information = pose_information(camera, all, best.T_camera_object);
-    result.covariance = sigma2 * information.inverse();
-
-    if (tags.size() == 1) {
-      // A single planar square seen under perspective has two poses that fit
-      // (IPPE); which one is true cannot be decided from its corners alone.
-      result.status = PoseStatus::ambiguous;
-      if (fits.size() > 1) {
-        result.T_camera_fixture_alternative = fits[1].T_camera_object;
-        result.alternative_rms_px = fits[1].rms_px;
-      }
-      result.messages.push_back("one tag only: two planar pose solutions, best first");
-    } else if (rms[worst] > threshold) {
-      result.status = PoseStatus::inconsistent;
-      result.messages.push_back("tag " + std::to_string(tags[worst].id) + " disagrees with the others (" +
-                                format_px(rms[worst]) + ") and no single tag explains it");
-    } else {
-      result.status = PoseStatus::ok;
-    }
-    // Sorted ids for the caller; the per-tag RMS follows the same order.
-    std::vector<std::size_t> order(result.tags_used.size());
-    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::sort(order.begin(), order.end(), [&](auto a, auto b) { return result.tags_used[a] < result.tags_used[b]; });
-    std::vector<int> ids;
-    std::vector<double> tag_rms;
-    for (auto i : order) ids.push_back(result.tags_used[i]), tag_rms.push_back(result.tag_rms_px[i]);
-    result.tags_used = ids;
-    result.tag_rms_px = tag_rms;
+    set_joint_fit(result, camera, tags, rms, all, best, options);
+    set_status(result, fits, tags, rms, worst, threshold);
+    sort_tags_by_id(result);
     return result;
   }
 }

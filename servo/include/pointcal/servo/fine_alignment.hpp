@@ -195,6 +195,12 @@ class FineAlignment {
 
  private:
   FineStatus stop(FineStatus status, std::string message);
+  // Steps of update: the stacked error (a status when it stops) and the step from q.
+  std::optional<FineStatus> stack_error(const Eigen::VectorXd& q,
+                                        const std::vector<std::optional<Eigen::Vector2d>>& readings, Eigen::VectorXd& e,
+                                        bool& all_lit);
+  FineStatus take_step(const Eigen::VectorXd& q, const std::vector<std::optional<Eigen::Vector2d>>& readings,
+                       double norm);
 
   std::shared_ptr<const ReadingModel> model_;
   std::vector<std::pair<double, double>> limits_;
