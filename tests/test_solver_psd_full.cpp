@@ -5,7 +5,9 @@
 // derivative with respect to the origin errors against central differences,
 // which errors the records cannot determine, sigma by a Monte Carlo, and
 // poses the fit did not see against `--model offsets`.
+#include <array>
 #include <cmath>
+#include <functional>
 #include <cstdio>
 #include <memory>
 #include <random>
@@ -60,13 +62,20 @@ std::vector<test::PoseSpec> spread_specs(unsigned seed) {
   return test::random_pose_specs(test::dual_psd_fixture(), {30, 30, 30}, seed);
 }
 
-}  // namespace
+// One two-PSD record of the default world as a full-model chain residual,
+// with its parameter values (offsets 2 mrad, origin errors 0.5 mm and
+// 0.05 rad, drawn from `seed`) and the block pointers into them.
+struct OneRecordCase {
+  std::unique_ptr<solver::ChainResidual> residual;
+  std::vector<double> offsets = std::vector<double>(6), link = std::vector<double>(30);
+  std::array<double, 4> rotation{}, laser{0, 0, 0, 0};
+  std::array<double, 3> translation{};
+  std::vector<std::array<double, 4>> psd;
+  std::vector<double*> blocks;
+};
 
-// The beam's derivative with respect to the origin errors is assembled from
-// twists in double (chain_residual.hpp); central differences of the residual
-// itself are the independent check, with tilts large enough (0.05 rad) that
-// the right Jacobian of SO(3) matters.
-TEST(PsdFullModel, ResidualDerivativeOfTheOriginErrorsMatchesFiniteDifferences) {
+std::unique_ptr<OneRecordCase> one_record_case(unsigned seed) {
+  auto c = std::make_unique<OneRecordCase>();
   const test::TrueWorld world = test::default_world(3);
   const auto records = test::aligned_records(world, test::random_pose_specs(world.fixture, {1, 0, 0}, 4), {}, 5);
   const kinematics::Target& target = world.fixture.targets[static_cast<std::size_t>(world.fixture.target_index(records[0].target))];
@@ -77,28 +86,40 @@ TEST(PsdFullModel, ResidualDerivativeOfTheOriginErrorsMatchesFiniteDifferences) 
     readings.emplace_back(records[0].psd.at(id).x_mm, records[0].psd.at(id).y_mm);
   }
   const auto robot = std::make_shared<const kinematics::RobotModel>(world.robot);
-  const solver::ChainResidual residual(robot, world.laser, drawn, std::vector<bool>(drawn.size(), true), records[0].joints,
-                                       readings, Eigen::MatrixXd::Identity(4, 4), solver::link_tilt_axes(world.robot));
-  std::unique_ptr<ceres::CostFunction> cost(solver::ChainResidual::Create(residual));
-
-  std::mt19937 rng(9);
+  c->residual = std::make_unique<solver::ChainResidual>(robot, world.laser, drawn, std::vector<bool>(drawn.size(), true),
+                                                        records[0].joints, readings, Eigen::MatrixXd::Identity(4, 4),
+                                                        solver::link_tilt_axes(world.robot));
+  std::mt19937 rng(seed);
   std::normal_distribution<double> unit(0.0, 1.0);
-  std::vector<double> offsets(6), link(30);
-  for (double& d : offsets) d = 2e-3 * unit(rng);
-  for (int c = 0; c < 30; ++c) link[static_cast<std::size_t>(c)] = (c % 5 < 3 ? 0.5 : 0.05) * unit(rng);
+  for (double& d : c->offsets) d = 2e-3 * unit(rng);
+  for (int k = 0; k < 30; ++k) c->link[static_cast<std::size_t>(k)] = (k % 5 < 3 ? 0.5 : 0.05) * unit(rng);
   const Eigen::Quaterniond q(world.T_base_fixture.linear());
-  std::array<double, 4> rotation{q.x(), q.y(), q.z(), q.w()};
+  c->rotation = {q.x(), q.y(), q.z(), q.w()};
   const Eigen::Vector3d t = world.T_base_fixture.translation();
-  std::array<double, 3> translation{t.x(), t.y(), t.z()};
-  std::vector<std::array<double, 4>> psd(drawn.size(), {0, 0, 0, 0});
-  std::array<double, 4> laser{0, 0, 0, 0};
-  std::vector<double*> blocks;
-  for (double& d : offsets) blocks.push_back(&d);
-  blocks.push_back(rotation.data());
-  blocks.push_back(translation.data());
-  for (auto& d : psd) blocks.push_back(d.data());
-  blocks.push_back(laser.data());
-  blocks.push_back(link.data());
+  c->translation = {t.x(), t.y(), t.z()};
+  c->psd.assign(drawn.size(), {0, 0, 0, 0});
+  for (double& d : c->offsets) c->blocks.push_back(&d);
+  c->blocks.push_back(c->rotation.data());
+  c->blocks.push_back(c->translation.data());
+  for (auto& d : c->psd) c->blocks.push_back(d.data());
+  c->blocks.push_back(c->laser.data());
+  c->blocks.push_back(c->link.data());
+  return c;
+}
+
+}  // namespace
+
+// The beam's derivative with respect to the origin errors is assembled from
+// twists in double (chain_residual.hpp); central differences of the residual
+// itself are the independent check, with tilts large enough (0.05 rad) that
+// the right Jacobian of SO(3) matters.
+TEST(PsdFullModel, ResidualDerivativeOfTheOriginErrorsMatchesFiniteDifferences) {
+  const auto one = one_record_case(9);
+  const solver::ChainResidual& residual = *one->residual;
+  std::vector<double>& offsets = one->offsets;
+  std::vector<double>& link = one->link;
+  const std::vector<double*>& blocks = one->blocks;
+  std::unique_ptr<ceres::CostFunction> cost(solver::ChainResidual::Create(residual));
   ASSERT_EQ(static_cast<int>(blocks.size()), static_cast<int>(residual.block_sizes().size()));
 
   Eigen::Vector4d r0;
@@ -142,6 +163,52 @@ TEST(PsdFullModel, ResidualDerivativeOfTheOriginErrorsMatchesFiniteDifferences) 
     EXPECT_LT((analytic - numeric).norm(), 1e-6 * std::max(1.0, numeric.norm())) << "delta_" << i + 1;
   }
   std::printf("origin errors: worst relative gap analytic - central difference %.2e\n", worst);
+}
+
+// The residual computes the arm once per evaluation and keeps it for the Jet
+// strides that follow at the same values (ArmState). One cost function
+// evaluated along a sequence of values (with and without Jacobians, a change
+// of one offset, of one origin error, and back) must give exactly what a
+// fresh cost function gives at each of them.
+TEST(PsdFullModel, OneResidualAlongChangingValuesEqualsAFreshOneAtEach) {
+  const auto one = one_record_case(11);
+  const std::vector<int> sizes = one->residual->block_sizes();
+  std::unique_ptr<ceres::CostFunction> reused(solver::ChainResidual::Create(*one->residual));
+  auto evaluate = [&](ceres::CostFunction& cost, bool with_jacobians) {
+    std::vector<double> out(4);
+    std::vector<std::vector<double>> storage;
+    std::vector<double*> jacobians;
+    for (int size : sizes) {
+      storage.emplace_back(static_cast<std::size_t>(4 * size));
+      jacobians.push_back(storage.back().data());
+    }
+    EXPECT_TRUE(cost.Evaluate(one->blocks.data(), out.data(), with_jacobians ? jacobians.data() : nullptr));
+    if (with_jacobians)
+      for (const auto& j : storage) out.insert(out.end(), j.begin(), j.end());
+    return out;
+  };
+  const double offset_2 = one->offsets[1], link_7 = one->link[7];
+  const std::vector<std::function<void()>> steps = {
+      [] {},                                           // the start
+      [&] { one->offsets[1] = offset_2 + 1e-4; },      // one offset
+      [&] { one->link[7] = link_7 - 0.01; },           // one origin error (a tilt)
+      [&] { one->offsets[1] = offset_2; },             // the offset back
+      [&] { one->link[7] = link_7; },                  // all back at the start
+  };
+  int compared = 0;
+  for (std::size_t k = 0; k < steps.size(); ++k) {
+    steps[k]();
+    for (bool with_jacobians : {false, true, true, false}) {
+      std::unique_ptr<ceres::CostFunction> fresh(solver::ChainResidual::Create(*one->residual));
+      const std::vector<double> expected = evaluate(*fresh, with_jacobians);
+      const std::vector<double> got = evaluate(*reused, with_jacobians);
+      ASSERT_EQ(got.size(), expected.size());
+      for (std::size_t i = 0; i < got.size(); ++i)
+        ASSERT_EQ(got[i], expected[i]) << "step " << k << (with_jacobians ? " with" : " without") << " Jacobians, value " << i;
+      compared += static_cast<int>(got.size());
+    }
+  }
+  EXPECT_GT(compared, 5 * 2 * 4 * 40);  // the Jacobians were compared, not only the residuals
 }
 
 // With every origin error at zero the structure shows alone: joint 1's origin

@@ -3,9 +3,10 @@
 /// feasible candidate of the servo's planning space (targets, distances
 /// along the beam, rolls, IK branches, cone directions for one-PSD targets,
 /// with the planner's limit, clearance and camera checks), then the greedy
-/// D-optimal choice of solver::select_by_observability with the calibration
-/// job's model (free laser mount and PSD geometry where tolerances are
-/// given), then a nearest-neighbour tour from the reference joints.
+/// D-optimal choice of solver::select_by_observability with the caller's
+/// model of the calibration (ObservabilityModel: free laser mount and PSD
+/// geometry where tolerances are given, the origin errors for the full
+/// model), then a nearest-neighbour tour from the reference joints.
 ///
 /// The servo's planner and the solver's model together: the servo sits
 /// above the solver (docs/ARCHITECTURE.md section 3).
@@ -37,7 +38,11 @@ std::vector<records::Record> aligned_stand_ins(const CellModel& model, const std
 /// of the origin errors as the calibration will use them.
 struct ObservabilityModel {
   solver::SolverOptions solver;
-  std::optional<double> link_tolerance_mm;   ///< absent: none (the calibration job's defaults: app/calibration_job.hpp)
+  /// The full model's priors of the origin errors; absent: none, so that
+  /// only what the records alone determine counts. Pass the calibration's
+  /// (the job's defaults: app::CalibrationJobOptions, 1 mm and 5 mrad) to
+  /// plan for the fit calibrate will make.
+  std::optional<double> link_tolerance_mm;
   std::optional<double> link_tolerance_rad;
 };
 

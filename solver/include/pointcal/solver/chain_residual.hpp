@@ -209,9 +209,9 @@ class ChainResidual {
 
   /// The arm at `parameters`' values, computed again only when they differ
   /// from the last evaluation's (dynamic auto-diff calls the functor once
-  /// per Jet stride with the same values). Not for concurrent use: Ceres
-  /// never evaluates one residual block from two threads at once, and the
-  /// solver runs with num_threads = 1.
+  /// per Jet stride with the same values). Not for concurrent use: every
+  /// residual block gets a cost function of its own (Create), never shared
+  /// between blocks, and the solver runs Ceres with num_threads = 1.
   template <typename T> const ArmState& arm_at(T const* const* parameters, bool derivatives) const {
     const int n = joint_count(), m = chain_length();
     Eigen::VectorXd joints(n);
@@ -221,6 +221,7 @@ class ChainResidual {
       for (int k = 0; k < kLinkComponents * n; ++k) links.push_back(value_of(parameters[n + 3 + m][k]));
     ArmState& a = arm_;
     if (a.valid && (a.with_derivatives || !derivatives) && a.joints == joints && a.links == links) return a;
+    a.valid = false;  // until the arm below is complete (a throw leaves no half-updated state behind)
     a.joints = std::move(joints);
     a.links = std::move(links);
     a.corrected.reset();
