@@ -24,19 +24,10 @@ using namespace pointcal;
 
 namespace {
 
-// The five values of every joint (x, y, z mm, tilt_u, tilt_v rad) as the
-// corrections E_i of link_errors.hpp.
-std::vector<Eigen::Isometry3d> corrections_of(const kinematics::RobotModel& robot, const std::vector<double>& values) {
-  const auto axes = solver::link_tilt_axes(robot);
-  std::vector<Eigen::Isometry3d> E;
-  for (std::size_t i = 0; i < axes.size(); ++i) E.push_back(solver::origin_correction(&values[5 * i], axes[i]));
-  return E;
-}
-
 // A truth with origin errors `link` (5 n values): the generator's arm is the corrected nominal one.
 test::TrueWorld world_with(const std::vector<double>& link, unsigned seed) {
   test::TrueWorld world = test::default_world(seed);
-  world.robot = kinematics::with_origin_corrections(test::irb120(), corrections_of(test::irb120(), link));
+  world.robot = kinematics::with_origin_corrections(test::irb120(), solver::origin_corrections_of(test::irb120(), link));
   return world;
 }
 
