@@ -8,7 +8,6 @@
 #include <array>
 #include <cmath>
 #include <limits>
-#include <map>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -114,13 +113,22 @@ struct Built {
   std::vector<ceres::ResidualBlockId> data_blocks;  // one per record
   std::vector<ceres::ResidualBlockId> prior_blocks;
   std::vector<double*> free_blocks;                  // label order
-  std::vector<std::string> labels;                   // one per tangent coordinate
+  std::vector<std::string> labels;                   // one per tangent coordinate: parameter_label(ids[k])
+  std::vector<ParameterId> ids;                      // one per tangent coordinate
   std::vector<std::optional<double>> prior_sigma;    // one per tangent coordinate
   std::vector<int> link_free;                        // free origin errors, in their labels' order
   int offset_columns = 0;                            // the first labels are the free offsets'
   int link_first_column = -1;                        // where the origin errors' labels start (-1: none)
   int data_residuals = 0;
 };
+
+/// One more free tangent coordinate of `b`: what it is, its label and its prior.
+void add_column(Built& b, const ParameterId& id, const std::optional<double>& prior_sigma,
+                const kinematics::Fixture& fixture) {
+  b.ids.push_back(id);
+  b.labels.push_back(parameter_label(id, fixture));
+  b.prior_sigma.push_back(prior_sigma);
+}
 
 class FullModel {
  public:
@@ -221,12 +229,11 @@ class FullModel {
         p.SetParameterUpperBound(d, 0, *options_.offset_bound_rad);
       }
       b.free_blocks.push_back(d);
-      b.labels.push_back("delta_" + std::to_string(i + 1));
-      b.prior_sigma.push_back(std::nullopt);
+      add_column(b, {ParameterKind::joint_offset, i, 0}, std::nullopt, problem_.fixture);
       ++b.offset_columns;
     }
-    add_fixture_pose(b, s.q_base_fixture.data(), s.t_base_fixture.data(), "T_base_fixture", f.fixture);
-    add_fixture_pose(b, s.q_base_fixture_2.data(), s.t_base_fixture_2.data(), "T_base_fixture_2", f.fixture);
+    add_fixture_pose(b, s.q_base_fixture.data(), s.t_base_fixture.data(), false, f.fixture);
+    add_fixture_pose(b, s.q_base_fixture_2.data(), s.t_base_fixture_2.data(), true, f.fixture);
     for (std::size_t k = 0; k < problem_.fixture.psds.size(); ++k) {
       double* d = s.psd_deviation[k].data();
       if (!p.HasParameterBlock(d)) continue;  // no record uses this PSD
@@ -239,22 +246,15 @@ class FullModel {
                                         psd.tolerance->angle_rad, psd.tolerance->angle_rad};
       b.prior_blocks.push_back(p.AddResidualBlock(DeviationPrior::Create(sigma), nullptr, d));
       b.free_blocks.push_back(d);
-      const char* names[4] = {".centre_x_mm", ".centre_y_mm", ".tilt_x_rad", ".tilt_y_rad"};
-      for (int c = 0; c < 4; ++c) {
-        b.labels.push_back(psd.id + names[c]);
-        b.prior_sigma.push_back(sigma[c]);
-      }
+      for (int c = 0; c < 4; ++c)
+        add_column(b, {ParameterKind::psd_deviation, static_cast<int>(k), c}, sigma[c], problem_.fixture);
     }
     if (f.laser) {
       const kinematics::MountTolerance& tol = *problem_.laser.tolerance;
       const std::array<double, 4> sigma{tol.position_mm, tol.position_mm, tol.angle_rad, tol.angle_rad};
       b.prior_blocks.push_back(p.AddResidualBlock(DeviationPrior::Create(sigma), nullptr, s.laser_deviation.data()));
       b.free_blocks.push_back(s.laser_deviation.data());
-      const char* names[4] = {"laser.origin_e1_mm", "laser.origin_e2_mm", "laser.tilt_e1_rad", "laser.tilt_e2_rad"};
-      for (int c = 0; c < 4; ++c) {
-        b.labels.push_back(names[c]);
-        b.prior_sigma.push_back(sigma[c]);
-      }
+      for (int c = 0; c < 4; ++c) add_column(b, {ParameterKind::laser_deviation, 0, c}, sigma[c], problem_.fixture);
     } else {
       p.SetParameterBlockConstant(s.laser_deviation.data());
     }
@@ -286,14 +286,14 @@ class FullModel {
         index.push_back(c);
         sigma.push_back(*tolerance);
       }
-      b.labels.push_back(link_parameter_name(c / kLinkComponents, c % kLinkComponents));
-      b.prior_sigma.push_back(prior ? tolerance : std::nullopt);
+      add_column(b, {ParameterKind::origin_error, c / kLinkComponents, c % kLinkComponents},
+                 prior ? tolerance : std::nullopt, problem_.fixture);
     }
     if (!index.empty()) b.prior_blocks.push_back(p.AddResidualBlock(new LinkPrior(size, index, sigma), nullptr, block));
   }
 
-  /// Frees (or holds) one fixture pose, if any record uses it.
-  static void add_fixture_pose(Built& b, double* q, double* t, const std::string& name, bool free) {
+  /// Frees (or holds) one fixture pose (the second: SolverOptions::second_fixture_records), if any record uses it.
+  void add_fixture_pose(Built& b, double* q, double* t, bool second, bool free) const {
     ceres::Problem& p = *b.problem;
     if (!p.HasParameterBlock(q)) return;
     if (!free) {
@@ -302,15 +302,13 @@ class FullModel {
       return;
     }
     b.free_blocks.push_back(q);
-    for (const char* axis : {"x", "y", "z"}) {
-      b.labels.push_back(name + ".rot_" + axis + "_rad");
-      b.prior_sigma.push_back(std::nullopt);
-    }
+    for (int axis = 0; axis < 3; ++axis)
+      add_column(b, {second ? ParameterKind::fixture_2_rotation : ParameterKind::fixture_rotation, 0, axis},
+                 std::nullopt, problem_.fixture);
     b.free_blocks.push_back(t);
-    for (const char* axis : {"x", "y", "z"}) {
-      b.labels.push_back(name + "." + axis + "_mm");
-      b.prior_sigma.push_back(std::nullopt);
-    }
+    for (int axis = 0; axis < 3; ++axis)
+      add_column(b, {second ? ParameterKind::fixture_2_translation : ParameterKind::fixture_translation, 0, axis},
+                 std::nullopt, problem_.fixture);
   }
 
   ceres::Solver::Summary solve(Built& b) const {
@@ -412,7 +410,7 @@ std::vector<std::pair<std::string, double>> components_of(const Eigen::VectorXd&
 /// the column-scaled whitened Jacobian in which no offset takes part
 /// (|component| < 0.01): gauges of the nuisance alone, such as the fixture
 /// sliding along beams that are all parallel (2 + 2 on the V fixture).
-std::vector<Eigen::VectorXd> nuisance_gauges(const Svd& svd, const std::vector<std::string>& labels) {
+std::vector<Eigen::VectorXd> nuisance_gauges(const Svd& svd, const std::vector<ParameterId>& ids) {
   std::vector<Eigen::VectorXd> out;
   const double smax = svd.singular_values.size() ? svd.singular_values[0] : 0.0;
   for (Eigen::Index k = svd.singular_values.size() - 1; k >= 0; --k) {
@@ -420,7 +418,7 @@ std::vector<Eigen::VectorXd> nuisance_gauges(const Svd& svd, const std::vector<s
     const Eigen::VectorXd v = svd.V.col(k);
     bool offset = false;
     for (Eigen::Index c = 0; c < v.size(); ++c)
-      if (labels[static_cast<std::size_t>(c)].rfind("delta_", 0) == 0 && std::abs(v[c]) >= 0.01) offset = true;
+      if (ids[static_cast<std::size_t>(c)].kind == ParameterKind::joint_offset && std::abs(v[c]) >= 0.01) offset = true;
     if (offset) return {};  // an offset is undetermined: no pseudo-inverse hides that
     out.push_back(v);
   }
@@ -559,13 +557,15 @@ void select_full_model(FullModel& model, State& state, Freedom& freedom, const S
 /// `result.parameters` (the free ones) and the selection's held flags, and
 /// the origin corrections they make.
 void fill_link_parameters(const kinematics::RobotModel& robot, CalibrationResult& result) {
-  std::map<std::string, const NamedParameter*> free;
-  for (const NamedParameter& q : result.parameters) free[q.name] = &q;
+  std::vector<const NamedParameter*> free(result.link_parameters.size(), nullptr);  // link_parameter_list's order
+  for (const NamedParameter& q : result.parameters)
+    if (q.id.kind == ParameterKind::origin_error)
+      free.at(static_cast<std::size_t>(kLinkComponents * q.id.index + q.id.component)) = &q;
   std::vector<double> values;
-  for (LinkParameter& p : result.link_parameters) {
-    const auto it = p.held ? free.end() : free.find(p.name);
-    if (it != free.end()) {
-      const NamedParameter& q = *it->second;
+  for (std::size_t k = 0; k < result.link_parameters.size(); ++k) {
+    LinkParameter& p = result.link_parameters[k];
+    if (!p.held && free[k]) {
+      const NamedParameter& q = *free[k];
       p.value = q.value;
       p.sigma = q.sigma;
       bool weak = false;
@@ -603,17 +603,19 @@ bool fix_gauge(Built& b, bool warn, const SolverOptions& options, Freedom& freed
                CalibrationResult& result) {
   const Svd data_svd = analyse(whitened_jacobian(b, nullptr, true));
   const double data_smax = data_svd.singular_values.size() ? data_svd.singular_values[0] : 0.0;
-  int chosen = -1;
+  int chosen = -1;         // the joint
+  int chosen_column = -1;  // its column
   double best_component = 0.0;
   Eigen::VectorXd v;
   for (Eigen::Index k = data_svd.singular_values.size() - 1; k >= 0; --k) {
     if (data_svd.singular_values[k] > options.null_tolerance * data_smax) break;
     const Eigen::VectorXd vk = data_svd.V.col(k);
     for (Eigen::Index c = 0; c < vk.size(); ++c) {
-      const std::string& label = b.labels[static_cast<std::size_t>(c)];
-      if (label.rfind("delta_", 0) == 0 && std::abs(vk[c]) >= 0.05 && std::abs(vk[c]) > best_component) {
+      const ParameterId& id = b.ids[static_cast<std::size_t>(c)];
+      if (id.kind == ParameterKind::joint_offset && std::abs(vk[c]) >= 0.05 && std::abs(vk[c]) > best_component) {
         best_component = std::abs(vk[c]);
-        chosen = std::stoi(label.substr(6)) - 1;
+        chosen = id.index;
+        chosen_column = static_cast<int>(c);
         v = vk;
       }
     }
@@ -630,12 +632,13 @@ bool fix_gauge(Built& b, bool warn, const SolverOptions& options, Freedom& freed
     return false;
   }
   const auto components = components_of(v, b.labels);
+  const std::string& chosen_label = b.labels[static_cast<std::size_t>(chosen_column)];
   std::string partners;
   for (const auto& [name, value] : components)
-    if (name != "delta_" + std::to_string(chosen + 1)) partners += (partners.empty() ? "" : ", ") + name;
+    if (name != chosen_label) partners += (partners.empty() ? "" : ", ") + name;
   freedom.offset[chosen] = false;
   state.offsets[chosen] = 0.0;
-  result.gauges.push_back("delta_" + std::to_string(chosen + 1));
+  result.gauges.push_back(chosen_label);
   result.identifiability[chosen] = "gauge: the data cannot tell it from " +
                                    (partners.empty() ? std::string("nothing else (no record depends on it)") : partners) +
                                    " (null direction " + describe(components) + "); held at 0";
@@ -730,7 +733,9 @@ void summarise_records(const CalibrationProblem& problem, const SolverOptions& o
 // The free parameters in label order with their values (a rotation's: its tangent, 0).
 void parameter_values(Built& built, State& state, CalibrationResult& result) {
   for (std::size_t k = 0; k < built.labels.size(); ++k)
-    result.parameters.push_back({built.labels[k], 0.0, std::nullopt, built.prior_sigma[k]});
+    result.parameters.push_back({built.labels[k], 0.0, std::nullopt, built.prior_sigma[k], built.ids[k]});
+  result.laser_deviation = state.laser_deviation;
+  result.psd_deviations = state.psd_deviation;
   {
     std::size_t col = 0;
     for (double* block : built.free_blocks) {
@@ -765,11 +770,10 @@ std::vector<std::string> weak_offsets_at(Built& built, const SolverOptions& opti
     w.relative_singular_value = rel;
     w.components = components_of(svd.V.col(k), built.labels);
     w.description = describe(w.components);
-    for (const auto& [name, value] : w.components)
-      if (name.rfind("delta_", 0) == 0 && std::abs(value) > 0.3) {
-        const int j = std::stoi(name.substr(6)) - 1;
-        weak_reason[j] = "weakly determined: relative singular value " + std::to_string(rel) + " along " + w.description;
-      }
+    for (std::size_t c = 0; c < built.ids.size(); ++c)
+      if (built.ids[c].kind == ParameterKind::joint_offset && std::abs(svd.V(static_cast<Eigen::Index>(c), k)) > 0.3)
+        weak_reason[static_cast<std::size_t>(built.ids[c].index)] =
+            "weakly determined: relative singular value " + std::to_string(rel) + " along " + w.description;
     result.warnings.push_back("weak direction (relative singular value " + std::to_string(rel) + "): " + w.description);
     result.weak_directions.push_back(std::move(w));
   }
@@ -791,7 +795,7 @@ void covariance_at(Built& built, const Svd& svd, const SolverOptions& options, i
   bool covariance_ok = covariance.Compute(blocks, built.problem.get()) &&
                        covariance.GetCovarianceMatrixInTangentSpace(blocks, cov.data());
   const std::vector<Eigen::VectorXd> nuisance = covariance_ok ? std::vector<Eigen::VectorXd>{}
-                                                              : nuisance_gauges(svd, built.labels);
+                                                              : nuisance_gauges(svd, built.ids);
   std::vector<bool> undetermined(built.labels.size(), false);
   if (!nuisance.empty()) {
     // The offsets do not take part in these null directions: their covariance
@@ -813,7 +817,8 @@ void covariance_at(Built& built, const Svd& svd, const SolverOptions& options, i
   }
   std::vector<int> offset_col(static_cast<std::size_t>(n), -1);
   for (int k = 0; k < m; ++k)
-    if (built.labels[k].rfind("delta_", 0) == 0) offset_col[std::stoi(built.labels[k].substr(6)) - 1] = k;
+    if (built.ids[static_cast<std::size_t>(k)].kind == ParameterKind::joint_offset)
+      offset_col[static_cast<std::size_t>(built.ids[static_cast<std::size_t>(k)].index)] = k;
   if (covariance_ok) {
     result.parameter_covariance = cov;
     for (int k = 0; k < m; ++k)
@@ -972,15 +977,13 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
 
 kinematics::RobotModel calibrated_model(const kinematics::RobotModel& robot, const CalibrationResult& result) {
   if (result.link_parameters.empty()) return robot;
-  // The free parameters' values by name (cross-validation moves them there), the held ones' from the list.
-  std::map<std::string, std::size_t> index;
+  // The free parameters' values (cross-validation moves them there), the
+  // held ones' from the list (link_parameter_list's order: joint, component).
   std::vector<double> values;
-  for (const LinkParameter& p : result.link_parameters) {
-    index[p.name] = values.size();
-    values.push_back(p.value);
-  }
+  for (const LinkParameter& p : result.link_parameters) values.push_back(p.value);
   for (const NamedParameter& p : result.parameters)
-    if (const auto it = index.find(p.name); it != index.end()) values[it->second] = p.value;
+    if (p.id.kind == ParameterKind::origin_error)
+      values.at(static_cast<std::size_t>(kLinkComponents * p.id.index + p.id.component)) = p.value;
   return kinematics::with_origin_corrections(robot, origin_corrections_of(robot, values));
 }
 

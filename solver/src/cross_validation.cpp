@@ -16,15 +16,6 @@
 namespace pointcal::solver {
 namespace {
 
-double parameter_value(const std::map<std::string, double>& values, const std::string& name) {
-  const auto it = values.find(name);
-  return it == values.end() ? 0.0 : it->second;
-}
-
-}  // namespace
-
-namespace {
-
 /// One record evaluated at an estimate: its raw residuals and the covariance
 /// of that raw residual under the noise model (PSD noise sigma^2 / N plus the
 /// joint noise propagated through the Jacobian with respect to the readings,
@@ -42,8 +33,9 @@ std::vector<std::optional<Evaluated>> evaluate(const CalibrationProblem& problem
     throw std::invalid_argument("evaluate records: the result has " + std::to_string(result.offsets_rad.size()) +
                                 " offsets, the robot " + std::to_string(n) + " joints");
   }
-  std::map<std::string, double> values;
-  for (const auto& p : result.parameters) values[p.name] = p.value;
+  if (!result.psd_deviations.empty() && result.psd_deviations.size() != problem.fixture.psds.size())
+    throw std::invalid_argument("evaluate records: the result has " + std::to_string(result.psd_deviations.size()) +
+                                " PSD deviations, the fixture " + std::to_string(problem.fixture.psds.size()) + " PSDs");
 
   std::vector<std::string> warnings;
   const std::vector<detail::PreparedRecord> prepared = detail::prepare_records(problem, warnings);
@@ -55,8 +47,8 @@ std::vector<std::optional<Evaluated>> evaluate(const CalibrationProblem& problem
   const double rotation[4] = {q_base_fixture.x(), q_base_fixture.y(), q_base_fixture.z(), q_base_fixture.w()};
   const Eigen::Vector3d t = result.T_base_fixture.translation();
   const double translation[3] = {t.x(), t.y(), t.z()};
-  const double laser[4] = {parameter_value(values, "laser.origin_e1_mm"), parameter_value(values, "laser.origin_e2_mm"),
-                           parameter_value(values, "laser.tilt_e1_rad"), parameter_value(values, "laser.tilt_e2_rad")};
+  const Deviation& laser = result.laser_deviation;
+  const Deviation as_drawn{0.0, 0.0, 0.0, 0.0};
   const double s_q2 = problem.noise.joint_rad * problem.noise.joint_rad;
 
   std::vector<std::optional<Evaluated>> out;
@@ -69,12 +61,11 @@ std::vector<std::optional<Evaluated>> evaluate(const CalibrationProblem& problem
     }
     const detail::PreparedRecord& p = *it->second;
     std::vector<Eigen::Isometry3d> drawn;
-    std::vector<std::array<double, 4>> deviations;
+    std::vector<const double*> deviations;
     for (int index : p.chain_psd) {
-      const auto& psd = problem.fixture.psds[static_cast<std::size_t>(index)];
-      drawn.push_back(psd.T_fixture_psd);
-      deviations.push_back({parameter_value(values, psd.id + ".centre_x_mm"), parameter_value(values, psd.id + ".centre_y_mm"),
-                            parameter_value(values, psd.id + ".tilt_x_rad"), parameter_value(values, psd.id + ".tilt_y_rad")});
+      drawn.push_back(problem.fixture.psds[static_cast<std::size_t>(index)].T_fixture_psd);
+      deviations.push_back(result.psd_deviations.empty() ? as_drawn.data()
+                                                         : result.psd_deviations[static_cast<std::size_t>(index)].data());
     }
     const int rows = 2 * static_cast<int>(p.readings_mm.size());
     const ChainResidual residual(robot, problem.laser, drawn, p.lit, p.joints_q_rad, p.readings_mm,
@@ -83,8 +74,8 @@ std::vector<std::optional<Evaluated>> evaluate(const CalibrationProblem& problem
     for (int i = 0; i < n; ++i) blocks.push_back(&result.offsets_rad[i]);
     blocks.push_back(rotation);
     blocks.push_back(translation);
-    for (const auto& d : deviations) blocks.push_back(d.data());
-    blocks.push_back(laser);
+    for (const double* d : deviations) blocks.push_back(d);
+    blocks.push_back(laser.data());
     Evaluated e;
     e.raw.resize(rows);
     bool ok = false;
@@ -122,28 +113,37 @@ std::vector<std::optional<Evaluated>> evaluate(const CalibrationProblem& problem
 
 /// `fit` with its free parameter k moved by h (in the tangent the
 /// covariance is expressed in: offsets, T_base_fixture's rotation tangent of
-/// Ceres' quaternion manifold and translation, deviations by name).
+/// Ceres' quaternion manifold and translation, the deviations, the origin
+/// errors through calibrated_model). The second fixture pose moves too,
+/// though evaluate() predicts every record with the first.
 CalibrationResult moved(const CalibrationResult& fit, std::size_t k, double h) {
   CalibrationResult r;
   r.offsets_rad = fit.offsets_rad;
   r.T_base_fixture = fit.T_base_fixture;
+  r.T_base_fixture_2 = fit.T_base_fixture_2;
   r.parameters = fit.parameters;
-  r.link_parameters = fit.link_parameters;  // origin errors move by name, through calibrated_model
-  const std::string& name = fit.parameters[k].name;
-  const std::string pose = "T_base_fixture.";
-  if (name.rfind("delta_", 0) == 0) {
-    r.offsets_rad[std::stoi(name.substr(6)) - 1] += h;
-  } else if (name.rfind(pose, 0) == 0) {
-    const int axis = name[pose.size() + (name.find("rot_") == pose.size() ? 4 : 0)] - 'x';
-    if (name.find("rot_") == pose.size())
-      // Ceres' EigenQuaternionManifold: Plus(q, d) = [cos |d|, sin |d| d / |d|] * q, a
-      // rotation by 2 |d| about d, applied in the base frame.
-      r.T_base_fixture.linear() =
-          Eigen::AngleAxisd(2 * h, Eigen::Vector3d::Unit(axis)).toRotationMatrix() * fit.T_base_fixture.linear();
-    else
-      r.T_base_fixture.translation()[axis] += h;
-  } else {
-    r.parameters[k].value += h;
+  r.laser_deviation = fit.laser_deviation;
+  r.psd_deviations = fit.psd_deviations;
+  r.link_parameters = fit.link_parameters;
+  const ParameterId& id = fit.parameters[k].id;
+  // Ceres' EigenQuaternionManifold: Plus(q, d) = [cos |d|, sin |d| d / |d|] * q, a
+  // rotation by 2 |d| about d, applied in the base frame.
+  const auto turn = [&](Eigen::Isometry3d& T) {
+    T.linear() = Eigen::AngleAxisd(2 * h, Eigen::Vector3d::Unit(id.component)).toRotationMatrix() * T.linear();
+  };
+  switch (id.kind) {
+    case ParameterKind::joint_offset: r.offsets_rad[id.index] += h; break;
+    case ParameterKind::fixture_rotation: turn(r.T_base_fixture); break;
+    case ParameterKind::fixture_translation: r.T_base_fixture.translation()[id.component] += h; break;
+    case ParameterKind::fixture_2_rotation: if (r.T_base_fixture_2) turn(*r.T_base_fixture_2); break;
+    case ParameterKind::fixture_2_translation:
+      if (r.T_base_fixture_2) r.T_base_fixture_2->translation()[id.component] += h;
+      break;
+    case ParameterKind::psd_deviation:
+      r.psd_deviations.at(static_cast<std::size_t>(id.index))[static_cast<std::size_t>(id.component)] += h;
+      break;
+    case ParameterKind::laser_deviation: r.laser_deviation[static_cast<std::size_t>(id.component)] += h; break;
+    case ParameterKind::origin_error: r.parameters[k].value += h; break;
   }
   return r;
 }
@@ -186,10 +186,7 @@ FoldPrediction predict_fold(const CalibrationProblem& held_out, const Calibratio
   }
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, m);
   for (Eigen::Index c = 0; c < m; ++c) {
-    const std::string& name = fit.parameters[static_cast<std::size_t>(c)].name;
-    const bool mm = (name.size() > 3 && name.compare(name.size() - 3, 3, "_mm") == 0) ||
-                    (name.rfind("origin_", 0) == 0 && name.find(".tilt_") == std::string::npos);
-    const double h = mm ? 1e-3 : 1e-5;
+    const double h = is_length(fit.parameters[static_cast<std::size_t>(c)].id) ? 1e-3 : 1e-5;
     const auto plus = evaluate(held_out, moved(fit, static_cast<std::size_t>(c), h), false);
     const auto minus = evaluate(held_out, moved(fit, static_cast<std::size_t>(c), -h), false);
     for (std::size_t k = 0; k < f.index.size(); ++k) {

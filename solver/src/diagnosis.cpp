@@ -29,10 +29,9 @@ kinematics::MountTolerance wide(const std::optional<kinematics::MountTolerance>&
   return t;
 }
 
-double parameter(const CalibrationResult& r, const std::string& name) {
-  for (const NamedParameter& p : r.parameters)
-    if (p.name == name) return p.value;
-  return 0.0;  // not estimated: held at the drawing
+/// PSD k's deviation in a result (zeros: held at the drawing).
+Deviation psd_deviation(const CalibrationResult& r, std::size_t k) {
+  return k < r.psd_deviations.size() ? r.psd_deviations[k] : Deviation{0.0, 0.0, 0.0, 0.0};
 }
 
 std::string tolerance_text(const std::optional<kinematics::MountTolerance>& t) {
@@ -93,11 +92,11 @@ Tried try_psd(const CalibrationProblem& problem, const SolverOptions& options, c
   o.free_psd_geometry = true;
   const CalibrationResult r = calibrate(p, o);
   const std::string& id = psd.id;
+  const Deviation d = psd_deviation(r, k);
   const std::string finding =
-      id + " is not as drawn: the data put its electrical centre (" +
-      format_number(parameter(r, id + ".centre_x_mm"), 3) + ", " + format_number(parameter(r, id + ".centre_y_mm"), 3) +
-      ") mm and its normal (" + format_number(1e3 * parameter(r, id + ".tilt_x_rad"), 3) + ", " +
-      format_number(1e3 * parameter(r, id + ".tilt_y_rad"), 3) + ") mrad from the drawing, " +
+      id + " is not as drawn: the data put its electrical centre (" + format_number(d[0], 3) + ", " +
+      format_number(d[1], 3) + ") mm and its normal (" + format_number(1e3 * d[2], 3) + ", " +
+      format_number(1e3 * d[3], 3) + ") mrad from the drawing, " +
       tolerance_text(problem.fixture.psds[k].tolerance) + "; re-measure the fixture, or give " + id +
       " a tolerance (fixture.psds[].tolerance) that covers it";
   return judge_alternative(r, vo, 4, id + " not as drawn", finding);
@@ -112,10 +111,9 @@ Tried try_laser(const CalibrationProblem& problem, const SolverOptions& options,
   o.free_laser_mount = true;
   const CalibrationResult r = calibrate(p, o);
   const std::string finding =
-      "the laser mount is not as the file says: the data put the beam (" +
-      format_number(parameter(r, "laser.origin_e1_mm"), 3) + ", " + format_number(parameter(r, "laser.origin_e2_mm"), 3) +
-      ") mm and (" + format_number(1e3 * parameter(r, "laser.tilt_e1_rad"), 3) + ", " +
-      format_number(1e3 * parameter(r, "laser.tilt_e2_rad"), 3) + ") mrad off its nominal line, " +
+      "the laser mount is not as the file says: the data put the beam (" + format_number(r.laser_deviation[0], 3) +
+      ", " + format_number(r.laser_deviation[1], 3) + ") mm and (" + format_number(1e3 * r.laser_deviation[2], 3) +
+      ", " + format_number(1e3 * r.laser_deviation[3], 3) + ") mrad off its nominal line, " +
       tolerance_text(problem.laser.tolerance) + "; re-measure the mount, or give the laser a tolerance that covers it";
   return judge_alternative(r, vo, 4, "laser mount not as given", finding);
 }

@@ -58,17 +58,16 @@ Linearised columns(const CalibrationProblem& problem, const SolverOptions& optio
   out.free.assign(static_cast<std::size_t>(P), false);
   out.prior_information = Eigen::VectorXd::Zero(P);
   for (int i = 0; i < L.n; ++i) {
-    out.labels[static_cast<std::size_t>(i)] = "delta_" + std::to_string(i + 1);
+    out.labels[static_cast<std::size_t>(i)] = parameter_label({ParameterKind::joint_offset, i, 0}, fixture);
     out.free[static_cast<std::size_t>(i)] =
         std::find(options.fixed_joints.begin(), options.fixed_joints.end(), i) == options.fixed_joints.end();
   }
-  const char* axes[3] = {"x", "y", "z"};
   for (int a = 0; a < 3; ++a) {
-    out.labels[static_cast<std::size_t>(L.rotation() + a)] = std::string("T_base_fixture.rot_") + axes[a] + "_rad";
-    out.labels[static_cast<std::size_t>(L.translation() + a)] = std::string("T_base_fixture.") + axes[a] + "_mm";
+    out.labels[static_cast<std::size_t>(L.rotation() + a)] = parameter_label({ParameterKind::fixture_rotation, 0, a}, fixture);
+    out.labels[static_cast<std::size_t>(L.translation() + a)] =
+        parameter_label({ParameterKind::fixture_translation, 0, a}, fixture);
     out.free[static_cast<std::size_t>(L.rotation() + a)] = out.free[static_cast<std::size_t>(L.translation() + a)] = true;
   }
-  const char* psd_names[4] = {".centre_x_mm", ".centre_y_mm", ".tilt_x_rad", ".tilt_y_rad"};
   std::vector<bool> used(fixture.psds.size(), false);
   for (const PreparedRecord& r : records)
     for (int k : r.chain_psd) used[static_cast<std::size_t>(k)] = true;
@@ -78,7 +77,7 @@ Linearised columns(const CalibrationProblem& problem, const SolverOptions& optio
                          psd.tolerance->position_mm > 0 && psd.tolerance->angle_rad > 0;
     for (int c = 0; c < 4; ++c) {
       const int col = L.psd(k) + c;
-      out.labels[static_cast<std::size_t>(col)] = psd.id + psd_names[c];
+      out.labels[static_cast<std::size_t>(col)] = parameter_label({ParameterKind::psd_deviation, k, c}, fixture);
       out.free[static_cast<std::size_t>(col)] = is_free;
       if (is_free) {
         const double sigma = c < 2 ? psd.tolerance->position_mm : psd.tolerance->angle_rad;
@@ -88,10 +87,9 @@ Linearised columns(const CalibrationProblem& problem, const SolverOptions& optio
   }
   const bool laser_free = options.free_laser_mount && problem.laser.tolerance &&
                           problem.laser.tolerance->position_mm > 0 && problem.laser.tolerance->angle_rad > 0;
-  const char* laser_names[4] = {"laser.origin_e1_mm", "laser.origin_e2_mm", "laser.tilt_e1_rad", "laser.tilt_e2_rad"};
   for (int c = 0; c < 4; ++c) {
     const int col = L.laser() + c;
-    out.labels[static_cast<std::size_t>(col)] = laser_names[c];
+    out.labels[static_cast<std::size_t>(col)] = parameter_label({ParameterKind::laser_deviation, 0, c}, fixture);
     out.free[static_cast<std::size_t>(col)] = laser_free;
     if (laser_free) {
       const double sigma = c < 2 ? problem.laser.tolerance->position_mm : problem.laser.tolerance->angle_rad;
@@ -101,7 +99,8 @@ Linearised columns(const CalibrationProblem& problem, const SolverOptions& optio
 
   for (int c = 0; c < L.links; ++c) {
     const int col = L.link() + c;
-    out.labels[static_cast<std::size_t>(col)] = link_parameter_name(c / kLinkComponents, c % kLinkComponents);
+    out.labels[static_cast<std::size_t>(col)] =
+        parameter_label({ParameterKind::origin_error, c / kLinkComponents, c % kLinkComponents}, fixture);
     out.free[static_cast<std::size_t>(col)] = true;
     const std::optional<double>& tolerance =
         c % kLinkComponents < 3 ? problem.link_tolerance_mm : problem.link_tolerance_rad;

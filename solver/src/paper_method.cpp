@@ -277,8 +277,10 @@ void report_offsets(CalibrationResult& result, const std::vector<double>& offset
   const int n = static_cast<int>(offsets.size());
   for (int i = 0; i < n; ++i) {
     result.offsets_rad[i] = offsets[i];
-    result.parameter_names.push_back("delta_" + std::to_string(i + 1));
-    result.parameters.push_back({"delta_" + std::to_string(i + 1), offsets[i], std::nullopt, std::nullopt});
+    const ParameterId id{ParameterKind::joint_offset, i, 0};
+    const std::string label = parameter_label(id, kinematics::Fixture{});  // an offset's label needs no fixture
+    result.parameter_names.push_back(label);
+    result.parameters.push_back({label, offsets[i], std::nullopt, std::nullopt, id});
     if (std::abs(std::abs(offsets[i]) - options.bound_rad) < 1e-9)
       result.warnings.push_back("delta_" + std::to_string(i + 1) + " ends on its bound of " +
                                 std::to_string(options.bound_rad) + " rad: the bound, not the data, sets it");

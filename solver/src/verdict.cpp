@@ -176,19 +176,29 @@ std::string misfit_sentence(const CalibrationResult& r, double p) {
          " times what the noise block allows";
 }
 
+/// What a deviation with a prior belongs to, in words: a PSD (its id), the
+/// laser mount, or a joint's origin.
+std::string deviation_owner(const NamedParameter& p) {
+  switch (p.id.kind) {
+    case ParameterKind::laser_deviation: return "the laser mount";
+    case ParameterKind::origin_error: return "joint " + std::to_string(p.id.index + 1) + "'s origin";
+    default: return p.name.substr(0, p.name.find('.'));  // a PSD: its id
+  }
+}
+
 /// The deviations estimated with a tolerance as their prior (PSDs, the laser
 /// mount), tested together: their squared sizes in units of their
 /// tolerances against chi-square of their count (an upper bound: a
 /// deviation the data determine weakly is shrunk toward 0). Too large: the
 /// file's tolerances do not hold; the message names the largest.
 std::optional<std::string> implausible_priors(const CalibrationResult& r, double level) {
-  std::map<std::string, std::pair<double, int>> groups;  // "PSD1" -> (sum of squares, count)
+  std::map<std::string, std::pair<double, int>> groups;  // "PSD1", "the laser mount" -> (sum of squares, count)
   double total = 0;
   int count = 0;
   for (const NamedParameter& p : r.parameters) {
     if (!p.prior_sigma || !(*p.prior_sigma > 0)) continue;
     const double z2 = (p.value / *p.prior_sigma) * (p.value / *p.prior_sigma);
-    auto& g = groups[p.name.substr(0, p.name.find('.'))];
+    auto& g = groups[deviation_owner(p)];
     g.first += z2;
     g.second += 1;
     total += z2;
@@ -198,12 +208,8 @@ std::optional<std::string> implausible_priors(const CalibrationResult& r, double
   const double p = chi_square_upper_tail(total, count);
   if (p >= level) return std::nullopt;
   std::vector<std::pair<double, std::string>> ranked;
-  for (const auto& [name, g] : groups) {
-    const std::string what = name == "laser"                  ? std::string("the laser mount")
-                             : name.rfind("origin_", 0) == 0 ? "joint " + name.substr(7) + "'s origin"
-                                                             : name;
+  for (const auto& [what, g] : groups)
     ranked.push_back({g.first / g.second, what + " (" + format_number(std::sqrt(g.first / g.second), 3) + " times)"});
-  }
   std::sort(ranked.rbegin(), ranked.rend());
   std::string list;
   bool origins = false;

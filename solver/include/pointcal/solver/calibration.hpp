@@ -20,6 +20,7 @@
 #include "pointcal/kinematics/laser_beam.hpp"
 #include "pointcal/kinematics/robot_model.hpp"
 #include "pointcal/solver/link_errors.hpp"
+#include "pointcal/solver/parameters.hpp"
 #include "pointcal/records/record.hpp"
 
 namespace pointcal::solver {
@@ -80,10 +81,11 @@ struct SolverOptions {
 
 /// One free scalar parameter at the solution.
 struct NamedParameter {
-  std::string name;
+  std::string name;                   ///< parameter_label(id, fixture)
   double value = 0.0;                 ///< rotations of T_base_fixture: 0, the tangent at the estimate
   std::optional<double> sigma;        ///< 1-sigma; absent when the covariance failed
   std::optional<double> prior_sigma;  ///< the tolerance it was given, if any
+  ParameterId id;                     ///< what it is (parameters.hpp)
 };
 
 struct PsdResidual {
@@ -126,6 +128,13 @@ struct CalibrationResult {
   /// The second fixture pose, when SolverOptions::second_fixture_records asked for one.
   std::optional<Eigen::Isometry3d> T_base_fixture_2;
   std::vector<NamedParameter> parameters;  ///< every free parameter in label order
+  /// The laser mount's deviation from its nominal line (deviated_laser in chain_residual.hpp:
+  /// origin along e1, e2 in mm, tilt toward e1, e2 in rad); 0 where held.
+  Deviation laser_deviation{0.0, 0.0, 0.0, 0.0};
+  /// Per fixture PSD (the fixture's order) its deviation from the drawing
+  /// (deviated_psd: centre x, y in mm, tilt x, y in rad); 0
+  /// where held. Empty: every PSD as drawn.
+  std::vector<Deviation> psd_deviations;
   double residual_rms_mm = 0.0;            ///< raw PSD residuals, RMS over coordinates
   std::vector<RecordResidual> records;
   int records_used = 0;
