@@ -1,8 +1,10 @@
 #include "pointcal/servo/observability_planner.hpp"
 
-#include <limits>
 #include <map>
 #include <string>
+#include <vector>
+
+#include "pose_tour.hpp"
 
 namespace pointcal::servo {
 
@@ -64,21 +66,10 @@ PosePlan plan_poses_by_observability(const CellModel& model, const Eigen::Isomet
   const solver::ObservabilitySelection selection = solver::select_by_observability(problem, wanted, estimated.solver);
   if (predicted) *predicted = selection.predicted;
 
-  // Nearest-neighbour tour from the reference keeps each transfer move short.
-  std::vector<bool> used(selection.chosen.size(), false);
-  Eigen::VectorXd at = q_reference;
-  for (std::size_t step = 0; step < selection.chosen.size(); ++step) {
-    std::size_t next = 0;
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < selection.chosen.size(); ++i) {
-      if (used[i]) continue;
-      const double d = (candidates[static_cast<std::size_t>(selection.chosen[i])].joints - at).norm();
-      if (d < best) best = d, next = i;
-    }
-    used[next] = true;
-    plan.poses.push_back(candidates[static_cast<std::size_t>(selection.chosen[next])]);
-    at = plan.poses.back().joints;
-  }
+  std::vector<PlannedPose> chosen;
+  chosen.reserve(selection.chosen.size());
+  for (const int c : selection.chosen) chosen.push_back(candidates[static_cast<std::size_t>(c)]);
+  detail::append_nearest_neighbour_tour(chosen, q_reference, plan.poses);
   return plan;
 }
 

@@ -13,6 +13,7 @@
 #include "pointcal/kinematics/jacobian.hpp"
 #include "pointcal/kinematics/target_geometry.hpp"
 #include "pointcal/vision/camera_geometry.hpp"
+#include "pose_tour.hpp"
 
 namespace pointcal::servo {
 namespace {
@@ -280,23 +281,22 @@ std::vector<PlannedPose> select_spread(const std::vector<PlannedPose>& candidate
   return chosen;
 }
 
-// Nearest-neighbour tour from the reference keeps each transfer move short: `chosen_all` appended to `poses` in order.
-void append_tour(const std::vector<PlannedPose>& chosen_all, const Eigen::VectorXd& q_reference,
-                 std::vector<PlannedPose>& poses) {
+}  // namespace
+
+void detail::append_nearest_neighbour_tour(const std::vector<PlannedPose>& chosen, const Eigen::VectorXd& q_reference,
+                                           std::vector<PlannedPose>& poses) {
   Eigen::VectorXd at = q_reference;
-  std::vector<bool> used(chosen_all.size(), false);
-  for (std::size_t n = 0; n < chosen_all.size(); ++n) {
+  std::vector<bool> used(chosen.size(), false);
+  for (std::size_t n = 0; n < chosen.size(); ++n) {
     std::size_t next = 0;
     double best = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < chosen_all.size(); ++i)
-      if (!used[i] && (chosen_all[i].joints - at).norm() < best) best = (chosen_all[i].joints - at).norm(), next = i;
+    for (std::size_t i = 0; i < chosen.size(); ++i)
+      if (!used[i] && (chosen[i].joints - at).norm() < best) best = (chosen[i].joints - at).norm(), next = i;
     used[next] = true;
-    poses.push_back(chosen_all[next]);
-    at = chosen_all[next].joints;
+    poses.push_back(chosen[next]);
+    at = chosen[next].joints;
   }
 }
-
-}  // namespace
 
 std::optional<PlannedPose> plan_single_pose(const CellModel& model, const Eigen::Isometry3d& T_base_fixture,
                                             const PlannedPose& spec, const Eigen::VectorXd& q_seed,
@@ -353,7 +353,7 @@ PosePlan plan_poses(const CellModel& model, const Eigen::Isometry3d& T_base_fixt
                               " feasible candidates)");
     chosen_all.insert(chosen_all.end(), chosen.begin(), chosen.end());
   }
-  append_tour(chosen_all, q_reference, plan.poses);
+  detail::append_nearest_neighbour_tour(chosen_all, q_reference, plan.poses);
   return plan;
 }
 
