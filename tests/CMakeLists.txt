@@ -1,5 +1,7 @@
 # One GoogleTest executable per file test_*.cpp; each links every pointcal
-# library so that a test file never has to be registered by hand.
+# library so that a test file never has to be registered by hand. (One
+# executable per folder was measured and is slower: docs/PERFORMANCE.md,
+# "Build and test time".)
 include(GoogleTest)
 get_property(libraries GLOBAL PROPERTY POINTCAL_LIBRARIES)
 find_package(orocos_kdl QUIET)
@@ -12,21 +14,48 @@ find_path(POINTCAL_KDL_PARSER_INCLUDE_DIR kdl_parser/kdl_parser.hpp)
 # real/mukca/urdf/panda.urdf); the tests that need it skip when it is absent.
 set(POINTCAL_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "the project's shared folder beside the repository")
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-# Test files that `make sanitize` (the ASan/UBSan pass of `make test`) skips,
-# each with its reason; they carry the ctest label no_sanitizer.
+# Tests that `make sanitize` (the ASan/UBSan pass CI runs after `make test`)
+# skips, as GoogleTest filter patterns, each with its reason and, where the
+# test is a heavier run of code the pass still executes, the tests that keep
+# that code under the sanitizers. They carry the ctest label no_sanitizer and
+# run in `make test` as every other test does. A sanitizer finds a bad read
+# the first time the code runs, not the 200th: the statistical loops repeat
+# one solve, whose every line runs in the lighter tests named.
 set(no_sanitizer_tests
   # whole `pointcal simulate` sessions, killed (SIGKILL, in-process abort) and
   # resumed, compared with an uninterrupted run: 15 min wall under ASan (2 shared cores)
   # (SimulateResume.KilledWithSigkill... alone ~10 min, near its 600 s timeout)
-  test_app_resume
+  "SimulateResume.*"
   # 192 full-size (1280x1024) colour renders and detections: over 7 min under
-  # ASan on the idle 2-core machine, near the same timeout; the colour path's
-  # other tests (test_sim_colour_frames, test_app_colour) stay in the pass
-  test_vision_colour_spot
+  # ASan on the idle 2-core machine, near the same timeout
+  "ColourFrames.*" "LaserChannel.*" "LaserSpotColour.*"
+  # renders and detects colour frames with lamps and glints (149 s under
+  # ASan); colour rendering and detection stay in the pass through
+  # SimColourFrames.GreyStaysGrey... and ColourSession.EveryPoseAligns...
+  "SimColourFrames.VisionFindsTheTrueSpotAndPoseWithLampsAndGlints"
+  # the colour session again (its set-up is the same simulated session as
+  # ColourSession.EveryPoseAligns..., which stays), then `detect` on the
+  # folder; `detect` stays in the pass through DetectImages.* (190 s under ASan)
+  "ColourSession.DetectOnTheFolderOfFramesWritesOneDocumentEach"
   # 200 full-model PSD solves on the UR10 truth (45 s here, several minutes
-  # under ASan); the same solver path runs under the sanitizers in
-  # test_solver_psd_full (IRB 120, 60 trials)
-  test_solver_psd_full_ur10)
+  # under ASan); the same solver path runs in the pass in PsdFullModel.*
+  "Ur10FactoryCalibration.*"
+  # Monte Carlo loops (60-200 solves each, 50-165 s under ASan) whose
+  # assertion is the distribution of error/sigma; one solve of each model
+  # stays in the pass: PsdFullModel.PosesItDidNotSee..., ContactSolve.*,
+  # ContactFullModel.APlacementItDidNotSee... and CalibratedUrdfReadByKdl...
+  "PsdFullModel.MonteCarlo*" "ContactFullModel.MonteCarlo*" "ContactSolve.MonteCarlo*"
+  # the verdict on many clean cells, the held-out test on each (135-213 s
+  # under ASan); the verdict's every branch stays in the pass through the
+  # other SolverVerdict tests (each a cell with one fault, and the held-out
+  # closed form)
+  "SolverVerdict.CleanCells*"
+  # a UR10 session with its factory link errors, calibrated with both models
+  # (156 s under ASan); sessions of other robots stay through
+  # Robots/OtherRobot.*, the full model through the command through
+  # CalibrateUrdfRobot.ModelFull* and CalibrateDhRobot.*
+  "OtherRobotSession.Ur10WithItsFactoryLinkErrorsCalibratesOnlyWithTheFullModel")
+list(JOIN no_sanitizer_tests ":" no_sanitizer_filter)
 # tests/support/: the default cell built in code, the aligned-pose generator,
 # the robots and the KDL chain, for the tests and the benchmarks alike.
 add_library(pointcal_test_support INTERFACE)
@@ -61,9 +90,9 @@ foreach(source ${test_sources})
   if(TARGET pointcal)
     add_dependencies(${name} pointcal)
   endif()
-  if(name IN_LIST no_sanitizer_tests)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS no_sanitizer)
-  else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
-  endif()
+  # Twice: the tests outside the list, then those in it with their label.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${no_sanitizer_filter}"
+                       PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${no_sanitizer_filter}"
+                       PROPERTIES TIMEOUT 600 LABELS no_sanitizer)
 endforeach()
