@@ -6,16 +6,22 @@ import sys
 
 
 def kind(out):
+    # Outputs are relative to the target's directory: tests' objects are
+    # CMakeFiles/test_<folder>.dir/test_<folder>_<unit>.cpp.o, links their names.
+    name = out.rsplit("/", 1)[-1]
     if out.endswith(".o"):
         for folder in ("tests", "bench"):
-            if f"/{folder}/" in out or out.startswith(f"{folder}/"):
+            if f"/{folder}/" in out or out.startswith(f"{folder}/") or f"CMakeFiles/{folder[:-1]}_" in out \
+                    or (folder == "tests" and "CMakeFiles/test_" in out):
                 return f"compile {folder}/"
+        if "pointcal_app.dir" in out or "pointcal.dir" in out:
+            return "compile app/"
         return "compile libraries"
     if out.endswith(".a"):
         return "archive libraries"
-    if "/tests/" in out or out.startswith("tests/"):
+    if name.startswith("test_") or "/tests/" in out or out.startswith("tests/"):
         return "link tests/"
-    if "/bench/" in out or out.startswith("bench/"):
+    if name.startswith("bench_") or "/bench/" in out or out.startswith("bench/"):
         return "link bench/"
     return "link other"
 

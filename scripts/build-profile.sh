@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # What the build spends its time on: configures BUILD_DIR (default
 # build-profile) with every compile and link timed by scripts/time-command.sh
-# (no ccache), builds what `make test` builds, and prints the CPU time per
-# kind of step and the most expensive translation units and links.
+# (no ccache), builds what `make test` builds (TARGET, default
+# pointcal_test_programs; TARGET=all for everything) with the Makefile's
+# flags (-O2 -g1), and prints the CPU time per kind of step and the most
+# expensive translation units and links.
 #
-#   scripts/build-profile.sh [BUILD_DIR] [JOBS] [-- extra cmake arguments]
+#   [TARGET=...] scripts/build-profile.sh [BUILD_DIR] [JOBS] [-- extra cmake arguments]
 #
 # Compare CPU seconds (user + sys), not wall time, on a shared machine.
 set -euo pipefail
@@ -18,9 +20,10 @@ build="$(cd "$build" && pwd)"
 export POINTCAL_TIME_LOG="$build/time.log"
 launcher="$root/scripts/time-command.sh"
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" \
   -DCMAKE_CXX_COMPILER_LAUNCHER="$launcher" -DCMAKE_C_COMPILER_LAUNCHER="$launcher" \
   -DCMAKE_CXX_LINKER_LAUNCHER="$launcher" -DCMAKE_C_LINKER_LAUNCHER="$launcher" "$@" >/dev/null
 start=$(date +%s)
-nice cmake --build "$build" -j"$jobs"
+nice cmake --build "$build" -j"$jobs" --target "${TARGET:-pointcal_test_programs}"
 echo "wall time of the build: $(( $(date +%s) - start )) s"
 python3 "$root/scripts/build-profile-summary.py" "$POINTCAL_TIME_LOG" "$root"
