@@ -20,15 +20,18 @@ file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 # that code under the sanitizers. They carry the ctest label no_sanitizer and
 # run in `make test` as every other test does. A sanitizer finds a bad read
 # the first time the code runs, not the 200th: the statistical loops repeat
-# one solve, whose every line runs in the lighter tests named.
+# one solve, whose every line runs in the lighter tests named. A pattern
+# that matches nothing (a test renamed) puts its test back in the pass:
+# `ctest -N -L no_sanitizer` in build/ lists what is skipped.
 set(no_sanitizer_tests
   # whole `pointcal simulate` sessions, killed (SIGKILL, in-process abort) and
   # resumed, compared with an uninterrupted run: 15 min wall under ASan (2 shared cores)
   # (SimulateResume.KilledWithSigkill... alone ~10 min, near its 600 s timeout)
   "SimulateResume.*"
   # 192 full-size (1280x1024) colour renders and detections: over 7 min under
-  # ASan on the idle 2-core machine, near the same timeout
-  "ColourFrames.*" "LaserChannel.*" "LaserSpotColour.*"
+  # ASan on the idle 2-core machine, near the same timeout (the same file's
+  # LaserChannel.* and LaserSpotColour.* stay in the pass)
+  "ColourFrames.*"
   # renders and detects colour frames with lamps and glints (149 s under
   # ASan); colour rendering and detection stay in the pass through
   # SimColourFrames.GreyStaysGrey... and ColourSession.EveryPoseAligns...
@@ -38,8 +41,10 @@ set(no_sanitizer_tests
   # folder; `detect` stays in the pass through DetectImages.* (190 s under ASan)
   "ColourSession.DetectOnTheFolderOfFramesWritesOneDocumentEach"
   # 200 full-model PSD solves on the UR10 truth (45 s here, several minutes
-  # under ASan); the same solver path runs in the pass in PsdFullModel.*
-  "Ur10FactoryCalibration.*"
+  # under ASan), and the same truth through both models; the same solver
+  # path runs in the pass in PsdFullModel.* (and the table check,
+  # Ur10FactoryCalibration.TheStoredTable..., stays)
+  "Ur10FactoryCalibration.MonteCarlo*" "Ur10FactoryCalibration.OffsetsAlone*"
   # Monte Carlo loops (60-200 solves each, 50-165 s under ASan) whose
   # assertion is the distribution of error/sigma; one solve of each model
   # stays in the pass: PsdFullModel.PosesItDidNotSee..., ContactSolve.*,

@@ -5,6 +5,7 @@
 // nominal cell, the records, the noise, the starting fixture poses and the
 // gauge choice); the peers implement the formulation themselves from
 // docs/ARCHITECTURE.md and the solver headers' documented model.
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <sstream>
@@ -142,30 +143,24 @@ inline std::string problem_json(const solver::CalibrationProblem& p, const std::
 /// The estimate of one solve in the peers' shape: offsets, fixture pose, and
 /// the 4-dof deviations of each PSD and of the laser (null where not free).
 inline std::string solution_json(const solver::CalibrationResult& r, const solver::CalibrationProblem& p) {
-  auto value_of = [&](const std::string& name) -> std::optional<double> {
-    for (const auto& q : r.parameters)
-      if (q.name == name) return q.value;
-    return std::nullopt;
+  // A deviation is free where the result has its columns (solver::ParameterId).
+  auto deviation = [&](solver::ParameterKind kind, int index, const solver::Deviation& d) -> std::string {
+    const bool free = std::any_of(r.parameters.begin(), r.parameters.end(), [&](const solver::NamedParameter& q) {
+      return q.id.kind == kind && q.id.index == index;
+    });
+    return free ? json::vector(Eigen::Vector4d(d[0], d[1], d[2], d[3])) : std::string("null");
   };
-  auto deviation = [&](const std::string& prefix, const char* const names[4]) -> std::string {
-    Eigen::Vector4d v;
-    for (int c = 0; c < 4; ++c) {
-      const auto x = value_of(prefix + names[c]);
-      if (!x) return "null";
-      v[c] = *x;
-    }
-    return json::vector(v);
-  };
-  static const char* const psd_names[4] = {".centre_x_mm", ".centre_y_mm", ".tilt_x_rad", ".tilt_y_rad"};
-  static const char* const laser_names[4] = {".origin_e1_mm", ".origin_e2_mm", ".tilt_e1_rad", ".tilt_e2_rad"};
+  const solver::Deviation as_drawn{0.0, 0.0, 0.0, 0.0};
   std::ostringstream o;
   o << "{\"converged\": " << (r.converged ? "true" : "false") << ", \"offsets\": " << json::vector(r.offsets_rad)
     << ", \"identifiable\": [";
   for (std::size_t i = 0; i < r.identifiable.size(); ++i) o << (i ? ", " : "") << (r.identifiable[i] ? "true" : "false");
   o << "], \"T_base_fixture\": " << json::matrix4(r.T_base_fixture) << ", \"psd_deviation\": [";
   for (std::size_t k = 0; k < p.fixture.psds.size(); ++k)
-    o << (k ? ", " : "") << deviation(p.fixture.psds[k].id, psd_names);
-  o << "], \"laser_deviation\": " << deviation("laser", laser_names)
+    o << (k ? ", " : "")
+      << deviation(solver::ParameterKind::psd_deviation, static_cast<int>(k),
+                   k < r.psd_deviations.size() ? r.psd_deviations[k] : as_drawn);
+  o << "], \"laser_deviation\": " << deviation(solver::ParameterKind::laser_deviation, 0, r.laser_deviation)
     << ", \"cost\": " << json::number(r.final_cost) << ", \"iterations\": " << r.iterations << "}";
   return o.str();
 }

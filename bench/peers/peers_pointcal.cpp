@@ -80,7 +80,13 @@ int solve(const std::filesystem::path& dir, const std::filesystem::path& problem
   settings.free_psd_geometry = options.free_psd_geometry;
   settings.free_laser_mount = options.free_laser_mount;
   settings.weight_updates = options.weight_updates;
-  for (const std::string& gauge : full.gauges) settings.fixed_joints.push_back(std::stoi(gauge.substr(6)) - 1);
+  // The offsets the full solve held (its gauges): those without a column.
+  for (int i = 0; i < static_cast<int>(full.offsets_rad.size()); ++i) {
+    const solver::ParameterId offset{solver::ParameterKind::joint_offset, i, 0};
+    if (std::none_of(full.parameters.begin(), full.parameters.end(),
+                     [&](const solver::NamedParameter& q) { return q.id == offset; }))
+      settings.fixed_joints.push_back(i);
+  }
   solver::SolverOptions estimate_options = options;
   estimate_options.analyse = false;
   estimate_options.fixed_joints = settings.fixed_joints;

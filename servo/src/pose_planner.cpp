@@ -288,7 +288,8 @@ void detail::append_nearest_neighbour_tour(const std::vector<PlannedPose>& chose
   Eigen::VectorXd at = q_reference;
   std::vector<bool> used(chosen.size(), false);
   for (std::size_t n = 0; n < chosen.size(); ++n) {
-    std::size_t next = 0;
+    std::size_t next = 0;  // the first unused pose, kept when no distance compares (NaN joints)
+    while (used[next]) ++next;
     double best = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < chosen.size(); ++i)
       if (!used[i] && (chosen[i].joints - at).norm() < best) best = (chosen[i].joints - at).norm(), next = i;

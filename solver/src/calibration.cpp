@@ -525,22 +525,20 @@ void select_full_model(FullModel& model, State& state, Freedom& freedom, const S
   for (int c = 0; c < b.offset_columns; ++c) order.push_back(c);
   for (int c = link_first; c < columns; ++c) order.push_back(c);
   const BaseParameterSelection selection = select_base_parameters(J, order, options.dependence_tolerance);
-  std::vector<int> offset_joint;  // joint of each offset column
-  for (int i = 0; i < static_cast<int>(freedom.offset.size()); ++i)
-    if (freedom.offset[static_cast<std::size_t>(i)]) offset_joint.push_back(i);
   for (std::size_t h = 0; h < selection.held.size(); ++h) {
     const int c = selection.held[h];
     const std::string& label = b.labels[static_cast<std::size_t>(c)];
+    const ParameterId& id = b.ids[static_cast<std::size_t>(c)];
     const std::string text = describe(components_of(selection.null_directions[h], b.labels));
-    if (c < b.offset_columns) {
-      const int joint = offset_joint[static_cast<std::size_t>(c)];
+    if (id.kind == ParameterKind::joint_offset) {
+      const int joint = id.index;
       freedom.offset[static_cast<std::size_t>(joint)] = false;
       state.offsets[static_cast<std::size_t>(joint)] = 0.0;
       result.gauges.push_back(label);
       result.identifiability[static_cast<std::size_t>(joint)] =
           "gauge: the data cannot tell it from the other parameters of the null direction " + text + "; held at 0";
-    } else if (c >= link_first) {
-      const int index = b.link_free[static_cast<std::size_t>(c - link_first)];
+    } else if (id.kind == ParameterKind::origin_error) {
+      const int index = kLinkComponents * id.index + id.component;
       freedom.link[static_cast<std::size_t>(index)] = false;
       LinkParameter& p = result.link_parameters[static_cast<std::size_t>(index)];
       p.held = true;
@@ -871,7 +869,7 @@ void solve_from(const CalibrationProblem& problem, const SolverOptions& options,
   if (options.offset_bound_rad) {
     for (int i = 0; i < n; ++i)
       if (freedom.offset[i] && std::abs(std::abs(state.offsets[i]) - *options.offset_bound_rad) < 1e-9)
-        result.warnings.push_back("delta_" + std::to_string(i + 1) + " ends on its bound of " +
+        result.warnings.push_back(offset_label(i) + " ends on its bound of " +
                                   std::to_string(*options.offset_bound_rad) + " rad: the bound, not the data, sets it");
   }
 

@@ -19,6 +19,7 @@
 
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/kinematics/jacobian.hpp"
+#include "pointcal/solver/parameters.hpp"
 
 namespace pointcal::solver {
 namespace {
@@ -55,7 +56,7 @@ Layout make_layout(const ContactProblem& problem, const std::vector<bool>& offse
   for (int i = 0; i < n; ++i) {
     if (!offset_free[i]) continue;
     layout.offset_col[i] = layout.size++;
-    layout.names.push_back("delta_" + std::to_string(i + 1));
+    layout.names.push_back(offset_label(i));
   }
   if (!link_free.empty()) {
     layout.tilt_axes = link_tilt_axes(problem.robot);
@@ -368,7 +369,7 @@ bool hold_one_gauge(const ContactProblem& problem, const ContactOptions& options
   }
   if (chosen < 0) return false;
   offset_free[chosen] = false;
-  const std::string name = "delta_" + std::to_string(chosen + 1);
+  const std::string name = offset_label(chosen);
   result.gauges.push_back(name);
   result.identifiability[chosen] = "gauge: the data cannot tell it from the other parameters of the null direction " +
                                    describe_direction(direction, layout.names) + "; held at 0";
@@ -553,7 +554,7 @@ void select_full_model(const ContactProblem& problem, const ContactOptions& opti
     for (int i = 0; i < n; ++i) {
       if (all.offset_col[i] == c) {
         offset_free[i] = false;
-        result.gauges.push_back("delta_" + std::to_string(i + 1));
+        result.gauges.push_back(offset_label(i));
         result.identifiability[i] = "gauge: the data cannot tell it from the other parameters of the null direction " +
                                     text + "; held at 0";
       }

@@ -132,6 +132,8 @@ CalibrationResult moved(const CalibrationResult& fit, std::size_t k, double h) {
     T.linear() = Eigen::AngleAxisd(2 * h, Eigen::Vector3d::Unit(id.component)).toRotationMatrix() * T.linear();
   };
   switch (id.kind) {
+    case ParameterKind::unknown:
+      throw std::invalid_argument("cross-validation: parameter " + fit.parameters[k].name + " has no kind (ParameterId)");
     case ParameterKind::joint_offset: r.offsets_rad[id.index] += h; break;
     case ParameterKind::fixture_rotation: turn(r.T_base_fixture); break;
     case ParameterKind::fixture_translation: r.T_base_fixture.translation()[id.component] += h; break;

@@ -278,11 +278,11 @@ void report_offsets(CalibrationResult& result, const std::vector<double>& offset
   for (int i = 0; i < n; ++i) {
     result.offsets_rad[i] = offsets[i];
     const ParameterId id{ParameterKind::joint_offset, i, 0};
-    const std::string label = parameter_label(id, kinematics::Fixture{});  // an offset's label needs no fixture
+    const std::string label = offset_label(i);
     result.parameter_names.push_back(label);
     result.parameters.push_back({label, offsets[i], std::nullopt, std::nullopt, id});
     if (std::abs(std::abs(offsets[i]) - options.bound_rad) < 1e-9)
-      result.warnings.push_back("delta_" + std::to_string(i + 1) + " ends on its bound of " +
+      result.warnings.push_back(offset_label(i) + " ends on its bound of " +
                                 std::to_string(options.bound_rad) + " rad: the bound, not the data, sets it");
   }
   result.residual_rms_mm = std::sqrt(2 * summary.final_cost / rows);
@@ -323,7 +323,7 @@ void report_conditioning(CalibrationResult& result, const Eigen::MatrixXd& J, in
     text.precision(2);
     for (int i = 0; i < n; ++i)
       if (std::abs(v[i]) > 0.1) {
-        w.components.emplace_back("delta_" + std::to_string(i + 1), v[i]);
+        w.components.emplace_back(offset_label(i), v[i]);
         text << (v[i] < 0 ? " - " : " + ") << std::fixed << std::abs(v[i]) << " delta_" << i + 1;
         if (std::abs(v[i]) > 0.3) null_offset[i] = true;
       }

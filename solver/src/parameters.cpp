@@ -24,10 +24,14 @@ std::string pose_label(const char* pose, bool rotation, const ParameterId& id) {
 
 }  // namespace
 
+std::string offset_label(int joint) { return "delta_" + std::to_string(joint + 1); }
+
 std::string parameter_label(const ParameterId& id, const kinematics::Fixture& fixture) {
   switch (id.kind) {
+    case ParameterKind::unknown:
+      break;
     case ParameterKind::joint_offset:
-      return "delta_" + std::to_string(id.index + 1);
+      return offset_label(id.index);
     case ParameterKind::fixture_rotation:
     case ParameterKind::fixture_translation:
       return pose_label("T_base_fixture", id.kind == ParameterKind::fixture_rotation, id);
@@ -44,7 +48,7 @@ std::string parameter_label(const ParameterId& id, const kinematics::Fixture& fi
       check_component(id, kLinkComponents);
       return link_parameter_name(id.index, id.component);
   }
-  throw std::out_of_range("parameter_label: unknown kind");
+  throw std::out_of_range("parameter_label: a parameter without its kind (ParameterId not set)");
 }
 
 bool is_length(const ParameterId& id) {

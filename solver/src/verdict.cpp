@@ -178,11 +178,12 @@ std::string misfit_sentence(const CalibrationResult& r, double p) {
 
 /// What a deviation with a prior belongs to, in words: a PSD (its id), the
 /// laser mount, or a joint's origin.
-std::string deviation_owner(const NamedParameter& p) {
+std::string deviation_owner(const NamedParameter& p, const kinematics::Fixture& fixture) {
   switch (p.id.kind) {
     case ParameterKind::laser_deviation: return "the laser mount";
     case ParameterKind::origin_error: return "joint " + std::to_string(p.id.index + 1) + "'s origin";
-    default: return p.name.substr(0, p.name.find('.'));  // a PSD: its id
+    case ParameterKind::psd_deviation: return fixture.psds.at(static_cast<std::size_t>(p.id.index)).id;
+    default: return p.name;  // no other kind has a prior
   }
 }
 
@@ -191,14 +192,15 @@ std::string deviation_owner(const NamedParameter& p) {
 /// tolerances against chi-square of their count (an upper bound: a
 /// deviation the data determine weakly is shrunk toward 0). Too large: the
 /// file's tolerances do not hold; the message names the largest.
-std::optional<std::string> implausible_priors(const CalibrationResult& r, double level) {
+std::optional<std::string> implausible_priors(const CalibrationResult& r, const kinematics::Fixture& fixture,
+                                              double level) {
   std::map<std::string, std::pair<double, int>> groups;  // "PSD1", "the laser mount" -> (sum of squares, count)
   double total = 0;
   int count = 0;
   for (const NamedParameter& p : r.parameters) {
     if (!p.prior_sigma || !(*p.prior_sigma > 0)) continue;
     const double z2 = (p.value / *p.prior_sigma) * (p.value / *p.prior_sigma);
-    auto& g = groups[deviation_owner(p)];
+    auto& g = groups[deviation_owner(p, fixture)];
     g.first += z2;
     g.second += 1;
     total += z2;
@@ -233,7 +235,7 @@ void judge(const CalibrationProblem& problem, const SolverOptions& options, cons
   if (reasons.size() <= limit)
     for (const auto& [id, reason] : reasons) v.outliers.push_back({id, reason});
   const auto still = detail::implausible_records(r, vo.record_p_min);
-  const auto prior = implausible_priors(r, vo.fit_p_min);
+  const auto prior = implausible_priors(r, problem.fixture, vo.fit_p_min);
   if (reasons.size() > limit) {
     reject(v, std::to_string(reasons.size()) + " of " + std::to_string(problem.records.size()) +
                   " records do not fit the others (more than the " + format_number(100 * vo.max_outlier_share, 3) +

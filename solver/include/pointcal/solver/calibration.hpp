@@ -129,7 +129,7 @@ struct CalibrationResult {
   std::optional<Eigen::Isometry3d> T_base_fixture_2;
   std::vector<NamedParameter> parameters;  ///< every free parameter in label order
   /// The laser mount's deviation from its nominal line (deviated_laser in chain_residual.hpp:
-  /// origin along e1, e2 in mm, tilt toward e1, e2 in rad); 0 where held.
+  /// origin moved along e1, e2 in mm, direction turned about e1, e2 in rad); 0 where held.
   Deviation laser_deviation{0.0, 0.0, 0.0, 0.0};
   /// Per fixture PSD (the fixture's order) its deviation from the drawing
   /// (deviated_psd: centre x, y in mm, tilt x, y in rad); 0
@@ -170,7 +170,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
 
 /// The calibrated arm of a result, to be evaluated at q + offsets_rad: the
 /// robot itself for the offsets model; for the full model its general chain
-/// with the origin errors of `result.parameters` (by name, so that a moved
+/// with the origin errors of `result.parameters` (by id, so that a moved
 /// copy moves the model) or, where absent (held), of `result.link_parameters`.
 kinematics::RobotModel calibrated_model(const kinematics::RobotModel& robot, const CalibrationResult& result);
 
