@@ -21,8 +21,8 @@ file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 # run in `make test` as every other test does. A sanitizer finds a bad read
 # the first time the code runs, not the 200th: the statistical loops repeat
 # one solve, whose every line runs in the lighter tests named. A pattern
-# that matches nothing (a test renamed) puts its test back in the pass:
-# `ctest -N -L no_sanitizer` in build/ lists what is skipped.
+# that matches nothing (a test renamed) fails NoSanitizerPatterns.EachNamesATest
+# (below); `ctest -N -L no_sanitizer` in build/ lists what is skipped.
 set(no_sanitizer_tests
   # whole `pointcal simulate` sessions, killed (SIGKILL, in-process abort) and
   # resumed, compared with an uninterrupted run: 15 min wall under ASan (2 shared cores)
@@ -101,3 +101,11 @@ foreach(source ${test_sources})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${no_sanitizer_filter}"
                        PROPERTIES TIMEOUT 600 LABELS no_sanitizer)
 endforeach()
+# Every pattern of no_sanitizer_tests names at least one test.
+set(test_executables)
+foreach(source ${test_sources})
+  get_filename_component(name ${source} NAME_WE)
+  list(APPEND test_executables $<TARGET_FILE:${name}>)
+endforeach()
+add_test(NAME NoSanitizerPatterns.EachNamesATest
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_no_sanitizer_patterns.sh "${no_sanitizer_filter}" ${test_executables})
