@@ -10,9 +10,8 @@ def kind(out):
     # CMakeFiles/test_<folder>.dir/test_<folder>_<unit>.cpp.o, links their names.
     name = out.rsplit("/", 1)[-1]
     if out.endswith(".o"):
-        for folder in ("tests", "bench"):
-            if f"/{folder}/" in out or out.startswith(f"{folder}/") or f"CMakeFiles/{folder[:-1]}_" in out \
-                    or (folder == "tests" and "CMakeFiles/test_" in out):
+        for folder, prefix in (("tests", "test_"), ("bench", "bench_")):
+            if f"/{folder}/" in out or out.startswith(f"{folder}/") or f"CMakeFiles/{prefix}" in out:
                 return f"compile {folder}/"
         if "pointcal_app.dir" in out or "pointcal.dir" in out:
             return "compile app/"

@@ -70,9 +70,11 @@ target_link_libraries(pointcal_test_support INTERFACE pointcal::kinematics point
 # pointcal binary, and bench/peers' peers_pointcal), without the benchmarks:
 # `make test` builds only this.
 add_custom_target(pointcal_test_programs)
+set(test_executables)  # for NoSanitizerPatterns.EachNamesATest (below)
 foreach(source ${test_sources})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
+  list(APPEND test_executables $<TARGET_FILE:${name}>)
   add_dependencies(pointcal_test_programs ${name})
   # Ceres explicitly: the auto-diff tests include ceres/jet.h whatever the libraries link.
   target_link_libraries(${name} PRIVATE ${libraries} Ceres::ceres GTest::gtest GTest::gtest_main pointcal_test_support)
@@ -102,10 +104,5 @@ foreach(source ${test_sources})
                        PROPERTIES TIMEOUT 600 LABELS no_sanitizer)
 endforeach()
 # Every pattern of no_sanitizer_tests names at least one test.
-set(test_executables)
-foreach(source ${test_sources})
-  get_filename_component(name ${source} NAME_WE)
-  list(APPEND test_executables $<TARGET_FILE:${name}>)
-endforeach()
 add_test(NAME NoSanitizerPatterns.EachNamesATest
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_no_sanitizer_patterns.sh "${no_sanitizer_filter}" ${test_executables})

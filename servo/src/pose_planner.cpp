@@ -291,8 +291,11 @@ void detail::append_nearest_neighbour_tour(const std::vector<PlannedPose>& chose
     std::size_t next = 0;  // the first unused pose, kept when no distance compares (NaN joints)
     while (used[next]) ++next;
     double best = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < chosen.size(); ++i)
-      if (!used[i] && (chosen[i].joints - at).norm() < best) best = (chosen[i].joints - at).norm(), next = i;
+    for (std::size_t i = 0; i < chosen.size(); ++i) {
+      if (used[i]) continue;
+      const double d = (chosen[i].joints - at).norm();
+      if (d < best) best = d, next = i;
+    }
     used[next] = true;
     poses.push_back(chosen[next]);
     at = chosen[next].joints;
