@@ -150,7 +150,6 @@ inline std::string solution_json(const solver::CalibrationResult& r, const solve
     });
     return free ? json::vector(Eigen::Vector4d(d[0], d[1], d[2], d[3])) : std::string("null");
   };
-  const solver::Deviation as_drawn{0.0, 0.0, 0.0, 0.0};
   std::ostringstream o;
   o << "{\"converged\": " << (r.converged ? "true" : "false") << ", \"offsets\": " << json::vector(r.offsets_rad)
     << ", \"identifiable\": [";
@@ -159,7 +158,7 @@ inline std::string solution_json(const solver::CalibrationResult& r, const solve
   for (std::size_t k = 0; k < p.fixture.psds.size(); ++k)
     o << (k ? ", " : "")
       << deviation(solver::ParameterKind::psd_deviation, static_cast<int>(k),
-                   k < r.psd_deviations.size() ? r.psd_deviations[k] : as_drawn);
+                   solver::psd_deviation(r, k));
   o << "], \"laser_deviation\": " << deviation(solver::ParameterKind::laser_deviation, 0, r.laser_deviation)
     << ", \"cost\": " << json::number(r.final_cost) << ", \"iterations\": " << r.iterations << "}";
   return o.str();

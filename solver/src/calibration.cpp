@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include <ceres/ceres.h>
+#include <ceres/rotation.h>
 #include <Eigen/Cholesky>
 #include <Eigen/SVD>
 
@@ -38,6 +39,43 @@ struct DeviationPrior {
     DeviationPrior prior;
     for (int i = 0; i < 4; ++i) prior.inverse_sigma[i] = 1.0 / sigma[i];
     return new ceres::AutoDiffCostFunction<DeviationPrior, 4, 4>(new DeviationPrior(prior));
+  }
+};
+
+/// Gaussian prior on one scalar at 0: residual = value / sigma (a joint offset).
+struct ScalarPrior {
+  double inverse_sigma;
+  template <typename T> bool operator()(const T* value, T* residual) const {
+    residual[0] = value[0] * inverse_sigma;
+    return true;
+  }
+  static ceres::CostFunction* Create(double sigma) {
+    return new ceres::AutoDiffCostFunction<ScalarPrior, 1, 1>(new ScalarPrior{1.0 / sigma});
+  }
+};
+
+/// Gaussian prior on the fixture pose about a guess (FixturePosePrior):
+/// residuals w / sigma_rad with exp([w]) = R R_guess^T, then (t - t_guess) / sigma_mm.
+/// The quaternion block is Eigen's order (x y z w), as State stores it.
+struct FixturePrior {
+  Eigen::Quaterniond guess_inverse;
+  Eigen::Vector3d guess_translation;
+  double inverse_mm, inverse_rad;
+  template <typename T> bool operator()(const T* q, const T* t, T* residual) const {
+    const Eigen::Quaternion<T> relative = Eigen::Quaternion<T>(q[3], q[0], q[1], q[2]) * guess_inverse.cast<T>();
+    const T wxyz[4] = {relative.w(), relative.x(), relative.y(), relative.z()};
+    T w[3];
+    ceres::QuaternionToAngleAxis(wxyz, w);  // exact derivatives at the guess itself (Taylor branch)
+    for (int i = 0; i < 3; ++i) {
+      residual[i] = w[i] * inverse_rad;
+      residual[3 + i] = (t[i] - guess_translation[i]) * inverse_mm;
+    }
+    return true;
+  }
+  static ceres::CostFunction* Create(const Eigen::Isometry3d& guess, const FixturePosePrior& sigma) {
+    auto* prior = new FixturePrior{Eigen::Quaterniond(guess.linear()).normalized().inverse(), guess.translation(),
+                                   1.0 / sigma.translation_mm, 1.0 / sigma.rotation_rad};
+    return new ceres::AutoDiffCostFunction<FixturePrior, 6, 4, 3>(prior);
   }
 };
 
@@ -229,7 +267,9 @@ class FullModel {
         p.SetParameterUpperBound(d, 0, *options_.offset_bound_rad);
       }
       b.free_blocks.push_back(d);
-      add_column(b, {ParameterKind::joint_offset, i, 0}, std::nullopt, problem_.fixture);
+      if (problem_.offset_prior_rad)
+        b.prior_blocks.push_back(p.AddResidualBlock(ScalarPrior::Create(*problem_.offset_prior_rad), nullptr, d));
+      add_column(b, {ParameterKind::joint_offset, i, 0}, problem_.offset_prior_rad, problem_.fixture);
       ++b.offset_columns;
     }
     add_fixture_pose(b, s.q_base_fixture.data(), s.t_base_fixture.data(), false, f.fixture);
@@ -301,6 +341,9 @@ class FullModel {
       p.SetParameterBlockConstant(t);
       return;
     }
+    if (!second && problem_.fixture_prior)
+      b.prior_blocks.push_back(p.AddResidualBlock(
+          FixturePrior::Create(*problem_.T_base_fixture_guess, *problem_.fixture_prior), nullptr, q, t));
     b.free_blocks.push_back(q);
     for (int axis = 0; axis < 3; ++axis)
       add_column(b, {second ? ParameterKind::fixture_2_rotation : ParameterKind::fixture_rotation, 0, axis},
@@ -470,6 +513,16 @@ std::vector<FixtureMinimum> fit_fixture(FullModel& model, State& state, const Fr
 
 /// The largest |difference| of two solutions' estimated offsets in sigmas
 /// of `best` (1e-6 rad where it has none), and the joint (0-based) where.
+/// The guess itself as the fixture minimum, its cost that of the full problem there.
+FixtureMinimum guess_as_minimum(FullModel& model, State& state, const Freedom& all, const Eigen::Isometry3d& guess) {
+  state.set_T_base_fixture(guess);
+  model.update_weights(state);
+  Built b = model.build(state, all, false);
+  double c0 = std::numeric_limits<double>::quiet_NaN();
+  b.problem->Evaluate(ceres::Problem::EvaluateOptions(), &c0, nullptr, nullptr, nullptr);
+  return {guess, c0, c0};
+}
+
 std::pair<double, int> offset_distance(const CalibrationResult& best, const CalibrationResult& other) {
   std::pair<double, int> out{0.0, -1};
   for (Eigen::Index i = 0; i < best.offsets_rad.size(); ++i) {
@@ -887,7 +940,45 @@ void solve_from(const CalibrationProblem& problem, const SolverOptions& options,
   covariance_at(built, svd, options, n, weak_reason, result);
 }
 
+bool positive_finite(double x) { return x > 0 && std::isfinite(x); }
+
+// The priors a problem may carry, checked before any solve.
+void check_priors(const CalibrationProblem& problem) {
+  if (problem.fixture_prior) {
+    if (!problem.T_base_fixture_guess)
+      throw std::invalid_argument("fixture prior: needs T_base_fixture_guess, the pose it is centred on");
+    if (!problem.T_base_fixture_guess->matrix().allFinite())
+      throw std::invalid_argument("fixture prior: T_base_fixture_guess is not finite");
+    if (!positive_finite(problem.fixture_prior->translation_mm) || !positive_finite(problem.fixture_prior->rotation_rad))
+      throw std::invalid_argument("fixture prior: translation_mm and rotation_rad must be > 0 and finite");
+  }
+  if (problem.offset_prior_rad && !positive_finite(*problem.offset_prior_rad))
+    throw std::invalid_argument("offset prior: offset_prior_rad must be > 0 and finite");
+}
+
 }  // namespace
+
+Deviation psd_deviation(const CalibrationResult& result, std::size_t k) {
+  return k < result.psd_deviations.size() ? result.psd_deviations[k] : Deviation{0.0, 0.0, 0.0, 0.0};
+}
+
+kinematics::LaserBeam calibrated_laser(const kinematics::LaserBeam& nominal, const CalibrationResult& result) {
+  kinematics::LaserBeam laser = nominal;
+  const kinematics::Ray<double> ray =
+      deviated_laser<double>(nominal, laser_mount_basis(nominal.direction_flange), result.laser_deviation.data());
+  laser.origin_flange_mm = ray.origin;
+  laser.direction_flange = ray.direction;
+  return laser;
+}
+
+kinematics::Fixture calibrated_fixture(const kinematics::Fixture& drawing, const CalibrationResult& result) {
+  kinematics::Fixture fixture = drawing;
+  for (std::size_t k = 0; k < fixture.psds.size(); ++k) {
+    const Deviation d = psd_deviation(result, k);
+    fixture.psds[k].T_fixture_psd = deviated_psd<double>(drawing.psds[k].T_fixture_psd, d.data());
+  }
+  return fixture;
+}
 
 CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptions& options) {
   CalibrationResult result;
@@ -905,6 +996,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
     throw std::invalid_argument("solver options: offset_bound_rad must be > 0");
   for (int j : options.fixed_joints)
     if (j < 0 || j >= n) throw std::invalid_argument("solver options: fixed joint " + std::to_string(j) + " out of range");
+  check_priors(problem);
   if (records.empty()) {
     result.status = "no usable records";
     return result;
@@ -947,13 +1039,19 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   // stage 2 from each distinct fixture minimum, the cheapest few; the best kept.
   std::vector<Eigen::Isometry3d> starts;
   if (problem.T_base_fixture_guess) starts.push_back(*problem.T_base_fixture_guess);
-  for (const Eigen::Isometry3d& candidate : fixture_pose_candidates(problem)) starts.push_back(candidate);
+  if (!problem.fixture_prior)  // with a prior the guess is where the fixture is believed to be
+    for (const Eigen::Isometry3d& candidate : fixture_pose_candidates(problem)) starts.push_back(candidate);
   if (starts.empty()) {
     result.status = "cannot start: the records do not fix the fixture's orientation and position (no lit PSD, or the "
                     "beams of all records parallel with no second target); give an estimate of T_base_fixture";
     return result;
   }
-  const std::vector<FixtureMinimum> minima = fit_fixture(model, state, fixture_only, starts, result.iterations);
+  // With a prior the records need not place the fixture alone: everything is
+  // solved from the guess (a fixture-alone stage on a few beams would swing
+  // the pose far from it to fit them, a minimum the full solve need not leave).
+  const std::vector<FixtureMinimum> minima = problem.fixture_prior
+                                                 ? std::vector<FixtureMinimum>{guess_as_minimum(model, state, all, starts[0])}
+                                                 : fit_fixture(model, state, fixture_only, starts, result.iterations);
   if (minima.empty()) {
     result.status = "the fixture pose could not be fitted from any start (the beam misses the PSD planes)";
     return result;

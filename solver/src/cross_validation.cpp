@@ -48,7 +48,8 @@ std::vector<std::optional<Evaluated>> evaluate(const CalibrationProblem& problem
   const Eigen::Vector3d t = result.T_base_fixture.translation();
   const double translation[3] = {t.x(), t.y(), t.z()};
   const Deviation& laser = result.laser_deviation;
-  const Deviation as_drawn{0.0, 0.0, 0.0, 0.0};
+  std::vector<Deviation> psd_deviations;  // every PSD's, zeros where held
+  for (std::size_t k = 0; k < problem.fixture.psds.size(); ++k) psd_deviations.push_back(psd_deviation(result, k));
   const double s_q2 = problem.noise.joint_rad * problem.noise.joint_rad;
 
   std::vector<std::optional<Evaluated>> out;
@@ -64,8 +65,7 @@ std::vector<std::optional<Evaluated>> evaluate(const CalibrationProblem& problem
     std::vector<const double*> deviations;
     for (int index : p.chain_psd) {
       drawn.push_back(problem.fixture.psds[static_cast<std::size_t>(index)].T_fixture_psd);
-      deviations.push_back(result.psd_deviations.empty() ? as_drawn.data()
-                                                         : result.psd_deviations[static_cast<std::size_t>(index)].data());
+      deviations.push_back(psd_deviations[static_cast<std::size_t>(index)].data());
     }
     const int rows = 2 * static_cast<int>(p.readings_mm.size());
     const ChainResidual residual(robot, problem.laser, drawn, p.lit, p.joints_q_rad, p.readings_mm,

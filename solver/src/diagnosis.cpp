@@ -29,11 +29,6 @@ kinematics::MountTolerance wide(const std::optional<kinematics::MountTolerance>&
   return t;
 }
 
-/// PSD k's deviation in a result (zeros: held at the drawing).
-Deviation psd_deviation(const CalibrationResult& r, std::size_t k) {
-  return k < r.psd_deviations.size() ? r.psd_deviations[k] : Deviation{0.0, 0.0, 0.0, 0.0};
-}
-
 std::string tolerance_text(const std::optional<kinematics::MountTolerance>& t) {
   if (!t) return "the file declares no tolerance, so the drawing was taken as exact";
   return "beyond its declared tolerance of " + format_number(t->position_mm, 3) + " mm / " +

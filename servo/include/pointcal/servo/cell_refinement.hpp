@@ -4,15 +4,18 @@
 /// the beam crosses the chain's PSDs at these readings (about zero). Under
 /// the nominal model those crossings are off by the fixture estimate's error
 /// (millimetres: the camera's hand-eye error), the laser mount's, the PSDs'
-/// and the joint offsets'. A small maximum a posteriori fit of those
-/// quantities (Gauss-Newton, each with a prior: the tolerances of the model
-/// files where given, else held exact; options for the fixture pose and
-/// the offsets) predicts the next pose's readings to a fraction of a
-/// millimetre instead of several.
+/// and the joint offsets'. The solver's own model fits them (one estimator:
+/// solver::calibrate, its chain residual, deviations and auto-diff
+/// Jacobians), each with a prior: the tolerances of the model files for the
+/// laser and the PSDs (held exact where none is given), and the options'
+/// sigmas for the fixture pose (about the camera's estimate, the only start)
+/// and the offsets (about 0). The refined model predicts the next pose's
+/// readings to a fraction of a millimetre instead of several.
 ///
-/// This is a servo aid, not the calibration: it is not whitened by the full
-/// noise model and it reports no uncertainty; the offset of joint 1 is held
-/// at zero (the fixture pose absorbs it).
+/// This is a servo aid, not the calibration: the beams are weighted by the
+/// reading sigma alone (no joint noise), nothing is analysed (no gauges, no
+/// covariance), and the offset of joint 1 is held at zero (the fixture pose
+/// absorbs it).
 ///
 /// Frames and units as CONTRACT.md §1: mm, rad, T_a_b maps b to a.
 
@@ -37,7 +40,7 @@ struct CellRefinementOptions {
   double fixture_sigma_mm = 20.0;      ///< prior 1-sigma of the fixture estimate's translation ...
   double fixture_sigma_rad = 0.05;     ///< ... and rotation
   double joint_offset_sigma_rad = 0.01;  ///< prior 1-sigma of the zero offsets of joints 2..N
-  int max_iterations = 8;
+  int max_iterations = 8;              ///< per solver stage (the fixture alone, then everything)
 };
 
 struct RefinedCell {

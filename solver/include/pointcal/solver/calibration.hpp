@@ -25,6 +25,14 @@
 
 namespace pointcal::solver {
 
+/// A Gaussian prior on the fixture pose about CalibrationProblem::T_base_fixture_guess:
+/// 1-sigma of each translation component (mm) and of the rotation about each
+/// base axis (rad; the pose's rotation is exp([w]) R_guess).
+struct FixturePosePrior {
+  double translation_mm = 0.0;
+  double rotation_rad = 0.0;
+};
+
 /// What the solver is told: the nominal cell, the records and the noise.
 struct CalibrationProblem {
   kinematics::RobotModel robot;        ///< nominal kinematics (any joint count)
@@ -33,6 +41,16 @@ struct CalibrationProblem {
   std::vector<records::Record> records;  ///< aligned poses; readings of the target chain's PSDs
   records::HardwareNoise noise;          ///< 1-sigma joint (rad) and PSD (mm) noise
   std::optional<Eigen::Isometry3d> T_base_fixture_guess;  ///< e.g. from vision; tried first, then the closed-form starts
+  /// What is known of the fixture pose beyond the records (the servo's
+  /// refinement from the few beams aligned so far: the camera's estimate).
+  /// Needs T_base_fixture_guess, which is then the only start. Absent: the
+  /// records alone place the fixture. The fixture pose's parameters carry no
+  /// prior_sigma (their values are not deviations); the prior's rows count in
+  /// chi2 and dof.
+  std::optional<FixturePosePrior> fixture_prior;
+  /// A Gaussian prior at 0 on every free joint offset, 1-sigma in rad (the
+  /// servo's refinement: a few beams do not determine them). Absent: none.
+  std::optional<double> offset_prior_rad;
   /// `--model full` only: 1-sigma priors of each joint origin's error per
   /// translation component (mm) and per tilt of the axis (rad); absent or 0:
   /// no prior (the data alone decide; what they cannot determine is held).
@@ -162,9 +180,20 @@ struct CalibrationResult {
   std::vector<Eigen::Isometry3d> origin_corrections;
 };
 
+/// PSD k's deviation in `result` (fixture order); zeros where it was held at
+/// the drawing (an empty `psd_deviations`, or k beyond it).
+Deviation psd_deviation(const CalibrationResult& result, std::size_t k);
+
+/// The laser mount and the fixture drawing moved by the result's deviations
+/// (deviated_laser and deviated_psd of chain_residual.hpp): the cell as the
+/// solution sees it; the nominal ones where held.
+kinematics::LaserBeam calibrated_laser(const kinematics::LaserBeam& nominal, const CalibrationResult& result);
+kinematics::Fixture calibrated_fixture(const kinematics::Fixture& drawing, const CalibrationResult& result);
+
 /// Solves the offsets. Throws std::invalid_argument naming the record for
 /// misuse (unknown target, wrong joint count, non-finite numbers, no lit
-/// PSD of the chain); numerical outcomes (not converged, rank deficient,
+/// PSD of the chain) and a prior that cannot be used (a fixture prior
+/// without a guess, a sigma not positive and finite); numerical outcomes (not converged, rank deficient,
 /// covariance failed) are in the result's status and warnings.
 CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptions& options = {});
 
