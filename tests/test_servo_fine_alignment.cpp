@@ -12,6 +12,7 @@
 
 #include "pointcal/kinematics/beam_optics.hpp"
 #include "pointcal/kinematics/forward_kinematics.hpp"
+#include "pointcal/servo/coarse_alignment.hpp"
 #include "pointcal/servo/fine_alignment.hpp"
 #include "pointcal/servo/pose_planner.hpp"
 #include "cell_builder.hpp"
@@ -160,6 +161,54 @@ TEST(ServoFineAlignment, ReadingStepLimitHolds) {
     const Eigen::VectorXd motion = plant->A * fine.last_step();
     for (int k = 0; k < 2; ++k) EXPECT_LE(motion.segment<2>(2 * k).norm(), options.max_reading_step_mm * (1 + 1e-9));
   }
+}
+
+// The coarse stage (coarse_controller_options) on the plant where the fine
+// stage converges and, later, diverges: coarse never converges on the
+// estimate (the caller stops it on light), never declares divergence, takes
+// the coarse options' gain (one step: exactly gain times the closed-form
+// step), and keeps its step inside the guard's limit and its own.
+TEST(ServoFineAlignment, CoarseStageSteersWithoutConvergingOrDiverging) {
+  auto plant = linear_model(2, 31, 0.0);
+  servo::CoarseOptions coarse;
+  coarse.gain = 0.5;
+  coarse.max_joint_step_rad = 10.0;
+  coarse.max_iterations = 20;
+  auto fine_options = exact_options();
+  fine_options.stable_readings = 1;
+  const servo::FineAlignmentOptions co = servo::coarse_controller_options(fine_options, coarse, 100.0);
+  EXPECT_EQ(co.stage, servo::AlignmentStage::coarse);
+  EXPECT_EQ(co.max_iterations, 20);
+  EXPECT_FALSE(co.adaptive);
+  EXPECT_DOUBLE_EQ(co.gain, 0.5);
+  EXPECT_LT(servo::coarse_controller_options(fine_options, coarse, 0.01).max_joint_step_rad, 0.01);
+
+  const Eigen::VectorXd q0 = plant->q_star + Eigen::VectorXd::Constant(6, 0.002);
+  const Eigen::VectorXd e0 = *plant->predict(q0);
+  servo::FineAlignment c(plant, wide_limits(), co);
+  ASSERT_EQ(c.update(q0, as_readings(e0)), servo::FineStatus::stepping);
+  const Eigen::VectorXd full = -plant->A.transpose() * (plant->A * plant->A.transpose()).ldlt().solve(e0);
+  EXPECT_LT((c.last_step() - 0.5 * full).norm(), 1e-12 * (1 + full.norm()));
+
+  // At the centre: fine converges, coarse steps on (a zero step).
+  servo::FineAlignment f(plant, wide_limits(), fine_options);
+  const auto centre = as_readings(Eigen::VectorXd::Zero(2));
+  EXPECT_EQ(f.update(plant->q_star, centre), servo::FineStatus::converged);
+  servo::FineAlignment c2(plant, wide_limits(), co);
+  EXPECT_EQ(c2.update(plant->q_star, centre), servo::FineStatus::stepping);
+  EXPECT_LT(c2.last_step().norm(), 1e-15);
+
+  // An error that grows tenfold per observation: fine diverges, coarse steps on.
+  servo::FineAlignment f3(plant, wide_limits(), fine_options);
+  servo::FineAlignment c3(plant, wide_limits(), co);
+  servo::FineStatus fs = servo::FineStatus::stepping, cs = servo::FineStatus::stepping;
+  Eigen::VectorXd e = Eigen::Vector2d(0.3, -0.2);
+  for (int k = 0; k < 4; ++k, e *= 10) {
+    if (fs == servo::FineStatus::stepping) fs = f3.update(q0, as_readings(e));
+    cs = c3.update(q0, as_readings(e));
+    EXPECT_EQ(cs, servo::FineStatus::stepping) << "observation " << k;
+  }
+  EXPECT_EQ(fs, servo::FineStatus::diverged);
 }
 
 TEST(ServoFineAlignment, BroydenMatchesTheObservedMotion) {

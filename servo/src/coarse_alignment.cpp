@@ -1,10 +1,22 @@
 #include "pointcal/servo/coarse_alignment.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "pointcal/vision/camera_geometry.hpp"
 
 namespace pointcal::servo {
+
+FineAlignmentOptions coarse_controller_options(const FineAlignmentOptions& fine, const CoarseOptions& coarse,
+                                               double max_servo_step_rad) {
+  FineAlignmentOptions o = fine;
+  o.stage = AlignmentStage::coarse;
+  o.adaptive = false;
+  o.gain = coarse.gain;
+  o.max_joint_step_rad = std::min(coarse.max_joint_step_rad, max_servo_step_rad * (1 - 1e-9));
+  o.max_iterations = coarse.max_iterations;
+  return o;
+}
 
 std::optional<Eigen::Vector2d> spot_reading_on_psd(const vision::CameraModel& camera,
                                                    const Eigen::Isometry3d& T_camera_fixture,

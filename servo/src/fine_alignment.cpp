@@ -328,7 +328,7 @@ FineStatus FineAlignment::take_step(const Eigen::VectorXd& q,
     hold_secondary(*model_, q, jacobian_, options_.secondary_gain, secondary_target_, step);
 
   // A lit PSD's light moves at most max_reading_step_mm (predicted) per step.
-  if (std::isfinite(options_.max_reading_step_mm))
+  if (options_.stage == AlignmentStage::fine && std::isfinite(options_.max_reading_step_mm))
     limit_reading_step(jacobian_, readings, options_.max_reading_step_mm, step);
   // Blocked: a limit cuts the step to a hundredth of what the step limit allows
   // (an arm a quantum inside its limit would otherwise creep on forever).
@@ -397,7 +397,8 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
     aim_q_.reset();
   }
 
-  if (all_lit && e.cwiseAbs().maxCoeff() <= options_.tolerance_mm) {
+  const bool fine = options_.stage == AlignmentStage::fine;
+  if (fine && all_lit && e.cwiseAbs().maxCoeff() <= options_.tolerance_mm) {
     if (++within_count_ >= options_.stable_readings) return stop(FineStatus::converged, "");
     step_ = Eigen::VectorXd::Zero(q.size());
     return status_ = FineStatus::settling;
@@ -408,7 +409,7 @@ FineStatus FineAlignment::update(const Eigen::VectorXd& q, const std::vector<std
   // While searching for a dark PSD the error is relative to a moving point:
   // no divergence test; near the goal the noise alone moves the error by a few sigma.
   const double floor_mm = std::max(options_.divergence_floor_mm, 8.0 * noise_norm_mm);
-  if (all_lit && iterations_ >= 2 && norm > options_.divergence_ratio * best_norm_ && norm > floor_mm)
+  if (fine && all_lit && iterations_ >= 2 && norm > options_.divergence_ratio * best_norm_ && norm > floor_mm)
     return stop(FineStatus::diverged, "error grew from " + std::to_string(best_norm_) + " to " + std::to_string(norm) + " mm");
   if (iterations_ >= options_.max_iterations)
     return stop(FineStatus::iteration_limit, std::to_string(iterations_) + " steps, error " + std::to_string(norm) + " mm");

@@ -445,18 +445,9 @@ class Run {
     return std::nullopt;
   }
 
-  // Coarse options: the fine controller with a fixed gain on the camera's estimate, stopping on light.
+  // Coarse options: the controller's coarse stage on the camera's estimate (coarse_alignment.hpp).
   FineAlignmentOptions coarse_options() const {
-    FineAlignmentOptions co = o_.fine;
-    co.adaptive = false;
-    co.gain = o_.coarse.gain;
-    co.max_joint_step_rad = std::min(o_.coarse.max_joint_step_rad, o_.guard.max_servo_step_rad * (1 - 1e-9));
-    co.max_iterations = o_.coarse.max_iterations;
-    co.tolerance_mm = 1e-9;  // coarse stops on light, not on the camera's estimate
-    co.divergence_ratio = 1e9;
-    // A camera estimate; the light is not on a PSD yet.
-    co.max_reading_step_mm = std::numeric_limits<double>::infinity();
-    return co;
+    return coarse_controller_options(o_.fine, o_.coarse, o_.guard.max_servo_step_rad);
   }
 
   // Spot search: a laser spot in a frame pair, grabbed again up to max_spot_retries times; `off` gets the last

@@ -17,6 +17,7 @@
 #include <Eigen/Geometry>
 
 #include "pointcal/kinematics/fixture.hpp"
+#include "pointcal/servo/fine_alignment.hpp"
 #include "pointcal/vision/camera_model.hpp"
 
 namespace pointcal::servo {
@@ -27,6 +28,14 @@ struct CoarseOptions {
   double gain = 0.9;
   double housing_margin_mm = 3.0;  ///< the PSD's package around its active area (a spot there lies in its plane)
 };
+
+/// The controller of the coarse stage (AlignmentStage::coarse): `fine`'s
+/// model settings (damping, rank tolerance, Broyden updates, null-space task,
+/// joint-limit margin) with the coarse options' fixed gain, step limit and
+/// iteration budget. The step stays strictly inside `max_servo_step_rad`, the
+/// arm guard's limit on one servo move.
+FineAlignmentOptions coarse_controller_options(const FineAlignmentOptions& fine, const CoarseOptions& coarse,
+                                               double max_servo_step_rad);
 
 /// Where the beam would cross `psd`'s plane, in the PSD frame (mm), from the
 /// spot pixel: the pixel's ray meets the PSD plane (when within the housing)

@@ -78,7 +78,23 @@ enum class NullSpaceTask {
   hold_line,       ///< secondary task: hold the distance along the beam and the roll about it
 };
 
+/// What a FineAlignment controller aligns (FineAlignmentOptions::stage).
+enum class AlignmentStage {
+  /// The chain's PSD readings to their centres: converged within
+  /// `tolerance_mm`, stopped when the error diverges, each lit PSD's light
+  /// moved at most `max_reading_step_mm` per step.
+  fine,
+  /// A camera's estimate of where the spot crosses the first PSD, steered
+  /// towards its centre until the caller sees light on the PSD: the
+  /// controller never converges on the estimate, makes no divergence test
+  /// (the estimate jumps as the tags' view changes) and no reading-step
+  /// limit (there is no light on a PSD to lose). coarse_controller_options
+  /// (coarse_alignment.hpp) makes this configuration.
+  coarse,
+};
+
 struct FineAlignmentOptions {
+  AlignmentStage stage = AlignmentStage::fine;
   /// Every reading coordinate within this of the centre. The solver uses
   /// the readings wherever they are, so centring need not be tight; it must
   /// not be: each landing scatters the crossings by a few um (the joints'
