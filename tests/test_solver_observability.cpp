@@ -93,6 +93,33 @@ TEST(SolverObservability, PredictionMatchesCalibratesCovarianceOnNoiselessRecord
   }
 }
 
+// The priors on the fixture pose and the offsets (the servo refinement's)
+// enter the prediction as they enter the solve: every free parameter's
+// sigma, the fixture rotation's included (a prior stated per rotation-vector
+// radian, a column in the quaternion manifold's tangent), equals calibrate's
+// covariance, and the priors are strong enough to matter.
+TEST(SolverObservability, PredictionKnowsTheFixtureAndOffsetPriors) {
+  solver::CalibrationProblem problem = noiseless_problem({4, 4, 3}, 32);
+  const solver::PredictedUncertainty without = solver::predict_uncertainty(problem, job_like());
+  problem.fixture_prior = solver::FixturePosePrior{0.02, 5e-5};
+  problem.offset_prior_rad = 2e-5;
+  const solver::PredictedUncertainty predicted = solver::predict_uncertainty(problem, job_like());
+  const solver::CalibrationResult solved = solver::calibrate(problem, job_like());
+  ASSERT_TRUE(solved.converged) << solved.status;
+  ASSERT_EQ(predicted.labels, solved.parameter_names);
+  ASSERT_EQ(predicted.labels, without.labels);
+  int tightened = 0;
+  for (std::size_t k = 0; k < predicted.labels.size(); ++k) {
+    const double p = std::sqrt(predicted.covariance(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)));
+    const double s = std::sqrt(solved.parameter_covariance(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)));
+    EXPECT_NEAR(p, s, 1e-3 * s) << predicted.labels[k];
+    const double w = std::sqrt(without.covariance(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)));
+    if (p < 0.9 * w) ++tightened;
+  }
+  EXPECT_GE(tightened, 6) << "the priors should tighten the fixture pose and the offsets";
+  EXPECT_NEAR(predicted.condition_number, solved.condition_number, 1e-3 * solved.condition_number);
+}
+
 TEST(SolverObservability, GreedyChoiceBeatsRandomChoicesOfTheSameSize) {
   const solver::CalibrationProblem candidates = noiseless_problem({20, 20, 20}, 41);
   const std::map<std::string, int> per_target{{"A", 4}, {"B", 4}, {"P", 4}};

@@ -20,6 +20,7 @@
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/kinematics/target_geometry.hpp"
 #include "pointcal/solver/chain_residual.hpp"
+#include "parameter_layout.hpp"
 #include "prepared_records.hpp"
 
 namespace pointcal::solver {
@@ -175,11 +176,13 @@ class FullModel {
         options_(options),
         robot_(std::make_shared<const kinematics::RobotModel>(problem.robot)),
         records_(std::move(records)),
+        layout_(detail::parameter_layout(problem, options, records_)),
         sqrt_information_(records_.size()) {
     if (options.full_model) tilt_axes_ = link_tilt_axes(problem.robot);
   }
 
   const std::vector<PreparedRecord>& records() const { return records_; }
+  const detail::ParameterLayout& layout() const { return layout_; }
 
   /// A residual of record r with the given whitening (identity for raw residuals).
   ChainResidual residual(std::size_t r, const Eigen::MatrixXd& W) const {
@@ -267,9 +270,10 @@ class FullModel {
         p.SetParameterUpperBound(d, 0, *options_.offset_bound_rad);
       }
       b.free_blocks.push_back(d);
-      if (problem_.offset_prior_rad)
-        b.prior_blocks.push_back(p.AddResidualBlock(ScalarPrior::Create(*problem_.offset_prior_rad), nullptr, d));
-      add_column(b, {ParameterKind::joint_offset, i, 0}, problem_.offset_prior_rad, problem_.fixture);
+      const detail::LayoutColumn& column = layout_[layout_.offset(i)];
+      if (column.prior_sigma)
+        b.prior_blocks.push_back(p.AddResidualBlock(ScalarPrior::Create(*column.prior_sigma), nullptr, d));
+      add_column(b, column.id, column.prior_sigma, problem_.fixture);
       ++b.offset_columns;
     }
     add_fixture_pose(b, s.q_base_fixture.data(), s.t_base_fixture.data(), false, f.fixture);
@@ -277,21 +281,18 @@ class FullModel {
     for (std::size_t k = 0; k < problem_.fixture.psds.size(); ++k) {
       double* d = s.psd_deviation[k].data();
       if (!p.HasParameterBlock(d)) continue;  // no record uses this PSD
-      const kinematics::Psd& psd = problem_.fixture.psds[k];
       if (!f.psd[k]) {
         p.SetParameterBlockConstant(d);
         continue;
       }
-      const std::array<double, 4> sigma{psd.tolerance->position_mm, psd.tolerance->position_mm,
-                                        psd.tolerance->angle_rad, psd.tolerance->angle_rad};
+      const Deviation sigma = layout_.deviation_sigma(layout_.psd(static_cast<int>(k)));
       b.prior_blocks.push_back(p.AddResidualBlock(DeviationPrior::Create(sigma), nullptr, d));
       b.free_blocks.push_back(d);
       for (int c = 0; c < 4; ++c)
         add_column(b, {ParameterKind::psd_deviation, static_cast<int>(k), c}, sigma[c], problem_.fixture);
     }
     if (f.laser) {
-      const kinematics::MountTolerance& tol = *problem_.laser.tolerance;
-      const std::array<double, 4> sigma{tol.position_mm, tol.position_mm, tol.angle_rad, tol.angle_rad};
+      const Deviation sigma = layout_.deviation_sigma(layout_.laser());
       b.prior_blocks.push_back(p.AddResidualBlock(DeviationPrior::Create(sigma), nullptr, s.laser_deviation.data()));
       b.free_blocks.push_back(s.laser_deviation.data());
       for (int c = 0; c < 4; ++c) add_column(b, {ParameterKind::laser_deviation, 0, c}, sigma[c], problem_.fixture);
@@ -319,15 +320,12 @@ class FullModel {
     b.free_blocks.push_back(block);
     b.link_first_column = static_cast<int>(b.labels.size());
     for (int c : b.link_free) {
-      const std::optional<double>& tolerance =
-          c % kLinkComponents < 3 ? problem_.link_tolerance_mm : problem_.link_tolerance_rad;
-      const bool prior = tolerance && *tolerance > 0;
-      if (prior) {
+      const detail::LayoutColumn& column = layout_[layout_.link() + c];
+      if (column.prior_sigma) {
         index.push_back(c);
-        sigma.push_back(*tolerance);
+        sigma.push_back(*column.prior_sigma);
       }
-      add_column(b, {ParameterKind::origin_error, c / kLinkComponents, c % kLinkComponents},
-                 prior ? tolerance : std::nullopt, problem_.fixture);
+      add_column(b, column.id, column.prior_sigma, problem_.fixture);
     }
     if (!index.empty()) b.prior_blocks.push_back(p.AddResidualBlock(new LinkPrior(size, index, sigma), nullptr, block));
   }
@@ -341,17 +339,18 @@ class FullModel {
       p.SetParameterBlockConstant(t);
       return;
     }
-    if (!second && problem_.fixture_prior)
+    const std::optional<double>& rotation_sigma = layout_[layout_.rotation(second)].prior_sigma;
+    const std::optional<double>& translation_sigma = layout_[layout_.translation(second)].prior_sigma;
+    if (rotation_sigma && translation_sigma)
       b.prior_blocks.push_back(p.AddResidualBlock(
-          FixturePrior::Create(*problem_.T_base_fixture_guess, *problem_.fixture_prior), nullptr, q, t));
+          FixturePrior::Create(*problem_.T_base_fixture_guess, FixturePosePrior{*translation_sigma, *rotation_sigma}),
+          nullptr, q, t));
+    // No prior_sigma on the columns: a pose's values are not deviations (the verdict reads prior_sigma as one's).
     b.free_blocks.push_back(q);
-    for (int axis = 0; axis < 3; ++axis)
-      add_column(b, {second ? ParameterKind::fixture_2_rotation : ParameterKind::fixture_rotation, 0, axis},
-                 std::nullopt, problem_.fixture);
+    for (int axis = 0; axis < 3; ++axis) add_column(b, layout_[layout_.rotation(second) + axis].id, std::nullopt, problem_.fixture);
     b.free_blocks.push_back(t);
     for (int axis = 0; axis < 3; ++axis)
-      add_column(b, {second ? ParameterKind::fixture_2_translation : ParameterKind::fixture_translation, 0, axis},
-                 std::nullopt, problem_.fixture);
+      add_column(b, layout_[layout_.translation(second) + axis].id, std::nullopt, problem_.fixture);
   }
 
   ceres::Solver::Summary solve(Built& b) const {
@@ -376,6 +375,7 @@ class FullModel {
   const SolverOptions& options_;
   std::shared_ptr<const kinematics::RobotModel> robot_;
   std::vector<PreparedRecord> records_;
+  detail::ParameterLayout layout_;
   std::vector<Eigen::MatrixXd> sqrt_information_;
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> tilt_axes_;  // `--model full` only
 };
@@ -1013,16 +1013,16 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
     result.origin_corrections.assign(static_cast<std::size_t>(n), Eigen::Isometry3d::Identity());  // until solved
   }
 
+  // What is free: the layout's (parameter_layout.hpp), shared with the observability prediction.
+  const detail::ParameterLayout& layout = model.layout();
   Freedom all;
-  all.offset.assign(static_cast<std::size_t>(n), true);
-  for (int j : options.fixed_joints) all.offset[j] = false;
-  all.psd.assign(problem.fixture.psds.size(), false);
-  for (std::size_t k = 0; k < problem.fixture.psds.size(); ++k)
-    all.psd[k] = options.free_psd_geometry && problem.fixture.psds[k].tolerance &&
-                 problem.fixture.psds[k].tolerance->position_mm > 0 && problem.fixture.psds[k].tolerance->angle_rad > 0;
-  all.laser = options.free_laser_mount && problem.laser.tolerance && problem.laser.tolerance->position_mm > 0 &&
-              problem.laser.tolerance->angle_rad > 0;
-  if (options.free_psd_geometry && std::none_of(all.psd.begin(), all.psd.end(), [](bool b) { return b; }))
+  for (int i = 0; i < n; ++i) all.offset.push_back(layout[layout.offset(i)].free);
+  for (int k = 0; k < layout.psds; ++k) all.psd.push_back(layout[layout.psd(k)].free);
+  all.laser = layout[layout.laser()].free;
+  const auto has_tolerance = [](const kinematics::Psd& psd) {
+    return psd.tolerance && psd.tolerance->position_mm > 0 && psd.tolerance->angle_rad > 0;
+  };
+  if (options.free_psd_geometry && std::none_of(problem.fixture.psds.begin(), problem.fixture.psds.end(), has_tolerance))
     result.warnings.push_back("free PSD geometry asked for, but no PSD has a tolerance: the drawing is taken as exact");
   if (options.free_laser_mount && !all.laser)
     result.warnings.push_back("free laser mount asked for, but the laser has no tolerance: taken as exact");

@@ -14,6 +14,7 @@
 #include <Eigen/SVD>
 
 #include "pointcal/solver/chain_residual.hpp"
+#include "parameter_layout.hpp"
 #include "prepared_records.hpp"
 
 namespace pointcal::solver {
@@ -21,19 +22,7 @@ namespace {
 
 using detail::PreparedRecord;
 
-// Columns of the full parameter vector: offsets, fixture rotation tangent
-// (3), fixture translation (3), 4 per fixture PSD, laser mount (4), and for
-// the full model the 5 n origin errors.
-struct Layout {
-  int n = 0, psds = 0, links = 0;
-  int rotation() const { return n; }
-  int translation() const { return n + 3; }
-  int psd(int k) const { return n + 6 + 4 * k; }
-  int laser() const { return n + 6 + 4 * psds; }
-  int link() const { return n + 10 + 4 * psds; }
-  int size() const { return n + 10 + 4 * psds + links; }
-  bool estimated(int column) const { return column < n || column >= link(); }  // offsets and origin errors
-};
+using Layout = detail::ParameterLayout;
 
 struct Linearised {
   Layout layout;
@@ -43,68 +32,29 @@ struct Linearised {
   Eigen::VectorXd prior_information;  // per column: 1 / sigma^2, 0 without a prior
 };
 
-// The columns: labels, which are free before gauges, and the priors'
-// information, as calibrate's blocks and tolerances make them.
+// The offsets and origin errors are estimated; the rest are nuisances.
+bool estimated(const Layout& L, int column) { return column < L.joints || column >= L.link(); }
+
+// The columns: calibrate's layout (parameter_layout.hpp), with each prior's
+// information in the columns' units: a fixture rotation's column is the
+// tangent of Ceres' quaternion manifold, half the rotation vector the prior
+// is stated in, so its information is 4 / sigma^2.
 Linearised columns(const CalibrationProblem& problem, const SolverOptions& options,
                    const std::vector<PreparedRecord>& records) {
-  const kinematics::Fixture& fixture = problem.fixture;
   Linearised out;
-  Layout& L = out.layout;
-  L.n = problem.robot.joint_count();
-  L.psds = static_cast<int>(fixture.psds.size());
-  if (options.full_model) L.links = kLinkComponents * L.n;
+  out.layout = detail::parameter_layout(problem, options, records);
+  const Layout& L = out.layout;
+  if (L.second_fixture)
+    throw std::invalid_argument("observability: a second fixture pose (second_fixture_records) is not predicted");
   const int P = L.size();
-  out.labels.resize(static_cast<std::size_t>(P));
-  out.free.assign(static_cast<std::size_t>(P), false);
   out.prior_information = Eigen::VectorXd::Zero(P);
-  for (int i = 0; i < L.n; ++i) {
-    out.labels[static_cast<std::size_t>(i)] = parameter_label({ParameterKind::joint_offset, i, 0}, fixture);
-    out.free[static_cast<std::size_t>(i)] =
-        std::find(options.fixed_joints.begin(), options.fixed_joints.end(), i) == options.fixed_joints.end();
-  }
-  for (int a = 0; a < 3; ++a) {
-    out.labels[static_cast<std::size_t>(L.rotation() + a)] = parameter_label({ParameterKind::fixture_rotation, 0, a}, fixture);
-    out.labels[static_cast<std::size_t>(L.translation() + a)] =
-        parameter_label({ParameterKind::fixture_translation, 0, a}, fixture);
-    out.free[static_cast<std::size_t>(L.rotation() + a)] = out.free[static_cast<std::size_t>(L.translation() + a)] = true;
-  }
-  std::vector<bool> used(fixture.psds.size(), false);
-  for (const PreparedRecord& r : records)
-    for (int k : r.chain_psd) used[static_cast<std::size_t>(k)] = true;
-  for (int k = 0; k < L.psds; ++k) {
-    const kinematics::Psd& psd = fixture.psds[static_cast<std::size_t>(k)];
-    const bool is_free = options.free_psd_geometry && used[static_cast<std::size_t>(k)] && psd.tolerance &&
-                         psd.tolerance->position_mm > 0 && psd.tolerance->angle_rad > 0;
-    for (int c = 0; c < 4; ++c) {
-      const int col = L.psd(k) + c;
-      out.labels[static_cast<std::size_t>(col)] = parameter_label({ParameterKind::psd_deviation, k, c}, fixture);
-      out.free[static_cast<std::size_t>(col)] = is_free;
-      if (is_free) {
-        const double sigma = c < 2 ? psd.tolerance->position_mm : psd.tolerance->angle_rad;
-        out.prior_information[col] = 1.0 / (sigma * sigma);
-      }
-    }
-  }
-  const bool laser_free = options.free_laser_mount && problem.laser.tolerance &&
-                          problem.laser.tolerance->position_mm > 0 && problem.laser.tolerance->angle_rad > 0;
-  for (int c = 0; c < 4; ++c) {
-    const int col = L.laser() + c;
-    out.labels[static_cast<std::size_t>(col)] = parameter_label({ParameterKind::laser_deviation, 0, c}, fixture);
-    out.free[static_cast<std::size_t>(col)] = laser_free;
-    if (laser_free) {
-      const double sigma = c < 2 ? problem.laser.tolerance->position_mm : problem.laser.tolerance->angle_rad;
-      out.prior_information[col] = 1.0 / (sigma * sigma);
-    }
-  }
-
-  for (int c = 0; c < L.links; ++c) {
-    const int col = L.link() + c;
-    out.labels[static_cast<std::size_t>(col)] =
-        parameter_label({ParameterKind::origin_error, c / kLinkComponents, c % kLinkComponents}, fixture);
-    out.free[static_cast<std::size_t>(col)] = true;
-    const std::optional<double>& tolerance =
-        c % kLinkComponents < 3 ? problem.link_tolerance_mm : problem.link_tolerance_rad;
-    if (tolerance && *tolerance > 0) out.prior_information[col] = 1.0 / (*tolerance * *tolerance);
+  for (int c = 0; c < P; ++c) {
+    const detail::LayoutColumn& column = L[c];
+    out.labels.push_back(parameter_label(column.id, problem.fixture));
+    out.free.push_back(column.free);
+    if (!column.prior_sigma) continue;
+    const double unit = column.id.kind == ParameterKind::fixture_rotation ? 0.5 : 1.0;  // tangent per rotation-vector rad
+    out.prior_information[c] = 1.0 / (unit * unit * *column.prior_sigma * *column.prior_sigma);
   }
   return out;
 }
@@ -124,7 +74,7 @@ Linearised linearise(const CalibrationProblem& problem, const SolverOptions& opt
   double t_block[3] = {problem.T_base_fixture_guess->translation().x(), problem.T_base_fixture_guess->translation().y(),
                        problem.T_base_fixture_guess->translation().z()};
   double zero4[4] = {0, 0, 0, 0};
-  std::vector<double> offsets(static_cast<std::size_t>(L.n), 0.0), links(static_cast<std::size_t>(L.links), 0.0);
+  std::vector<double> offsets(static_cast<std::size_t>(L.joints), 0.0), links(static_cast<std::size_t>(L.links), 0.0);
   const auto tilt_axes = options.full_model ? link_tilt_axes(problem.robot)
                                             : std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>{};
   double plus_jacobian[12];
@@ -159,15 +109,15 @@ Linearised linearise(const CalibrationProblem& problem, const SolverOptions& opt
       throw std::invalid_argument("observability: record " + std::to_string(rec.record_id) +
                                   ": the beam misses its chain at the estimate");
     Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, P);
-    for (int i = 0; i < L.n; ++i) J.col(i) = jac[static_cast<std::size_t>(i)].col(0);
-    J.middleCols(L.rotation(), 3) = jac[static_cast<std::size_t>(L.n)] * dq_dtangent;
-    J.middleCols(L.translation(), 3) = jac[static_cast<std::size_t>(L.n + 1)];
+    for (int i = 0; i < L.joints; ++i) J.col(i) = jac[static_cast<std::size_t>(i)].col(0);
+    J.middleCols(L.rotation(), 3) = jac[static_cast<std::size_t>(L.joints)] * dq_dtangent;
+    J.middleCols(L.translation(), 3) = jac[static_cast<std::size_t>(L.joints + 1)];
     for (std::size_t k = 0; k < rec.chain_psd.size(); ++k)
-      J.middleCols(L.psd(rec.chain_psd[k]), 4) = jac[static_cast<std::size_t>(L.n) + 2 + k];
-    J.middleCols(L.laser(), 4) = jac[static_cast<std::size_t>(L.n) + 2 + rec.chain_psd.size()];
+      J.middleCols(L.psd(rec.chain_psd[k]), 4) = jac[static_cast<std::size_t>(L.joints) + 2 + k];
+    J.middleCols(L.laser(), 4) = jac[static_cast<std::size_t>(L.joints) + 2 + rec.chain_psd.size()];
     if (L.links) J.middleCols(L.link(), L.links) = jac.back();
     // Whitening as calibrate's: C = s_psd^2 / N I + s_q^2 J_q J_q^T.
-    const Eigen::MatrixXd J_q = J.leftCols(L.n);
+    const Eigen::MatrixXd J_q = J.leftCols(L.joints);
     const Eigen::MatrixXd C = rec.psd_covariance(problem.noise.psd_mm) + s_q2 * J_q * J_q.transpose();
     const Eigen::MatrixXd W = Eigen::LLT<Eigen::MatrixXd>(C.inverse()).matrixL().transpose();
     out.rows.push_back(W * J);
@@ -200,7 +150,7 @@ Eigen::MatrixXd stacked(const Linearised& lin, const std::vector<int>& records, 
 std::vector<std::string> remove_gauges(const Linearised& lin, const std::vector<int>& records, std::vector<bool>& free,
                                        double null_tolerance) {
   std::vector<std::string> gauges;
-  for (int round = 0; round < lin.layout.n; ++round) {
+  for (int round = 0; round < lin.layout.joints; ++round) {
     const std::vector<int> cols = columns_of(free);
     const Eigen::MatrixXd J = stacked(lin, records, cols);
     Eigen::VectorXd scale = J.colwise().norm().transpose();
@@ -215,7 +165,7 @@ std::vector<std::string> remove_gauges(const Linearised& lin, const std::vector<
     double best = 0.0;
     for (Eigen::Index k = s.size() - 1; k >= 0 && s[k] <= null_tolerance * smax; --k)
       for (std::size_t c = 0; c < cols.size(); ++c)
-        if (cols[c] < lin.layout.n && std::abs(svd.matrixV()(static_cast<Eigen::Index>(c), k)) >= 0.05 &&
+        if (cols[c] < lin.layout.joints && std::abs(svd.matrixV()(static_cast<Eigen::Index>(c), k)) >= 0.05 &&
             std::abs(svd.matrixV()(static_cast<Eigen::Index>(c), k)) > best) {
           best = std::abs(svd.matrixV()(static_cast<Eigen::Index>(c), k));
           chosen = cols[c];
@@ -251,7 +201,7 @@ std::vector<std::string> hold_undetermined(const Linearised& lin, const std::vec
   for (int pass = 0; pass < 3; ++pass)
     for (std::size_t c = 0; c < cols.size(); ++c) {
       const int col = cols[c];
-      const int group = col < lin.layout.n ? 1 : col >= lin.layout.link() ? 2 : 0;
+      const int group = col < lin.layout.joints ? 1 : col >= lin.layout.link() ? 2 : 0;
       if (group == pass) order.push_back(static_cast<int>(c));
     }
   const BaseParameterSelection selection =
@@ -259,10 +209,10 @@ std::vector<std::string> hold_undetermined(const Linearised& lin, const std::vec
   std::vector<std::string> gauges;
   for (std::size_t h = 0; h < selection.held.size(); ++h) {
     const int col = cols[static_cast<std::size_t>(selection.held[h])];
-    if (!lin.layout.estimated(col)) continue;  // a nuisance the data cannot see: its prior (or the pseudo-inverse) holds it
+    if (!estimated(lin.layout, col)) continue;  // a nuisance the data cannot see: its prior (or the pseudo-inverse) holds it
     free[static_cast<std::size_t>(col)] = false;
     const std::string& name = lin.labels[static_cast<std::size_t>(col)];
-    if (col < lin.layout.n) gauges.push_back(name);
+    if (col < lin.layout.joints) gauges.push_back(name);
     else if (held) held->push_back(name + " (null direction " + null_direction_text(selection.null_directions[h], lin.labels, cols) + ")");
   }
   return gauges;
@@ -300,9 +250,9 @@ PredictedUncertainty predicted_from(const Linearised& lin, const std::vector<int
                              std::to_string(p.condition_number) + ")");
   const Eigen::MatrixXd I = A.transpose() * A;
   p.covariance = I.ldlt().solve(Eigen::MatrixXd::Identity(I.rows(), I.cols()));
-  p.offset_sigma_rad.assign(static_cast<std::size_t>(lin.layout.n), std::nullopt);
+  p.offset_sigma_rad.assign(static_cast<std::size_t>(lin.layout.joints), std::nullopt);
   for (std::size_t c = 0; c < cols.size(); ++c)
-    if (cols[c] < lin.layout.n)
+    if (cols[c] < lin.layout.joints)
       p.offset_sigma_rad[static_cast<std::size_t>(cols[c])] =
           std::sqrt(p.covariance(static_cast<Eigen::Index>(c), static_cast<Eigen::Index>(c)));
   return p;
@@ -341,7 +291,7 @@ ObservabilitySelection select_by_observability(const CalibrationProblem& candida
   const Eigen::Index m = static_cast<Eigen::Index>(cols.size());
   std::vector<Eigen::Index> interest, nuisance;  // columns of the offsets and of the rest
   for (Eigen::Index c = 0; c < m; ++c)
-    (lin.layout.estimated(cols[static_cast<std::size_t>(c)]) ? interest : nuisance).push_back(c);
+    (estimated(lin.layout, cols[static_cast<std::size_t>(c)]) ? interest : nuisance).push_back(c);
 
   // A ridge far below any record's information keeps the first steps finite.
   Eigen::MatrixXd I = information_of(lin, all_records(lin), cols);
