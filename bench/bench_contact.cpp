@@ -22,8 +22,8 @@ solver::ContactProblem problem_with(int placements) {
   auto sim = test::simulate_contacts(robot, Eigen::Vector3d::Zero(), 3e-5, 0.03, 0.05, postures, 5,
                                      {placements, 30, 50.0, 0.3, 2e-3, 2.0});
   sim.problem.tool_tolerance_mm = 5.0;
-  sim.problem.link_tolerance_mm = 1.0;
-  sim.problem.link_tolerance_rad = 5e-3;
+  sim.problem.link_tolerance_mm = solver::kDefaultLinkToleranceMm;  // what calibrate --model full assumes
+  sim.problem.link_tolerance_rad = solver::kDefaultLinkToleranceRad;
   return sim.problem;
 }
 

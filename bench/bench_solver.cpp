@@ -40,8 +40,8 @@ BENCHMARK(BM_FullModel)->ArgsProduct({{8, 32, 128, 1024}, {0, 1}})->Unit(benchma
 
 void BM_WholeKinematicModel(benchmark::State& state) {
   solver::CalibrationProblem problem = problem_with(static_cast<int>(state.range(0)));
-  problem.link_tolerance_mm = 1.0;
-  problem.link_tolerance_rad = 0.005;
+  problem.link_tolerance_mm = solver::kDefaultLinkToleranceMm;  // what calibrate --model full assumes
+  problem.link_tolerance_rad = solver::kDefaultLinkToleranceRad;
   solver::SolverOptions options;
   options.full_model = true;
   for (auto _ : state) {

@@ -6,6 +6,7 @@
 #include "pointcal/app/calibration_job.hpp"
 #include "pointcal/servo/observability_planner.hpp"
 #include "pointcal/servo/pose_planner.hpp"
+#include "pointcal/solver/link_errors.hpp"
 #include "pointcal/solver/observability.hpp"
 
 namespace pointcal::app {
@@ -31,8 +32,8 @@ servo::SessionOptions session_options_from_plan(const datasets::SessionPlan& ses
     estimated.solver = default_job_solver_options();
     estimated.solver.full_model = session.model == "full";  // poses for the origin errors too
     if (estimated.solver.full_model) {  // with the calibration job's priors of the origin errors
-      estimated.link_tolerance_mm = CalibrationJobOptions{}.link_tolerance_mm;
-      estimated.link_tolerance_rad = CalibrationJobOptions{}.link_tolerance_rad;
+      estimated.link_tolerance_mm = solver::kDefaultLinkToleranceMm;
+      estimated.link_tolerance_rad = solver::kDefaultLinkToleranceRad;
     }
     options.planner = [plan, noise, estimated](const servo::CellModel& model, const Eigen::Isometry3d& T_base_fixture,
                                             const Eigen::VectorXd& q) {

@@ -236,10 +236,9 @@ class FullModel {
     for (std::size_t r = 0; r < records_.size(); ++r) {
       Eigen::VectorXd e;
       Eigen::MatrixXd J_q;
-      Eigen::MatrixXd C = records_[r].psd_covariance(problem_.noise.psd_mm);
-      if (s_q2 > 0 && raw_residual(r, s, e, &J_q)) C += s_q2 * J_q * J_q.transpose();
-      const Eigen::MatrixXd information = C.inverse();
-      sqrt_information_[r] = Eigen::LLT<Eigen::MatrixXd>(information).matrixL().transpose();
+      const bool with_joints = s_q2 > 0 && raw_residual(r, s, e, &J_q);
+      sqrt_information_[r] =
+          detail::whitening(records_[r].residual_covariance(problem_.noise.psd_mm, with_joints ? s_q2 : 0.0, J_q));
     }
   }
 

@@ -90,7 +90,7 @@ std::vector<std::optional<Evaluated>> evaluate(const CalibrationProblem& problem
       if (ok) {
         Eigen::MatrixXd J_q(rows, n);
         for (int i = 0; i < n; ++i) J_q.col(i) = columns[static_cast<std::size_t>(i)];
-        e.covariance = p.psd_covariance(problem.noise.psd_mm) + s_q2 * J_q * J_q.transpose();
+        e.covariance = p.residual_covariance(problem.noise.psd_mm, s_q2, J_q);
         ok = J_q.allFinite();
       }
     } else {

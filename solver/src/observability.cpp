@@ -118,8 +118,7 @@ Linearised linearise(const CalibrationProblem& problem, const SolverOptions& opt
     if (L.links) J.middleCols(L.link(), L.links) = jac.back();
     // Whitening as calibrate's: C = s_psd^2 / N I + s_q^2 J_q J_q^T.
     const Eigen::MatrixXd J_q = J.leftCols(L.joints);
-    const Eigen::MatrixXd C = rec.psd_covariance(problem.noise.psd_mm) + s_q2 * J_q * J_q.transpose();
-    const Eigen::MatrixXd W = Eigen::LLT<Eigen::MatrixXd>(C.inverse()).matrixL().transpose();
+    const Eigen::MatrixXd W = detail::whitening(rec.residual_covariance(problem.noise.psd_mm, s_q2, J_q));
     out.rows.push_back(W * J);
   }
   return out;

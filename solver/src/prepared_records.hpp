@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "pointcal/solver/calibration.hpp"
@@ -29,7 +30,23 @@ struct PreparedRecord {
       variance[k] = psd_mm * psd_mm / static_cast<double>(reads[static_cast<std::size_t>(k / 2)]);
     return variance.asDiagonal();
   }
+
+  /// Covariance of the raw residual, errors in variables linearised at the
+  /// estimate: psd_covariance plus joint_variance J_q J_q^T, J_q the
+  /// residual's Jacobian with respect to the joint readings (= the offsets'),
+  /// joint_variance the joint noise squared (0: the PSD noise alone, J_q unused).
+  Eigen::MatrixXd residual_covariance(double psd_mm, double joint_variance, const Eigen::MatrixXd& J_q) const {
+    if (!(joint_variance > 0)) return psd_covariance(psd_mm);
+    return psd_covariance(psd_mm) + joint_variance * J_q * J_q.transpose();
+  }
 };
+
+/// The whitening of a residual with covariance C: W = chol(C^-1)^T, so that
+/// W^T W = C^-1 (the solve, the observability prediction).
+inline Eigen::MatrixXd whitening(const Eigen::MatrixXd& covariance) {
+  const Eigen::MatrixXd information = covariance.inverse();
+  return Eigen::LLT<Eigen::MatrixXd>(information).matrixL().transpose();
+}
 
 /// Validates and prepares; throws std::invalid_argument naming the record.
 /// Records with no lit chain PSD are skipped with a warning.

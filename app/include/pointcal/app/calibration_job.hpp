@@ -46,8 +46,8 @@ struct CalibrationJobOptions {
   std::optional<Eigen::Isometry3d> T_base_fixture_guess;
   /// `--model full` (solver.full_model): the priors of the joint origin
   /// errors, per translation (mm) and tilt (rad); 0 drops that prior.
-  double link_tolerance_mm = 1.0;
-  double link_tolerance_rad = 0.005;
+  double link_tolerance_mm = solver::kDefaultLinkToleranceMm;
+  double link_tolerance_rad = solver::kDefaultLinkToleranceRad;
 };
 
 struct CalibrationJob {

@@ -12,6 +12,7 @@
 #include "pointcal/datasets/dataset.hpp"
 #include "pointcal/solver/contact_calibration.hpp"
 #include "pointcal/solver/contact_verdict.hpp"
+#include "pointcal/solver/link_errors.hpp"
 #include "pointcal/solver/verdict.hpp"
 
 namespace pointcal::app {
@@ -20,8 +21,8 @@ struct ContactJobOptions {
   std::string model = "offsets";           ///< "offsets" or "full" (every joint origin's error as well)
   /// `--model full`: 1-sigma priors of each joint origin's error (translation
   /// per axis, tilt of the axis); 0 drops that prior.
-  double link_tolerance_mm = 1.0;
-  double link_tolerance_rad = 0.005;
+  double link_tolerance_mm = solver::kDefaultLinkToleranceMm;
+  double link_tolerance_rad = solver::kDefaultLinkToleranceRad;
   std::optional<double> joint_noise_rad;   ///< overrides noise.joint_rad
   std::optional<double> contact_noise_mm;  ///< overrides noise.contact_mm
   double distance_sigma_mm = 0.05;         ///< 1-sigma of each known socket distance

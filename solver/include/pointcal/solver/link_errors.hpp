@@ -23,6 +23,12 @@ namespace pointcal::solver {
 
 constexpr int kLinkComponents = 5;  ///< x, y, z (mm), tilt_u, tilt_v (rad)
 
+/// The priors of the origin errors that `--model full` takes unless told
+/// (`--link-tolerance-mm`, `--link-tolerance-rad`; both constraints): 1 mm per
+/// translation, 5 mrad per tilt, the size of a real arm's link errors.
+constexpr double kDefaultLinkToleranceMm = 1.0;
+constexpr double kDefaultLinkToleranceRad = 0.005;
+
 /// One error of a joint's origin frame.
 struct LinkParameter {
   std::string name;   ///< origin_<i>.x|y|z|tilt_u|tilt_v (i from 1)
