@@ -5,6 +5,7 @@
 // nominal one does. And the inputs are checked.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <stdexcept>
 
 #include "pointcal/servo/cell_refinement.hpp"
@@ -88,6 +89,25 @@ TEST(ServoCellRefinement, PredictsHeldOutAlignedPosesFromTheTruth) {
   EXPECT_TRUE(unchanged.T_base_fixture.isApprox(T_estimate, 0.0));
 }
 
+// A beam the model cannot trace at the estimate (the flange turned up: the
+// laser points away from the fixture plane) leaves nothing to fit: the
+// inputs come back unchanged, not a model moved by a failed solve.
+TEST(ServoCellRefinement, UntraceableBeamsLeaveTheModelAsItWas) {
+  const auto nominal = test::servo_cell();
+  const Eigen::Isometry3d T = test::servo_T_base_fixture();
+  Eigen::VectorXd q = test::servo_view_joints();
+  q[4] += 3.14159;  // the wrist turned over
+  const auto& target = nominal.fixture.targets[0];
+  ASSERT_FALSE(servo::ChainModel(nominal, target, T, q).predict(q).has_value()) << "the beam should miss";
+  servo::AlignedBeam beam{0, q, std::vector<Eigen::Vector2d>(target.chain.size(), Eigen::Vector2d::Zero())};
+  const auto refined = servo::refine_cell(nominal, T, {beam});
+  EXPECT_TRUE(refined.T_base_fixture.isApprox(T, 0.0));
+  EXPECT_EQ(refined.joint_offsets_rad, Eigen::VectorXd::Zero(nominal.robot.joint_count()));
+  EXPECT_EQ(refined.model.laser.origin_flange_mm, nominal.laser.origin_flange_mm);
+  EXPECT_EQ(refined.model.laser.direction_flange, nominal.laser.direction_flange);
+  EXPECT_EQ(refined.rms_mm, 0.0);
+}
+
 TEST(ServoCellRefinement, RejectsBadBeams) {
   const auto nominal = test::servo_cell();
   const Eigen::Isometry3d T = test::servo_T_base_fixture();
@@ -112,6 +132,18 @@ TEST(ServoCellRefinement, RejectsBadBeams) {
   b = beam;
   b.readings_mm[1].x() = std::nan("");
   expect_throw(b, "non-finite reading");
+  // The estimate and the options.
+  Eigen::Isometry3d T_bad = T;
+  T_bad.translation().y() = std::nan("");
+  try {
+    servo::refine_cell(nominal, T_bad, {beam});
+    ADD_FAILURE() << "no exception for a non-finite estimate";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("fixture estimate is not finite"), std::string::npos) << e.what();
+  }
+  servo::CellRefinementOptions o;
+  o.fixture_sigma_rad = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(servo::refine_cell(nominal, T, {beam}, o), std::invalid_argument);
 }
 
 }  // namespace

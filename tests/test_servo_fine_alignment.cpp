@@ -176,6 +176,7 @@ TEST(ServoFineAlignment, CoarseStageSteersWithoutConvergingOrDiverging) {
   coarse.max_iterations = 20;
   auto fine_options = exact_options();
   fine_options.stable_readings = 1;
+  fine_options.max_reading_step_mm = 0.05;  // binds the fine stage's step, not the coarse one's
   const servo::FineAlignmentOptions co = servo::coarse_controller_options(fine_options, coarse, 100.0);
   EXPECT_EQ(co.stage, servo::AlignmentStage::coarse);
   EXPECT_EQ(co.max_iterations, 20);
@@ -189,6 +190,10 @@ TEST(ServoFineAlignment, CoarseStageSteersWithoutConvergingOrDiverging) {
   ASSERT_EQ(c.update(q0, as_readings(e0)), servo::FineStatus::stepping);
   const Eigen::VectorXd full = -plant->A.transpose() * (plant->A * plant->A.transpose()).ldlt().solve(e0);
   EXPECT_LT((c.last_step() - 0.5 * full).norm(), 1e-12 * (1 + full.norm()));
+  servo::FineAlignment f1(plant, wide_limits(), fine_options);
+  ASSERT_EQ(f1.update(q0, as_readings(e0)), servo::FineStatus::stepping);
+  EXPECT_GT(e0.norm(), 0.5);
+  EXPECT_LE((plant->A * f1.last_step()).norm(), 0.05 * (1 + 1e-9)) << "the fine stage's step is limited";
 
   // At the centre: fine converges, coarse steps on (a zero step).
   servo::FineAlignment f(plant, wide_limits(), fine_options);

@@ -116,6 +116,54 @@ TEST(SolverPriors, OffsetAndFixturePriorsFuseAsGaussiansDo) {
   }
 }
 
+// The rotation prior, sigma per rotation-vector radian (R = exp([w]) R_guess;
+// with one sigma for the three axes, base or fixture axes are the same
+// prior): fused as Gaussians in the solve's tangent (Ceres' quaternion
+// manifold, half the rotation vector), every parameter moved by the closed
+// form's shift and its sigma the closed form's.
+TEST(SolverPriors, TheFixtureRotationPriorFusesAsGaussiansDo) {
+  solver::CalibrationProblem problem = true_world_problem(44);
+  const solver::CalibrationResult data = solver::calibrate(problem);
+  ASSERT_TRUE(data.converged) << data.status;
+  const int P = static_cast<int>(data.parameters.size());
+  double tangent_sigma = 0.0;
+  for (const solver::NamedParameter& p : data.parameters)
+    if (p.id.kind == solver::ParameterKind::fixture_rotation) tangent_sigma = std::max(tangent_sigma, p.sigma.value());
+  const double rotation_prior = 2.0 * tangent_sigma;  // per rotation-vector radian
+  problem.fixture_prior = solver::FixturePosePrior{1e4, rotation_prior};
+  const solver::CalibrationResult fused = solver::calibrate(problem);
+  ASSERT_TRUE(fused.converged) << fused.status;
+  ASSERT_EQ(static_cast<int>(fused.parameters.size()), P);
+
+  // The prior's centre in the tangent at the data's estimate: half the rotation vector from it to the guess.
+  const Eigen::AngleAxisd to_guess(problem.T_base_fixture_guess->linear() * data.T_base_fixture.linear().transpose());
+  const Eigen::Vector3d centre = 0.5 * to_guess.angle() * to_guess.axis();
+  const Eigen::AngleAxisd moved(fused.T_base_fixture.linear() * data.T_base_fixture.linear().transpose());
+  const Eigen::Vector3d fused_tangent = 0.5 * moved.angle() * moved.axis();
+  Eigen::VectorXd x_data(P), x0 = Eigen::VectorXd::Zero(P), D = Eigen::VectorXd::Zero(P);
+  for (int k = 0; k < P; ++k) {
+    const solver::NamedParameter& p = data.parameters[static_cast<std::size_t>(k)];
+    ASSERT_EQ(fused.parameters[static_cast<std::size_t>(k)].name, p.name);
+    x_data[k] = p.value;  // a rotation's: 0, the tangent at the estimate
+    if (p.id.kind == solver::ParameterKind::fixture_rotation) {
+      x0[k] = centre[p.id.component];
+      D[k] = 4.0 / (rotation_prior * rotation_prior);
+    }
+  }
+  const Eigen::MatrixXd C = (data.parameter_covariance.inverse() + Eigen::MatrixXd(D.asDiagonal())).inverse();
+  const Eigen::VectorXd shift = -C * D.asDiagonal() * (x_data - x0);
+  double largest = 0.0;
+  for (int k = 0; k < P; ++k) {
+    const solver::NamedParameter& p = fused.parameters[static_cast<std::size_t>(k)];
+    const double got = p.id.kind == solver::ParameterKind::fixture_rotation ? fused_tangent[p.id.component]
+                                                                           : p.value - x_data[k];
+    EXPECT_NEAR(got, shift[k], 0.03 * std::abs(shift[k]) + 0.03 * std::sqrt(C(k, k))) << p.name;
+    EXPECT_NEAR(p.sigma.value() / std::sqrt(C(k, k)), 1.0, 0.03) << p.name;
+    largest = std::max(largest, std::abs(shift[k]) / std::sqrt(C(k, k)));
+  }
+  EXPECT_GT(largest, 3.0) << "the prior should move the estimate by several sigma";
+}
+
 TEST(SolverPriors, ATightFixturePriorHoldsTheGuessRotationAndAll) {
   solver::CalibrationProblem problem = true_world_problem(42);
   problem.fixture_prior = solver::FixturePosePrior{1e-7, 1e-9};
@@ -151,6 +199,10 @@ TEST(SolverPriors, PriorsThatCannotBeUsedAreRefused) {
   p = base;
   p.fixture_prior = solver::FixturePosePrior{1.0, std::numeric_limits<double>::infinity()};
   expect_refused(p, "translation_mm and rotation_rad must be > 0");
+  p = base;
+  p.fixture_prior = solver::FixturePosePrior{1.0, 0.01};
+  p.T_base_fixture_guess->translation().x() = std::nan("");
+  expect_refused(p, "T_base_fixture_guess is not finite");
   p = base;
   p.offset_prior_rad = std::nan("");
   expect_refused(p, "offset_prior_rad must be > 0");

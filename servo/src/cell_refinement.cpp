@@ -1,5 +1,6 @@
 #include "pointcal/servo/cell_refinement.hpp"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -10,7 +11,9 @@ namespace pointcal::servo {
 namespace {
 
 // Checks the beams and the options (the solver would name a record, not a beam).
-void check_beams(const CellModel& nominal, const std::vector<AlignedBeam>& beams, const CellRefinementOptions& o) {
+void check_beams(const CellModel& nominal, const Eigen::Isometry3d& T_base_fixture, const std::vector<AlignedBeam>& beams,
+                 const CellRefinementOptions& o) {
+  if (!T_base_fixture.matrix().allFinite()) throw std::invalid_argument("refine_cell: the fixture estimate is not finite");
   const int n_joints = nominal.robot.joint_count();
   for (std::size_t b = 0; b < beams.size(); ++b) {
     const auto& beam = beams[b];
@@ -26,9 +29,10 @@ void check_beams(const CellModel& nominal, const std::vector<AlignedBeam>& beams
     for (const auto& r : beam.readings_mm)
       if (!r.allFinite()) throw std::invalid_argument(where + ": non-finite reading");
   }
-  if (!(o.reading_sigma_mm > 0 && o.fixture_sigma_mm > 0 && o.fixture_sigma_rad > 0 && o.joint_offset_sigma_rad > 0) ||
-      o.max_iterations < 1)
-    throw std::invalid_argument("refine_cell: sigmas must be positive and max_iterations at least 1");
+  const auto positive = [](double x) { return x > 0 && std::isfinite(x); };
+  if (!positive(o.reading_sigma_mm) || !positive(o.fixture_sigma_mm) || !positive(o.fixture_sigma_rad) ||
+      !positive(o.joint_offset_sigma_rad) || o.max_iterations < 1)
+    throw std::invalid_argument("refine_cell: sigmas must be positive and finite, max_iterations at least 1");
 }
 
 // The beams as the solver's problem: each beam a record whose chain PSDs all
@@ -62,7 +66,7 @@ solver::CalibrationProblem refinement_problem(const CellModel& nominal, const Ei
 
 RefinedCell refine_cell(const CellModel& nominal, const Eigen::Isometry3d& T_base_fixture,
                         const std::vector<AlignedBeam>& beams, const CellRefinementOptions& o) {
-  check_beams(nominal, beams, o);
+  check_beams(nominal, T_base_fixture, beams, o);
   RefinedCell out;
   out.model = nominal;
   out.T_base_fixture = T_base_fixture;

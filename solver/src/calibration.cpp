@@ -510,18 +510,22 @@ std::vector<FixtureMinimum> fit_fixture(FullModel& model, State& state, const Fr
   return minima;
 }
 
-/// The largest |difference| of two solutions' estimated offsets in sigmas
-/// of `best` (1e-6 rad where it has none), and the joint (0-based) where.
-/// The guess itself as the fixture minimum, its cost that of the full problem there.
-FixtureMinimum guess_as_minimum(FullModel& model, State& state, const Freedom& all, const Eigen::Isometry3d& guess) {
+/// The guess itself as the fixture minimum, its cost that of the full
+/// problem there; none when the model cannot trace the records there (the
+/// beams miss their PSD planes), as fit_fixture drops such a start.
+std::vector<FixtureMinimum> guess_as_minimum(FullModel& model, State& state, const Freedom& all,
+                                             const Eigen::Isometry3d& guess) {
   state.set_T_base_fixture(guess);
   model.update_weights(state);
   Built b = model.build(state, all, false);
-  double c0 = std::numeric_limits<double>::quiet_NaN();
-  b.problem->Evaluate(ceres::Problem::EvaluateOptions(), &c0, nullptr, nullptr, nullptr);
-  return {guess, c0, c0};
+  double c0 = 0.0;
+  if (!b.problem->Evaluate(ceres::Problem::EvaluateOptions(), &c0, nullptr, nullptr, nullptr) || !std::isfinite(c0))
+    return {};
+  return {{guess, c0, c0}};
 }
 
+/// The largest |difference| of two solutions' estimated offsets in sigmas
+/// of `best` (1e-6 rad where it has none), and the joint (0-based) where.
 std::pair<double, int> offset_distance(const CalibrationResult& best, const CalibrationResult& other) {
   std::pair<double, int> out{0.0, -1};
   for (Eigen::Index i = 0; i < best.offsets_rad.size(); ++i) {
@@ -1049,7 +1053,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   // solved from the guess (a fixture-alone stage on a few beams would swing
   // the pose far from it to fit them, a minimum the full solve need not leave).
   const std::vector<FixtureMinimum> minima = problem.fixture_prior
-                                                 ? std::vector<FixtureMinimum>{guess_as_minimum(model, state, all, starts[0])}
+                                                 ? guess_as_minimum(model, state, all, starts[0])
                                                  : fit_fixture(model, state, fixture_only, starts, result.iterations);
   if (minima.empty()) {
     result.status = "the fixture pose could not be fitted from any start (the beam misses the PSD planes)";

@@ -29,6 +29,12 @@ kinematics::MountTolerance wide(const std::optional<kinematics::MountTolerance>&
   return t;
 }
 
+/// An alternative's problem starts at the fit's fixture pose; a problem
+/// with a fixture prior keeps its guess, which is the prior's centre.
+void start_at(CalibrationProblem& p, const CalibrationResult& fit) {
+  if (!p.fixture_prior) p.T_base_fixture_guess = fit.T_base_fixture;
+}
+
 std::string tolerance_text(const std::optional<kinematics::MountTolerance>& t) {
   if (!t) return "the file declares no tolerance, so the drawing was taken as exact";
   return "beyond its declared tolerance of " + format_number(t->position_mm, 3) + " mm / " +
@@ -82,7 +88,7 @@ Tried try_psd(const CalibrationProblem& problem, const SolverOptions& options, c
   CalibrationProblem p = problem;
   kinematics::Psd& psd = p.fixture.psds[k];
   psd.tolerance = wide(problem.fixture.psds[k].tolerance);
-  p.T_base_fixture_guess = fit.T_base_fixture;
+  start_at(p, fit);
   SolverOptions o = quick(options);
   o.free_psd_geometry = true;
   const CalibrationResult r = calibrate(p, o);
@@ -101,7 +107,7 @@ Tried try_laser(const CalibrationProblem& problem, const SolverOptions& options,
                 const CalibrationResult& fit) {
   CalibrationProblem p = problem;
   p.laser.tolerance = wide(problem.laser.tolerance);
-  p.T_base_fixture_guess = fit.T_base_fixture;
+  start_at(p, fit);
   SolverOptions o = quick(options);
   o.free_laser_mount = true;
   const CalibrationResult r = calibrate(p, o);
@@ -165,7 +171,7 @@ std::vector<std::size_t> step_candidates(const CalibrationProblem& problem, cons
 Tried try_moved(const CalibrationProblem& problem, const SolverOptions& options, const VerdictOptions& vo,
                 const CalibrationResult& fit, std::size_t split) {
   CalibrationProblem p = problem;
-  p.T_base_fixture_guess = fit.T_base_fixture;
+  start_at(p, fit);
   SolverOptions o = quick(options);
   for (std::size_t j = split; j < problem.records.size(); ++j) o.second_fixture_records.insert(problem.records[j].id);
   const CalibrationResult r = calibrate(p, o);
@@ -291,7 +297,7 @@ std::optional<std::pair<double, double>> fits_as(const CalibrationProblem& other
                                                  const SolverOptions& options, const CalibrationResult& fit) {
   CalibrationProblem p = others;
   p.records.push_back(changed);
-  p.T_base_fixture_guess = fit.T_base_fixture;
+  start_at(p, fit);
   try {
     const CalibrationResult r = calibrate(p, quick(options));
     if (!r.converged) return std::nullopt;

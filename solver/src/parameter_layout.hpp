@@ -14,8 +14,8 @@ namespace pointcal::solver::detail {
 
 /// One scalar unknown: what it is, whether it is free before gauges and the
 /// full model's selection, and its Gaussian prior's 1-sigma where it has one
-/// (its own units; a fixture rotation's per base axis about the guess, in the
-/// rotation vector; every other about 0).
+/// (its own units; the fixture pose's about the guess, a rotation's per base
+/// axis in the rotation vector; every other about 0).
 struct LayoutColumn {
   ParameterId id;
   bool free = false;
@@ -39,7 +39,8 @@ struct ParameterLayout {
   int link() const { return laser() + 4; }
   int size() const { return link() + links; }
   const LayoutColumn& operator[](int column) const { return columns[static_cast<std::size_t>(column)]; }
-  /// A PSD's (or the laser's, k = psds) four deviation priors, for a free block.
+  /// The four priors of the deviation block starting at `first_column`
+  /// (psd(k) or laser()), for a free block.
   Deviation deviation_sigma(int first_column) const;
 };
 

@@ -183,7 +183,7 @@ std::string deviation_owner(const NamedParameter& p, const kinematics::Fixture& 
     case ParameterKind::laser_deviation: return "the laser mount";
     case ParameterKind::origin_error: return "joint " + std::to_string(p.id.index + 1) + "'s origin";
     case ParameterKind::psd_deviation: return fixture.psds.at(static_cast<std::size_t>(p.id.index)).id;
-    default: return p.name;  // no other kind has a prior
+    default: return p.name;  // not a deviation (implausible_priors skips the others)
   }
 }
 
@@ -199,6 +199,10 @@ std::optional<std::string> implausible_priors(const CalibrationResult& r, const 
   int count = 0;
   for (const NamedParameter& p : r.parameters) {
     if (!p.prior_sigma || !(*p.prior_sigma > 0)) continue;
+    // The files' tolerances only: an offset's prior (CalibrationProblem::offset_prior_rad) is no drawing's.
+    if (p.id.kind != ParameterKind::psd_deviation && p.id.kind != ParameterKind::laser_deviation &&
+        p.id.kind != ParameterKind::origin_error)
+      continue;
     const double z2 = (p.value / *p.prior_sigma) * (p.value / *p.prior_sigma);
     auto& g = groups[deviation_owner(p, fixture)];
     g.first += z2;

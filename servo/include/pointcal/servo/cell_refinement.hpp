@@ -40,7 +40,7 @@ struct CellRefinementOptions {
   double fixture_sigma_mm = 20.0;      ///< prior 1-sigma of the fixture estimate's translation ...
   double fixture_sigma_rad = 0.05;     ///< ... and rotation
   double joint_offset_sigma_rad = 0.01;  ///< prior 1-sigma of the zero offsets of joints 2..N
-  int max_iterations = 8;              ///< per solver stage (the fixture alone, then everything)
+  int max_iterations = 8;              ///< of the one solve (everything at once, from the camera's estimate)
 };
 
 struct RefinedCell {
@@ -53,9 +53,12 @@ struct RefinedCell {
 };
 
 /// Refines `nominal` and the fixture estimate `T_base_fixture` (the prior's
-/// mean) from `beams`. No beams: the inputs unchanged. Throws
+/// mean) from `beams`. No beams, or beams the model cannot trace at the
+/// estimate (they miss their PSD planes): the inputs unchanged. Throws
 /// std::invalid_argument for a beam of a wrong target index, joint count or
-/// reading count, or non-finite values.
+/// reading count, non-finite values, a non-finite `T_base_fixture`, sigmas
+/// not positive and finite, and (from solver::calibrate) a cell the solver
+/// cannot model: a target whose chain meets one PSD twice.
 RefinedCell refine_cell(const CellModel& nominal, const Eigen::Isometry3d& T_base_fixture,
                         const std::vector<AlignedBeam>& beams, const CellRefinementOptions& options = {});
 

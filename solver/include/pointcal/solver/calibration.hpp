@@ -102,7 +102,7 @@ struct NamedParameter {
   std::string name;                   ///< parameter_label(id, fixture)
   double value = 0.0;                 ///< rotations of T_base_fixture: 0, the tangent at the estimate
   std::optional<double> sigma;        ///< 1-sigma; absent when the covariance failed
-  std::optional<double> prior_sigma;  ///< the tolerance it was given, if any
+  std::optional<double> prior_sigma;  ///< its prior's 1-sigma: a tolerance, or offset_prior_rad (none for the fixture pose)
   ParameterId id;                     ///< what it is (parameters.hpp)
 };
 
