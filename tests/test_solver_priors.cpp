@@ -39,6 +39,19 @@ solver::CalibrationProblem true_world_problem(unsigned seed) {
   return problem;
 }
 
+// The closed form: posterior covariance C and the shift of the mean from x_data.
+struct Fusion {
+  Eigen::MatrixXd C;
+  Eigen::VectorXd shift;
+};
+Fusion fused_gaussians(const Eigen::MatrixXd& data_covariance, const Eigen::VectorXd& x_data, const Eigen::VectorXd& x0,
+                       const Eigen::VectorXd& D) {
+  Fusion f;
+  f.C = (data_covariance.inverse() + Eigen::MatrixXd(D.asDiagonal())).inverse();
+  f.shift = -f.C * D.asDiagonal() * (x_data - x0);
+  return f;
+}
+
 bool is_translation(const solver::ParameterId& id) { return id.kind == solver::ParameterKind::fixture_translation; }
 bool is_offset(const solver::ParameterId& id) { return id.kind == solver::ParameterKind::joint_offset; }
 
@@ -87,9 +100,7 @@ TEST(SolverPriors, OffsetAndFixturePriorsFuseAsGaussiansDo) {
     }
   }
   prior_rows += 6;  // the fixture prior's rows, rotation included
-  const Eigen::MatrixXd information = data.parameter_covariance.inverse();
-  const Eigen::MatrixXd C = (information + Eigen::MatrixXd(D.asDiagonal())).inverse();
-  const Eigen::VectorXd shift = -C * D.asDiagonal() * (x_data - x0);
+  const auto [C, shift] = fused_gaussians(data.parameter_covariance, x_data, x0, D);
   int checked = 0;
   for (int k = 0; k < P; ++k) {
     const solver::NamedParameter& p = fused.parameters[static_cast<std::size_t>(k)];
@@ -150,8 +161,7 @@ TEST(SolverPriors, TheFixtureRotationPriorFusesAsGaussiansDo) {
       D[k] = 4.0 / (rotation_prior * rotation_prior);
     }
   }
-  const Eigen::MatrixXd C = (data.parameter_covariance.inverse() + Eigen::MatrixXd(D.asDiagonal())).inverse();
-  const Eigen::VectorXd shift = -C * D.asDiagonal() * (x_data - x0);
+  const auto [C, shift] = fused_gaussians(data.parameter_covariance, x_data, x0, D);
   double largest = 0.0;
   for (int k = 0; k < P; ++k) {
     const solver::NamedParameter& p = fused.parameters[static_cast<std::size_t>(k)];

@@ -1022,9 +1022,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   for (int i = 0; i < n; ++i) all.offset.push_back(layout[layout.offset(i)].free);
   for (int k = 0; k < layout.psds; ++k) all.psd.push_back(layout[layout.psd(k)].free);
   all.laser = layout[layout.laser()].free;
-  const auto has_tolerance = [](const kinematics::Psd& psd) {
-    return psd.tolerance && psd.tolerance->position_mm > 0 && psd.tolerance->angle_rad > 0;
-  };
+  const auto has_tolerance = [](const kinematics::Psd& psd) { return detail::usable_tolerance(psd.tolerance); };
   if (options.free_psd_geometry && std::none_of(problem.fixture.psds.begin(), problem.fixture.psds.end(), has_tolerance))
     result.warnings.push_back("free PSD geometry asked for, but no PSD has a tolerance: the drawing is taken as exact");
   if (options.free_laser_mount && !all.laser)

@@ -5,8 +5,6 @@
 namespace pointcal::solver::detail {
 namespace {
 
-bool both_positive(const kinematics::MountTolerance& t) { return t.position_mm > 0 && t.angle_rad > 0; }
-
 void add(ParameterLayout& layout, ParameterId id, bool free, std::optional<double> prior_sigma = std::nullopt) {
   layout.columns.push_back({id, free, free ? prior_sigma : std::nullopt});
 }
@@ -31,6 +29,10 @@ void add_fixture_pose(ParameterLayout& layout, const CalibrationProblem& problem
 }
 
 }  // namespace
+
+bool usable_tolerance(const std::optional<kinematics::MountTolerance>& tolerance) {
+  return tolerance && tolerance->position_mm > 0 && tolerance->angle_rad > 0;
+}
 
 Deviation ParameterLayout::deviation_sigma(int first_column) const {
   Deviation sigma{0.0, 0.0, 0.0, 0.0};
@@ -59,11 +61,10 @@ ParameterLayout parameter_layout(const CalibrationProblem& problem, const Solver
     for (int k : r.chain_psd) used[static_cast<std::size_t>(k)] = true;
   for (int k = 0; k < layout.psds; ++k) {
     const kinematics::Psd& psd = fixture.psds[static_cast<std::size_t>(k)];
-    const bool free = options.free_psd_geometry && used[static_cast<std::size_t>(k)] && psd.tolerance &&
-                      both_positive(*psd.tolerance);
+    const bool free = options.free_psd_geometry && used[static_cast<std::size_t>(k)] && usable_tolerance(psd.tolerance);
     add_deviation(layout, ParameterKind::psd_deviation, k, free, psd.tolerance);
   }
-  const bool laser_free = options.free_laser_mount && problem.laser.tolerance && both_positive(*problem.laser.tolerance);
+  const bool laser_free = options.free_laser_mount && usable_tolerance(problem.laser.tolerance);
   add_deviation(layout, ParameterKind::laser_deviation, 0, laser_free, problem.laser.tolerance);
 
   for (int c = 0; c < layout.links; ++c) {

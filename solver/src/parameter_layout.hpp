@@ -44,6 +44,9 @@ struct ParameterLayout {
   Deviation deviation_sigma(int first_column) const;
 };
 
+/// Whether a tolerance can be a prior: given, with both sigmas positive.
+bool usable_tolerance(const std::optional<kinematics::MountTolerance>& tolerance);
+
 /// The layout of `problem` under `options`; `records` (prepared) say which
 /// PSDs any record uses (an unused PSD's deviations are not free).
 ParameterLayout parameter_layout(const CalibrationProblem& problem, const SolverOptions& options,
