@@ -1,12 +1,14 @@
-// The chain residual's auto-diff Jacobians (Jets through flange_pose and
-// trace_chain) against central finite differences of the same residual in
-// double, for every parameter block, on records of every target.
+// The chain residual's Jacobians against central finite differences of the
+// same residual in double, for every parameter block, on records of every
+// target; and the solver's cost function (the chain rule through small Jets)
+// against Ceres' dynamic auto-diff of the whole path, a second implementation.
 #include <gtest/gtest.h>
 
 #include <memory>
 #include <random>
 
 #include "aligned_poses.hpp"
+#include "pointcal/solver/link_errors.hpp"
 #include "pointcal/solver/chain_residual.hpp"
 
 using namespace pointcal;
@@ -79,4 +81,93 @@ TEST(SolverResidual, JetDerivativesEqualCentralFiniteDifferences) {
       }
     }
   }
+}
+
+namespace {
+
+/// `cost` at `blocks`: the residuals, then every block's Jacobian (row-major), in one vector.
+std::vector<double> evaluated(const ceres::CostFunction& cost, const std::vector<double*>& blocks) {
+  const int rows = cost.num_residuals();
+  std::vector<double> out(static_cast<std::size_t>(rows));
+  std::vector<std::vector<double>> storage;
+  std::vector<double*> jacobians;
+  for (int size : cost.parameter_block_sizes()) {
+    storage.emplace_back(static_cast<std::size_t>(rows * size));
+    jacobians.push_back(storage.back().data());
+  }
+  EXPECT_TRUE(cost.Evaluate(blocks.data(), out.data(), jacobians.data()));
+  std::vector<double> residual_only(static_cast<std::size_t>(rows));
+  EXPECT_TRUE(cost.Evaluate(blocks.data(), residual_only.data(), nullptr));
+  for (std::size_t r = 0; r < residual_only.size(); ++r)  // the Jets' and double's arithmetic round alike to ~1 ulp
+    EXPECT_NEAR(residual_only[r], out[r], 1e-12 * std::max(1.0, std::abs(out[r]))) << "residual " << r;
+  for (const auto& j : storage) out.insert(out.end(), j.begin(), j.end());
+  return out;
+}
+
+}  // namespace
+
+// Create's cost function (each step's Jets, chained by matrix products, the
+// PSDs traced in the fixture frame) against CreateAutoDiff's (operator()
+// through dynamic auto-diff, traced in the base frame): the same residuals
+// and Jacobians, on records of every target, with the offsets model and the
+// full model, a chain whose first PSD is dark, a quaternion that is not of
+// unit length, and a whitening with off-diagonal terms. The residuals
+// without Jacobians are those with them, to rounding.
+TEST(SolverResidual, ChainRuleCostEqualsDynamicAutoDiff) {
+  const test::TrueWorld world = test::default_world(5);
+  const auto records = test::aligned_records(world, test::random_pose_specs(world.fixture, {3, 3, 3}, 21), {}, 6);
+  const auto robot = std::make_shared<const kinematics::RobotModel>(world.robot);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> unit(0, 1);
+  int compared = 0;
+  for (std::size_t r = 0; r < records.size(); ++r) {
+    const records::Record& record = records[r];
+    const kinematics::Target& target = world.fixture.targets[world.fixture.target_index(record.target)];
+    std::vector<Eigen::Isometry3d> drawn;
+    std::vector<bool> lit;
+    std::vector<Eigen::Vector2d> readings;
+    for (std::size_t k = 0; k < target.chain.size(); ++k) {
+      const std::string& id = target.chain[k];
+      drawn.push_back(world.fixture.psds[world.fixture.psd_index(id)].T_fixture_psd);
+      const bool dark = k == 0 && target.chain.size() > 1 && r % 3 == 1;  // traced through, not read
+      lit.push_back(!dark);
+      if (!dark) readings.emplace_back(record.psd.at(id).x_mm, record.psd.at(id).y_mm);
+    }
+    const int rows = 2 * static_cast<int>(readings.size());
+    Eigen::MatrixXd W = Eigen::MatrixXd::Identity(rows, rows) * 200.0;
+    W(0, rows - 1) = 35.0;
+    const bool full = r % 2 == 0;
+    const solver::ChainResidual residual(robot, world.laser, drawn, lit, record.joints, readings, W,
+                                         full ? solver::link_tilt_axes(world.robot)
+                                              : std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>{});
+    const std::vector<int> sizes = residual.block_sizes();
+    std::vector<std::vector<double>> values;
+    for (int size : sizes) values.emplace_back(static_cast<std::size_t>(size), 0.0);
+    const int n = 6;
+    for (int i = 0; i < n; ++i) values[i][0] = 2e-3 * unit(rng);
+    const Eigen::Quaterniond q(world.T_base_fixture.linear());
+    const double scale = 1.0 + 0.3 * (r % 2);  // Ceres' quaternion manifold keeps unit length, a user's value may not
+    values[n] = {scale * q.x(), scale * q.y(), scale * q.z(), scale * q.w()};
+    values[n + 1] = {world.T_base_fixture.translation().x() + unit(rng), world.T_base_fixture.translation().y(),
+                     world.T_base_fixture.translation().z()};
+    for (std::size_t k = 0; k < drawn.size() + 1; ++k)
+      values[n + 2 + k] = {0.05 * unit(rng), 0.05 * unit(rng), 3e-3 * unit(rng), 3e-3 * unit(rng)};
+    if (full)
+      for (int c = 0; c < solver::kLinkComponents * n; ++c)
+        values.back()[static_cast<std::size_t>(c)] = (c % 5 < 3 ? 0.3 : 2e-3) * unit(rng);
+    std::vector<double*> blocks;
+    for (auto& v : values) blocks.push_back(v.data());
+
+    std::unique_ptr<ceres::CostFunction> chained(solver::ChainResidual::Create(residual));
+    std::unique_ptr<ceres::CostFunction> reference(solver::ChainResidual::CreateAutoDiff(residual));
+    const std::vector<double> got = evaluated(*chained, blocks), expected = evaluated(*reference, blocks);
+    ASSERT_EQ(got.size(), expected.size());
+    double largest = 0;
+    for (double x : expected) largest = std::max(largest, std::abs(x));
+    for (std::size_t i = 0; i < got.size(); ++i)
+      ASSERT_NEAR(got[i], expected[i], 1e-11 * largest) << "record " << record.id << (full ? " (full model)" : "")
+                                                        << ", value " << i << " of " << got.size();
+    compared += static_cast<int>(got.size());
+  }
+  EXPECT_GT(compared, 9 * 4 * 25);
 }

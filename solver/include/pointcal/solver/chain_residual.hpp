@@ -24,6 +24,7 @@
 #include <type_traits>
 #include <vector>
 
+#include <ceres/cost_function.h>
 #include <ceres/dynamic_autodiff_cost_function.h>
 #include <ceres/rotation.h>
 #include <Eigen/Core>
@@ -106,6 +107,8 @@ class ChainResidual {
         readings_(std::move(readings_mm)),
         sqrt_information_(std::move(sqrt_information)) {
     if (with_links()) general_ = std::make_shared<const kinematics::RobotModel>(kinematics::to_general_chain(*robot_));
+    first_column_.push_back(0);
+    for (int size : block_sizes()) first_column_.push_back(first_column_.back() + size);
   }
 
   int joint_count() const { return robot_->joint_count(); }
@@ -156,7 +159,13 @@ class ChainResidual {
       };
       const Eigen::Vector3d p_flange = T_base_flange.translation();
       for (int i = 0; i < n; ++i) add_twist(J.col(i).head<3>(), J.col(i).tail<3>(), p_flange, parameters[i][0]);
-      if (with_links()) add_link_twists(arm, parameters[n + 3 + m], add_twist);
+      if (with_links()) {
+        const T* links = parameters[n + 3 + m];
+        auto add_link_twist = [&](const Eigen::Vector3d& v, const Eigen::Vector3d& w, const Eigen::Vector3d& p, int c) {
+          add_twist(v, w, p, links[c]);
+        };
+        add_link_twists(arm, add_link_twist);
+      }
     }
 
     const Eigen::Quaternion<T> q_base_fixture(parameters[n][3], parameters[n][0], parameters[n][1], parameters[n][2]);
@@ -184,13 +193,29 @@ class ChainResidual {
     return true;
   }
 
-  /// The dynamic auto-diff cost function of this residual (caller owns it).
-  static ceres::DynamicAutoDiffCostFunction<ChainResidual, kStride>* Create(const ChainResidual& residual) {
+  /// The cost function of this residual (caller owns it), the one the solver
+  /// uses: `Evaluate` below.
+  static ceres::CostFunction* Create(const ChainResidual& residual);
+
+  /// The same residual through Ceres' dynamic auto-diff of operator() (caller
+  /// owns it): a second implementation of the Jacobian, which the tests
+  /// compare `Create`'s with.
+  static ceres::DynamicAutoDiffCostFunction<ChainResidual, kStride>* CreateAutoDiff(const ChainResidual& residual) {
     auto* cost = new ceres::DynamicAutoDiffCostFunction<ChainResidual, kStride>(new ChainResidual(residual));
     for (int size : residual.block_sizes()) cost->AddParameterBlock(size);
     cost->SetNumResiduals(residual.residual_count());
     return cost;
   }
+
+  /// The residual and, where `jacobians` and `jacobians[b]` are non-null,
+  /// the Jacobian blocks (row-major), as ceres::CostFunction::Evaluate. The
+  /// arm in double with its twists, as operator(); the rest by the chain
+  /// rule through small fixed-size Jets, one step at a time (chain_cost.cpp):
+  /// the laser mount (4), the beam into the fixture frame (the pose's 7),
+  /// each PSD's crossing and reflection (the incoming ray's 6 and the PSD's
+  /// 4). The PSDs are traced in the fixture frame, operator() traces them in
+  /// the base frame: the same residual to rounding (about 1e-13 mm).
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const;
 
  private:
   /// The arm at one evaluation's values: joints q + delta and (full model)
@@ -250,22 +275,24 @@ class ChainResidual {
   /// Trans(t) Rot(r). A translation t_k moves every point by R_Oi e_k
   /// (R_Oi = R' R_E^T, the frame before E); a tilt moves it by the rotation
   /// R' J_r(r) u (or v) about o' (J_r the right Jacobian of SO(3)): exact.
-  template <typename T, typename AddTwist>
-  void add_link_twists(const ArmState& arm, const T* links, AddTwist& add_twist) const {
+  /// `add_twist(v, w, p, c)` is called with the twist of origin error c
+  /// (kLinkComponents i + component) at the arm's values.
+  template <typename AddTwist> void add_link_twists(const ArmState& arm, AddTwist& add_twist) const {
     for (int i = 0; i < joint_count(); ++i) {
       const kinematics::JointDh& j = arm.corrected->joints[static_cast<std::size_t>(i)];
       const Eigen::Matrix3d R = arm.frames[static_cast<std::size_t>(i)].linear() * j.origin_rotation;
       const Eigen::Vector3d o = arm.frames[static_cast<std::size_t>(i)] * j.origin_translation_mm;
       const auto& [u, v] = tilt_axes_[static_cast<std::size_t>(i)];
-      const T* x = links + kLinkComponents * i;
-      const Eigen::Vector3d r = value_of(x[3]) * u + value_of(x[4]) * v;
+      const int first = kLinkComponents * i;
+      const double* x = arm.links.data() + first;
+      const Eigen::Vector3d r = x[3] * u + x[4] * v;
       const Eigen::Matrix3d R_E = r.norm() > 0 ? Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix()
                                                : Eigen::Matrix3d::Identity();
       const Eigen::Matrix3d R_before = R * R_E.transpose();
       const Eigen::Matrix3d J_r = so3_right_jacobian(r);
-      for (int k = 0; k < 3; ++k) add_twist(R_before.col(k), Eigen::Vector3d::Zero(), o, x[k]);
-      add_twist(Eigen::Vector3d::Zero(), R * J_r * u, o, x[3]);
-      add_twist(Eigen::Vector3d::Zero(), R * J_r * v, o, x[4]);
+      for (int k = 0; k < 3; ++k) add_twist(R_before.col(k), Eigen::Vector3d::Zero(), o, first + k);
+      add_twist(Eigen::Vector3d::Zero(), R * J_r * u, o, first + 3);
+      add_twist(Eigen::Vector3d::Zero(), R * J_r * v, o, first + 4);
     }
   }
 
@@ -279,7 +306,14 @@ class ChainResidual {
   std::vector<Eigen::Vector2d> readings_;
   Eigen::MatrixXd sqrt_information_;
   std::shared_ptr<const kinematics::RobotModel> general_;  // with links: the arm as a general chain
+  /// Evaluate with (D) or without the Jacobian (chain_cost.cpp).
+  template <bool D> bool evaluate(double const* const* parameters, double* residuals, double** jacobians) const;
+
+  std::vector<int> first_column_;  // block b's first column among all the blocks' (b = size: their count)
   mutable ArmState arm_;                                    // the last evaluation's arm (arm_at)
+  mutable Eigen::MatrixXd raw_derivative_, whitened_;  // Evaluate's, sized once
+  mutable Eigen::VectorXd raw_;
+  mutable std::vector<Eigen::Matrix<double, 6, 4>> deviation_scratch_;
 };
 
 }  // namespace pointcal::solver

@@ -1,0 +1,243 @@
+// The chain residual's cost function (chain_residual.hpp, ChainResidual::
+// Evaluate): the residual and its Jacobian by the chain rule along the
+// beam's path. Each step is auto-diffed on its own inputs only, with Jets of
+// fixed width (the laser mount's 4, the fixture pose's 7, a PSD's incoming
+// ray and deviation 10), and the steps are chained by 6 x 6 products, where
+// dynamic auto-diff would run the whole path once per stride of 8
+// parameters. The arm is in double with its twists, as in operator().
+#include <type_traits>
+
+#include <ceres/jet.h>
+
+#include "pointcal/solver/chain_residual.hpp"
+
+namespace pointcal::solver {
+
+namespace {
+
+using kinematics::Ray;
+using kinematics::Vector3;
+
+/// x as input `lane` of a step (a Jet with unit derivative there), or x itself in double.
+template <typename S> S input(double x, int lane) {
+  if constexpr (std::is_same_v<S, double>) {
+    (void)lane;
+    return x;
+  } else {
+    return S(x, lane);
+  }
+}
+
+template <typename S> Eigen::Vector3d values(const Vector3<S>& v) {
+  return {value_of(v[0]), value_of(v[1]), value_of(v[2])};
+}
+
+/// A ray whose 6 coordinates (origin, direction) are inputs 0 to 5 of a step.
+template <typename S> Ray<S> input_ray(const Ray<double>& ray) {
+  Ray<S> out;
+  for (int c = 0; c < 3; ++c) {
+    out.origin[c] = input<S>(ray.origin[c], c);
+    out.direction[c] = input<S>(ray.direction[c], 3 + c);
+  }
+  return out;
+}
+
+/// Derivative lanes [From, From + Count) of a point and a direction, stacked (6 x Count).
+template <int From, int Count, int N>
+Eigen::Matrix<double, 6, Count> lanes(const Vector3<ceres::Jet<double, N>>& point,
+                                      const Vector3<ceres::Jet<double, N>>& direction) {
+  Eigen::Matrix<double, 6, Count> out;
+  for (int r = 0; r < 3; ++r) {
+    out.row(r) = point[r].v.template segment<Count>(From).transpose();
+    out.row(3 + r) = direction[r].v.template segment<Count>(From).transpose();
+  }
+  return out;
+}
+
+/// The beam at one PSD, in the PSD's drawn frame (deviated_psd: the PSD is
+/// the drawn frame moved by Trans(x, y, 0) Rot([tx, ty, 0])): where it
+/// crosses the deviated plane, as (x, y) in the deviated frame, and the
+/// reflected ray, in the drawn frame. False as cross_plane: parallel to the
+/// plane, or the plane behind the ray.
+template <typename S> struct PsdStep {
+  S x, y;
+  Ray<S> reflected;
+};
+
+template <typename S> bool step_at_psd(const Ray<S>& drawn, const S* deviation, PsdStep<S>& out) {
+  const S angle_axis[3] = {deviation[2], deviation[3], S(0)};
+  kinematics::Matrix3<S> R;  // the deviated frame in the drawn one
+  ceres::AngleAxisToRotationMatrix(angle_axis, R.data());
+  const Vector3<S> shift(deviation[0], deviation[1], S(0));
+  const Vector3<S> origin = R.transpose() * (drawn.origin - shift);
+  const Vector3<S> direction = R.transpose() * drawn.direction;
+  using std::abs;
+  if (abs(direction.z()) < S(1e-12)) return false;
+  const S t = -origin.z() / direction.z();
+  if (!(t > S(0))) return false;
+  out.x = origin.x() + t * direction.x();
+  out.y = origin.y() + t * direction.y();
+  out.reflected.origin = R * Vector3<S>(out.x, out.y, S(0)) + shift;
+  out.reflected.direction = R * Vector3<S>(direction.x(), direction.y(), -direction.z());
+  return true;
+}
+
+}  // namespace
+
+ceres::CostFunction* ChainResidual::Create(const ChainResidual& residual) {
+  class Cost final : public ceres::CostFunction {
+   public:
+    explicit Cost(const ChainResidual& r) : residual_(r) {
+      set_num_residuals(r.residual_count());
+      for (int size : r.block_sizes()) mutable_parameter_block_sizes()->push_back(size);
+    }
+    bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+      return residual_.Evaluate(parameters, residuals, jacobians);
+    }
+
+   private:
+    ChainResidual residual_;
+  };
+  return new Cost(residual);
+}
+
+bool ChainResidual::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  return jacobians ? evaluate<true>(parameters, residuals, jacobians) : evaluate<false>(parameters, residuals, nullptr);
+}
+
+template <bool D>
+bool ChainResidual::evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const int n = joint_count(), m = chain_length();
+  const int laser_block = n + 2 + m, link_block = n + 3 + m;
+  const ArmState& arm = arm_at(parameters, D);
+  using Matrix6 = Eigen::Matrix<double, 6, 6>;
+  auto both = [](const Eigen::Matrix3d& R) {  // R on a ray's origin and on its direction
+    Matrix6 M = Matrix6::Zero();
+    M.topLeftCorner<3, 3>() = R;
+    M.bottomRightCorner<3, 3>() = R;
+    return M;
+  };
+
+  // The beam in the base frame: the mount deviation through Jets of 4, the arm by its twists.
+  using S4 = std::conditional_t<D, ceres::Jet<double, 4>, double>;
+  S4 mount[4];
+  for (int c = 0; c < 4; ++c) mount[c] = input<S4>(parameters[laser_block][c], c);
+  const Ray<S4> beam_flange = deviated_laser<S4>(laser_, laser_basis_, mount);
+  const Eigen::Matrix3d R_flange = arm.T_base_flange.linear();
+  const Eigen::Vector3d p_flange = arm.T_base_flange.translation();
+  Ray<double> ray{R_flange * values(beam_flange.origin) + p_flange, R_flange * values(beam_flange.direction)};
+
+  // Into the fixture frame: the pose's quaternion (x y z w) and translation through Jets of 7.
+  using S7 = std::conditional_t<D, ceres::Jet<double, 7>, double>;
+  const double* q = parameters[n];
+  const double* t = parameters[n + 1];
+  const Eigen::Quaternion<S7> q_base_fixture(input<S7>(q[3], 3), input<S7>(q[0], 0), input<S7>(q[1], 1),
+                                             input<S7>(q[2], 2));
+  const kinematics::Matrix3<S7> R_fixture_base = q_base_fixture.normalized().toRotationMatrix().transpose();
+  const Vector3<S7> t_base_fixture(input<S7>(t[0], 4), input<S7>(t[1], 5), input<S7>(t[2], 6));
+  const Vector3<S7> origin_fixture = R_fixture_base * (ray.origin.cast<S7>() - t_base_fixture);
+  const Vector3<S7> direction_fixture = R_fixture_base * ray.direction.cast<S7>();
+  const Ray<double> base_ray = ray;
+  ray = {values(origin_fixture), values(direction_fixture)};
+
+  // Along the chain: at each PSD the ray into its drawn frame (a constant
+  // transform), its crossing and reflection through Jets of 10 (the ray's 6,
+  // the PSD's deviation 4), and back into the fixture frame. The derivatives
+  // are kept with respect to the ray entering the fixture frame (T, 6 x 6)
+  // and to the deviations of the PSDs passed (E), so that the readings' rows
+  // reach the parameters of the arm, the mount and the pose only at the end.
+  using S10 = std::conditional_t<D, ceres::Jet<double, 10>, double>;
+  const int rows = residual_count();
+  Eigen::VectorXd& raw = raw_;
+  raw.resize(rows);
+  Eigen::MatrixXd& by_entry = raw_derivative_;  // rows x 6: d(reading) / d(entering ray)
+  Eigen::MatrixXd& by_deviation = whitened_;    // rows x 4 m: d(reading) / d(PSD deviations)
+  Matrix6 T = Matrix6::Identity();
+  std::vector<Eigen::Matrix<double, 6, 4>>& E = deviation_scratch_;
+  if constexpr (D) {
+    by_entry.setZero(rows, 6);
+    by_deviation.setZero(rows, 4 * m);
+    E.assign(static_cast<std::size_t>(m), Eigen::Matrix<double, 6, 4>::Zero());
+  }
+  int row = 0, reading = 0;
+  for (int k = 0; k < m; ++k) {
+    const int psd_block = n + 2 + k;
+    const Eigen::Matrix3d R_drawn = T_fixture_psd_drawn_[k].linear();
+    const Eigen::Vector3d p_drawn = T_fixture_psd_drawn_[k].translation();
+    const Ray<double> in_drawn{R_drawn.transpose() * (ray.origin - p_drawn), R_drawn.transpose() * ray.direction};
+    S10 deviation[4];
+    for (int c = 0; c < 4; ++c) deviation[c] = input<S10>(parameters[psd_block][c], 6 + c);
+    PsdStep<S10> at;
+    if (!step_at_psd<S10>(input_ray<S10>(in_drawn), deviation, at)) return false;
+    const Matrix6 into_drawn = both(R_drawn.transpose());
+    if (lit_[k]) {
+      raw[row] = value_of(at.x) - readings_[reading].x();
+      raw[row + 1] = value_of(at.y) - readings_[reading].y();
+      if constexpr (D) {
+        int r = row;
+        for (const S10* coordinate : {&at.x, &at.y}) {
+          const Eigen::Matrix<double, 1, 6> by_ray = coordinate->v.template head<6>().transpose() * into_drawn;
+          by_entry.row(r) = by_ray * T;
+          for (int j = 0; j < k; ++j) by_deviation.row(r).segment<4>(4 * j) = by_ray * E[static_cast<std::size_t>(j)];
+          by_deviation.row(r).segment<4>(4 * k) = coordinate->v.template tail<4>().transpose();
+          ++r;
+        }
+      }
+      row += 2;
+      ++reading;
+    }
+    if (k + 1 == m) break;
+    ray = {R_drawn * values(at.reflected.origin) + p_drawn, R_drawn * values(at.reflected.direction)};
+    if constexpr (D) {
+      const Eigen::Matrix<double, 6, 10> step = both(R_drawn) * lanes<0, 10>(at.reflected.origin, at.reflected.direction);
+      const Matrix6 by_ray = step.leftCols<6>() * into_drawn;
+      T = by_ray * T;
+      for (int j = 0; j < k; ++j) E[static_cast<std::size_t>(j)] = by_ray * E[static_cast<std::size_t>(j)];
+      E[static_cast<std::size_t>(k)] = step.rightCols<4>();
+    }
+  }
+
+  Eigen::Map<Eigen::VectorXd>(residuals, rows).noalias() = sqrt_information_ * raw;
+  if constexpr (D) {
+    // Whitened, and to the blocks: the entering ray is R_fixture_base (base ray - t).
+    const Eigen::MatrixXd W_by_entry = sqrt_information_ * by_entry;  // rows x 6
+    Eigen::Matrix3d R;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) R(r, c) = R_fixture_base(r, c).a;
+    const Eigen::MatrixXd W_by_base = W_by_entry * both(R);  // rows x 6: d(whitened) / d(base-frame ray)
+    using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    auto block = [&](int b, int size) { return Eigen::Map<RowMajor>(jacobians[b], rows, size); };
+    // A parameter that moves the base-frame beam by the twist (v, w) about p.
+    auto twist = [&](const Eigen::Vector3d& v, const Eigen::Vector3d& w, const Eigen::Vector3d& p) {
+      Eigen::Matrix<double, 6, 1> d;
+      d << v + w.cross(base_ray.origin - p), w.cross(base_ray.direction);
+      return Eigen::VectorXd(W_by_base * d);
+    };
+    for (int i = 0; i < n; ++i)
+      if (jacobians[i]) block(i, 1) = twist(arm.J.col(i).head<3>(), arm.J.col(i).tail<3>(), p_flange);
+    if (jacobians[n]) block(n, 4) = W_by_entry * lanes<0, 4>(origin_fixture, direction_fixture);
+    if (jacobians[n + 1]) block(n + 1, 3) = W_by_entry * lanes<4, 3>(origin_fixture, direction_fixture);
+    if (m > 0) {
+      const Eigen::MatrixXd W_by_deviation = sqrt_information_ * by_deviation;
+      for (int k = 0; k < m; ++k)
+        if (jacobians[n + 2 + k]) block(n + 2 + k, 4) = W_by_deviation.middleCols(4 * k, 4);
+    }
+    if (jacobians[laser_block]) {
+      const Eigen::Matrix<double, 6, 4> mount_d = lanes<0, 4>(beam_flange.origin, beam_flange.direction);
+      block(laser_block, 4) = W_by_base * both(R_flange) * mount_d;
+    }
+    if (with_links() && jacobians[link_block]) {
+      auto out = block(link_block, kLinkComponents * n);
+      auto link_column = [&](const Eigen::Vector3d& v, const Eigen::Vector3d& w, const Eigen::Vector3d& p, int c) {
+        out.col(c) = twist(v, w, p);
+      };
+      add_link_twists(arm, link_column);
+    }
+  }
+  return true;
+}
+
+template bool ChainResidual::evaluate<true>(double const* const*, double*, double**) const;
+template bool ChainResidual::evaluate<false>(double const* const*, double*, double**) const;
+
+}  // namespace pointcal::solver
