@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -159,6 +160,8 @@ struct Built {
   int offset_columns = 0;                            // the first labels are the free offsets'
   int link_first_column = -1;                        // where the origin errors' labels start (-1: none)
   int data_residuals = 0;
+  Eigen::MatrixXd jacobian;  // whitened_jacobian's, at the values of the last solve
+  bool jacobian_current = false;
 };
 
 /// One more free tangent coordinate of `b`: what it is, its label and its prior.
@@ -182,6 +185,30 @@ class FullModel {
   }
 
   const std::vector<PreparedRecord>& records() const { return records_; }
+
+  /// The records the fixture-alone stage fits (fit_fixture): all of them up
+  /// to kFixtureStageRecords; beyond, that many spread evenly over each
+  /// group of records that share a target and a fixture pose (each group
+  /// keeps at least min(its size, 8)). Seven pose coordinates need far fewer
+  /// records than a calibration, and the full solve that follows starts from
+  /// the fitted pose with every record.
+  static constexpr std::size_t kFixtureStageRecords = 64;
+  std::vector<std::size_t> fixture_stage_records() const {
+    std::vector<std::size_t> all(records_.size());
+    for (std::size_t r = 0; r < all.size(); ++r) all[r] = r;
+    if (records_.size() <= kFixtureStageRecords) return all;
+    std::map<std::pair<std::string, bool>, std::vector<std::size_t>> groups;
+    for (std::size_t r = 0; r < records_.size(); ++r)
+      groups[{records_[r].target, options_.second_fixture_records.count(records_[r].record_id) > 0}].push_back(r);
+    std::vector<std::size_t> out;
+    for (const auto& [key, members] : groups) {
+      const std::size_t share = kFixtureStageRecords * members.size() / records_.size();
+      const std::size_t take = std::min(members.size(), std::max<std::size_t>(share, 8));
+      for (std::size_t k = 0; k < take; ++k) out.push_back(members[k * members.size() / take]);
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  }
   const detail::ParameterLayout& layout() const { return layout_; }
 
   /// A residual of record r with the given whitening (identity for raw residuals).
@@ -231,9 +258,12 @@ class FullModel {
   /// raw residual is sigma_psd^2 / N I + sigma_q^2 J_q J_q^T (N the reads
   /// averaged into each reading; errors in variables, linearised at the
   /// estimate); W = chol(C^-1)^T so that W^T W = C^-1.
-  void update_weights(State& s) {
+  /// Of every record, or of `subset` (record indices) when given.
+  void update_weights(State& s, const std::vector<std::size_t>* subset = nullptr) {
     const double s_q2 = options_.joint_noise_in_weights ? problem_.noise.joint_rad * problem_.noise.joint_rad : 0.0;
-    for (std::size_t r = 0; r < records_.size(); ++r) {
+    const std::size_t count = subset ? subset->size() : records_.size();
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::size_t r = subset ? (*subset)[i] : i;
       Eigen::VectorXd e;
       Eigen::MatrixXd J_q;
       const bool with_joints = s_q2 > 0 && raw_residual(r, s, e, &J_q);
@@ -242,12 +272,15 @@ class FullModel {
     }
   }
 
-  Built build(State& s, const Freedom& f, bool with_loss) const {
+  /// The problem over every record, or over `subset` (record indices) when given.
+  Built build(State& s, const Freedom& f, bool with_loss, const std::vector<std::size_t>* subset = nullptr) const {
     Built b;
     ceres::Problem::Options po;
     b.problem = std::make_unique<ceres::Problem>(po);
     ceres::Problem& p = *b.problem;
-    for (std::size_t r = 0; r < records_.size(); ++r) {
+    const std::size_t count = subset ? subset->size() : records_.size();
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::size_t r = subset ? (*subset)[i] : i;
       ceres::LossFunction* loss = nullptr;
       if (with_loss && options_.loss == RobustLoss::huber) loss = new ceres::HuberLoss(options_.loss_scale);
       if (with_loss && options_.loss == RobustLoss::cauchy) loss = new ceres::CauchyLoss(options_.loss_scale);
@@ -366,6 +399,7 @@ class FullModel {
     o.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     ceres::Solve(o, b.problem.get(), &summary);
+    b.jacobian_current = false;  // the values moved
     return summary;
   }
 
@@ -380,19 +414,25 @@ class FullModel {
 };
 
 /// Whitened Jacobian over the free blocks at the current values; with
-/// `data_only` the rows of the records alone (no prior rows).
-Eigen::MatrixXd whitened_jacobian(Built& b, double* cost = nullptr, bool data_only = false) {
-  ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks = b.free_blocks;
-  if (data_only) eo.residual_blocks = b.data_blocks;
-  ceres::CRSMatrix crs;
-  double c = 0;
-  b.problem->Evaluate(eo, &c, nullptr, nullptr, &crs);
-  if (cost) *cost = c;
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-  for (int r = 0; r < crs.num_rows; ++r)
-    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) J(r, crs.cols[k]) = crs.values[k];
-  return J;
+/// `data_only` the rows of the records alone (no prior rows). Evaluated once
+/// per solution: `b` keeps it until the next solve (FullModel::solve).
+Eigen::MatrixXd whitened_jacobian(Built& b, bool data_only = false) {
+  if (!b.jacobian_current) {
+    // The records' blocks first, then the priors': the order build() added them in.
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks = b.free_blocks;
+    eo.residual_blocks = b.data_blocks;
+    eo.residual_blocks.insert(eo.residual_blocks.end(), b.prior_blocks.begin(), b.prior_blocks.end());
+    ceres::CRSMatrix crs;
+    double c = 0;
+    if (!b.problem->Evaluate(eo, &c, nullptr, nullptr, &crs)) crs = ceres::CRSMatrix();
+    b.jacobian = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+    for (int r = 0; r < crs.num_rows; ++r)
+      for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) b.jacobian(r, crs.cols[k]) = crs.values[k];
+    b.jacobian_current = true;
+  }
+  if (!data_only || b.jacobian.size() == 0) return b.jacobian;
+  return b.jacobian.topRows(b.data_residuals);
 }
 
 std::string describe(const std::vector<std::pair<std::string, double>>& components) {
@@ -490,10 +530,13 @@ bool same_pose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
 std::vector<FixtureMinimum> fit_fixture(FullModel& model, State& state, const Freedom& fixture_only,
                                         const std::vector<Eigen::Isometry3d>& starts, int& iterations) {
   std::vector<FixtureMinimum> minima;
+  const std::vector<std::size_t> stage_records = model.fixture_stage_records();
+  const bool every_record = stage_records.size() == model.records().size();
+  const std::vector<std::size_t>* subset = every_record ? nullptr : &stage_records;
   for (const Eigen::Isometry3d& start : starts) {
     state.set_T_base_fixture(start);
-    model.update_weights(state);
-    Built b = model.build(state, fixture_only, false);
+    model.update_weights(state, subset);
+    Built b = model.build(state, fixture_only, false, subset);
     double c0 = 0;
     if (!b.problem->Evaluate(ceres::Problem::EvaluateOptions(), &c0, nullptr, nullptr, nullptr)) continue;
     const ceres::Solver::Summary s = model.solve(b);
@@ -571,7 +614,7 @@ CalibrationResult best_minimum(std::vector<CalibrationResult> finals, int stage1
 void select_full_model(FullModel& model, State& state, Freedom& freedom, const SolverOptions& options,
                        CalibrationResult& result) {
   Built b = model.build(state, freedom, false);
-  const Eigen::MatrixXd J = whitened_jacobian(b, nullptr, true);
+  const Eigen::MatrixXd J = whitened_jacobian(b, true);
   if (J.size() == 0) return;  // not evaluable here: the solve will say so
   // Columns: the free offsets first, the origin errors last (build's order), the nuisance between.
   const int columns = static_cast<int>(b.labels.size());
@@ -655,7 +698,7 @@ void fill_link_parameters(const kinematics::RobotModel& robot, CalibrationResult
 // change does, so delta_N would carry the mount prior's number).
 bool fix_gauge(Built& b, bool warn, const SolverOptions& options, Freedom& freedom, State& state,
                CalibrationResult& result) {
-  const Svd data_svd = analyse(whitened_jacobian(b, nullptr, true));
+  const Svd data_svd = analyse(whitened_jacobian(b, true));
   const double data_smax = data_svd.singular_values.size() ? data_svd.singular_values[0] : 0.0;
   int chosen = -1;         // the joint
   int chosen_column = -1;  // its column
@@ -677,6 +720,7 @@ bool fix_gauge(Built& b, bool warn, const SolverOptions& options, Freedom& freed
   if (chosen < 0) {
     // No offset in the records' null space; the full problem (priors
     // included) must still have full rank.
+    if (!warn) return false;
     const Svd svd = analyse(whitened_jacobian(b));
     const double smax = svd.singular_values.size() ? svd.singular_values[0] : 0.0;
     const Eigen::Index last = svd.singular_values.size() - 1;
@@ -692,6 +736,7 @@ bool fix_gauge(Built& b, bool warn, const SolverOptions& options, Freedom& freed
     if (name != chosen_label) partners += (partners.empty() ? "" : ", ") + name;
   freedom.offset[chosen] = false;
   state.offsets[chosen] = 0.0;
+  b.jacobian_current = false;  // b's values moved
   result.gauges.push_back(chosen_label);
   result.identifiability[chosen] = "gauge: the data cannot tell it from " +
                                    (partners.empty() ? std::string("nothing else (no record depends on it)") : partners) +
@@ -723,6 +768,7 @@ ceres::Solver::Summary solve_stage2(const SolverOptions& options, FullModel& mod
     for (int gauge_round = 0; gauge_round <= n; ++gauge_round) {
       built = model.build(state, freedom, true);
       summary = model.solve(built);
+      if (pass == 0 && gauge_round == 0) result.initial_cost = summary.initial_cost;
       result.iterations += static_cast<int>(summary.iterations.size());
       if (!summary.IsSolutionUsable()) break;
       if (!options.analyse) break;
@@ -1061,7 +1107,6 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const SolverOptio
   const std::size_t tries = std::min<std::size_t>(minima.size(), static_cast<std::size_t>(std::max(1, options.max_starts)));
   for (std::size_t k = 0; k < tries; ++k) {
     CalibrationResult attempt = result;
-    attempt.initial_cost = minima[k].initial_cost;
     State from = state;
     from.set_T_base_fixture(minima[k].T_base_fixture);
     solve_from(problem, options, model, from, all, records, attempt);

@@ -135,7 +135,10 @@ struct CalibrationResult {
   std::string method = "full";
   bool converged = false;
   std::string status;                      ///< Ceres' report or why it failed
-  double initial_cost = 0.0, final_cost = 0.0;  ///< 0.5 |whitened residual|^2 (incl. priors)
+  /// 0.5 |whitened residual|^2 (incl. priors; through the robust loss, if
+  /// any), every record: at the start of the full solve (the fitted fixture
+  /// pose, the offsets at 0) and at the end
+  double initial_cost = 0.0, final_cost = 0.0;
   int iterations = 0;                      ///< over all stages
   Eigen::VectorXd offsets_rad;             ///< 0 where held fixed
   std::vector<std::optional<double>> offsets_sigma_rad;  ///< nullopt where not estimated
