@@ -104,13 +104,20 @@ std::vector<VectorPair> located_points(const std::vector<BeamObservation>& beams
   return points;
 }
 
+/// Beams compared in pairs (vector_pairs): beyond this many, as many spread
+/// evenly over the records, so that the comparison stays linear in them.
+constexpr std::size_t kPairedBeams = 64;
+
 /// Every unit vector known in both frames: incoming directions, the vector
-/// between two parallel beams through different points, and the differences
-/// of located PSDs.
-std::vector<VectorPair> vector_pairs(const std::vector<BeamObservation>& beams, const std::vector<VectorPair>& points) {
+/// between two parallel beams through different points (among kPairedBeams
+/// of them), and the differences of located PSDs.
+std::vector<VectorPair> vector_pairs(const std::vector<BeamObservation>& all, const std::vector<VectorPair>& points) {
   std::vector<VectorPair> pairs;
-  for (const BeamObservation& o : beams)
+  for (const BeamObservation& o : all)
     if (o.direction_fixture) pairs.push_back({*o.direction_fixture, o.direction_base});
+  std::vector<BeamObservation> beams;
+  const std::size_t paired = std::min(all.size(), kPairedBeams);
+  for (std::size_t k = 0; k < paired; ++k) beams.push_back(all[k * all.size() / paired]);
   for (std::size_t i = 0; i < beams.size(); ++i)
     for (std::size_t j = i + 1; j < beams.size(); ++j) {
       const BeamObservation &a = beams[i], &b = beams[j];

@@ -245,14 +245,18 @@ class ChainResidual {
     if (with_links())
       for (int k = 0; k < kLinkComponents * n; ++k) links.push_back(value_of(parameters[n + 3 + m][k]));
     ArmState& a = arm_;
-    if (a.valid && (a.with_derivatives || !derivatives) && a.joints == joints && a.links == links) return a;
+    const bool same_arm = a.valid && a.joints == joints && a.links == links;
+    if (same_arm && (a.with_derivatives || !derivatives)) return a;
     a.valid = false;  // until the arm below is complete (a throw leaves no half-updated state behind)
-    a.joints = std::move(joints);
-    a.links = std::move(links);
-    a.corrected.reset();
-    if (with_links()) a.corrected = corrected_arm(a.links);
+    if (!same_arm) {  // else only the derivatives are missing (a solver's step is evaluated without, then with them)
+      a.joints = std::move(joints);
+      a.links = std::move(links);
+      a.corrected.reset();
+      if (with_links()) a.corrected = corrected_arm(a.links);
+      const kinematics::RobotModel& arm_model = a.corrected ? *a.corrected : *robot_;
+      a.T_base_flange = kinematics::flange_pose(arm_model, a.joints);
+    }
     const kinematics::RobotModel& model = a.corrected ? *a.corrected : *robot_;
-    a.T_base_flange = kinematics::flange_pose(model, a.joints);
     a.with_derivatives = derivatives;
     if (derivatives) {
       a.J = kinematics::geometric_jacobian(model, a.joints);
