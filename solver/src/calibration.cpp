@@ -258,8 +258,11 @@ class FullModel {
   /// raw residual is sigma_psd^2 / N I + sigma_q^2 J_q J_q^T (N the reads
   /// averaged into each reading; errors in variables, linearised at the
   /// estimate); W = chol(C^-1)^T so that W^T W = C^-1.
-  /// Of every record, or of `subset` (record indices) when given.
-  void update_weights(State& s, const std::vector<std::size_t>* subset = nullptr) {
+  /// Of every record, or of `subset` (record indices) when given; whether
+  /// any changed (they cannot without joint noise: then only the reading
+  /// sigmas weigh).
+  bool update_weights(State& s, const std::vector<std::size_t>* subset = nullptr) {
+    bool changed = false;
     const double s_q2 = options_.joint_noise_in_weights ? problem_.noise.joint_rad * problem_.noise.joint_rad : 0.0;
     const std::size_t count = subset ? subset->size() : records_.size();
     for (std::size_t i = 0; i < count; ++i) {
@@ -267,9 +270,15 @@ class FullModel {
       Eigen::VectorXd e;
       Eigen::MatrixXd J_q;
       const bool with_joints = s_q2 > 0 && raw_residual(r, s, e, &J_q);
-      sqrt_information_[r] =
+      Eigen::MatrixXd W =
           detail::whitening(records_[r].residual_covariance(problem_.noise.psd_mm, with_joints ? s_q2 : 0.0, J_q));
+      if (W.rows() != sqrt_information_[r].rows() || W.cols() != sqrt_information_[r].cols() ||
+          W != sqrt_information_[r]) {
+        changed = true;
+        sqrt_information_[r] = std::move(W);
+      }
     }
+    return changed;
   }
 
   /// The problem over every record, or over `subset` (record indices) when given.
@@ -755,7 +764,8 @@ ceres::Solver::Summary solve_stage2(const SolverOptions& options, FullModel& mod
                                     Built& built, CalibrationResult& result) {
   ceres::Solver::Summary summary;
   for (int pass = 0; pass < options.weight_updates; ++pass) {
-    model.update_weights(state);
+    // A pass with the weights of the one before would solve the same problem again.
+    if (!model.update_weights(state) && pass > 0) break;
     if (pass == 0 && options.full_model) select_full_model(model, state, freedom, options, result);
     // Not with offset bounds: Ceres' bounded steps are path dependent, and
     // from this start they can stall on a bound at a higher cost.

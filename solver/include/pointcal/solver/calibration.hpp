@@ -68,7 +68,7 @@ struct SolverOptions {
   RobustLoss loss = RobustLoss::none;
   double loss_scale = 3.0;          ///< in whitened units (sigmas)
   bool joint_noise_in_weights = true;  ///< false: weight by PSD noise only (to show what that does)
-  int weight_updates = 2;           ///< whitening recomputed at the estimate this many times (>= 1)
+  int weight_updates = 2;           ///< whitening recomputed at the estimate this many times (>= 1; not re-solved when unchanged)
   int max_iterations = 200;         ///< per Ceres solve
   double null_tolerance = 1e-8;     ///< relative singular value below which a direction is null
   double weak_tolerance = 1e-4;     ///< relative singular value below which it is reported as weak
