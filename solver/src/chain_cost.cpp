@@ -82,6 +82,16 @@ template <typename S> bool step_at_psd(const Ray<S>& drawn, const S* deviation, 
   return true;
 }
 
+using Matrix6 = Eigen::Matrix<double, 6, 6>;
+
+/// R on a ray's origin and on its direction.
+Matrix6 both(const Eigen::Matrix3d& R) {
+  Matrix6 M = Matrix6::Zero();
+  M.topLeftCorner<3, 3>() = R;
+  M.bottomRightCorner<3, 3>() = R;
+  return M;
+}
+
 }  // namespace
 
 ceres::CostFunction* ChainResidual::Create(const ChainResidual& residual) {
@@ -108,24 +118,16 @@ bool ChainResidual::Evaluate(double const* const* parameters, double* residuals,
 template <bool D>
 bool ChainResidual::evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const int n = joint_count(), m = chain_length();
-  const int laser_block = n + 2 + m, link_block = n + 3 + m;
   const ArmState& arm = arm_at(parameters, D);
-  using Matrix6 = Eigen::Matrix<double, 6, 6>;
-  auto both = [](const Eigen::Matrix3d& R) {  // R on a ray's origin and on its direction
-    Matrix6 M = Matrix6::Zero();
-    M.topLeftCorner<3, 3>() = R;
-    M.bottomRightCorner<3, 3>() = R;
-    return M;
-  };
 
   // The beam in the base frame: the mount deviation through Jets of 4, the arm by its twists.
   using S4 = std::conditional_t<D, ceres::Jet<double, 4>, double>;
   S4 mount[4];
-  for (int c = 0; c < 4; ++c) mount[c] = input<S4>(parameters[laser_block][c], c);
+  for (int c = 0; c < 4; ++c) mount[c] = input<S4>(parameters[n + 2 + m][c], c);
   const Ray<S4> beam_flange = deviated_laser<S4>(laser_, laser_basis_, mount);
   const Eigen::Matrix3d R_flange = arm.T_base_flange.linear();
-  const Eigen::Vector3d p_flange = arm.T_base_flange.translation();
-  Ray<double> ray{R_flange * values(beam_flange.origin) + p_flange, R_flange * values(beam_flange.direction)};
+  const Ray<double> base_ray{R_flange * values(beam_flange.origin) + arm.T_base_flange.translation(),
+                             R_flange * values(beam_flange.direction)};
 
   // Into the fixture frame: the pose's quaternion (x y z w) and translation through Jets of 7.
   using S7 = std::conditional_t<D, ceres::Jet<double, 7>, double>;
@@ -135,21 +137,34 @@ bool ChainResidual::evaluate(double const* const* parameters, double* residuals,
                                              input<S7>(q[2], 2));
   const kinematics::Matrix3<S7> R_fixture_base = q_base_fixture.normalized().toRotationMatrix().transpose();
   const Vector3<S7> t_base_fixture(input<S7>(t[0], 4), input<S7>(t[1], 5), input<S7>(t[2], 6));
-  const Vector3<S7> origin_fixture = R_fixture_base * (ray.origin.cast<S7>() - t_base_fixture);
-  const Vector3<S7> direction_fixture = R_fixture_base * ray.direction.cast<S7>();
-  const Ray<double> base_ray = ray;
-  ray = {values(origin_fixture), values(direction_fixture)};
+  const Vector3<S7> origin_fixture = R_fixture_base * (base_ray.origin.cast<S7>() - t_base_fixture);
+  const Vector3<S7> direction_fixture = R_fixture_base * base_ray.direction.cast<S7>();
 
-  // Along the chain: at each PSD the ray into its drawn frame (a constant
-  // transform), its crossing and reflection through Jets of 10 (the ray's 6,
-  // the PSD's deviation 4), and back into the fixture frame. The derivatives
-  // are kept with respect to the ray entering the fixture frame (T, 6 x 6)
-  // and to the deviations of the PSDs passed (E), so that the readings' rows
-  // reach the parameters of the arm, the mount and the pose only at the end.
+  if (!trace_psds<D>(parameters, {values(origin_fixture), values(direction_fixture)})) return false;
+  Eigen::Map<Eigen::VectorXd>(residuals, residual_count()).noalias() = sqrt_information_ * raw_;
+  if constexpr (D) {
+    EnteringRay entering;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) entering.R_fixture_base(r, c) = R_fixture_base(r, c).a;
+    entering.base = base_ray;
+    entering.by_mount = both(R_flange) * lanes<0, 4>(beam_flange.origin, beam_flange.direction);
+    entering.by_rotation = lanes<0, 4>(origin_fixture, direction_fixture);
+    entering.by_translation = lanes<4, 3>(origin_fixture, direction_fixture);
+    write_jacobians(arm, entering, jacobians);
+  }
+  return true;
+}
+
+template <bool D> bool ChainResidual::trace_psds(double const* const* parameters, Ray<double> ray) const {
+  // At each PSD the ray into its drawn frame (a constant transform), its
+  // crossing and reflection through Jets of 10 (the ray's 6, the PSD's
+  // deviation 4), and back into the fixture frame. The derivatives are kept
+  // with respect to the ray entering the fixture frame (T, 6 x 6) and to the
+  // deviations of the PSDs passed (E), so that the readings' rows reach the
+  // arm, the mount and the pose only in write_jacobians.
+  const int n = joint_count(), m = chain_length(), rows = residual_count();
   using S10 = std::conditional_t<D, ceres::Jet<double, 10>, double>;
-  const int rows = residual_count();
-  Eigen::VectorXd& raw = raw_;
-  raw.resize(rows);
+  raw_.resize(rows);
   Eigen::MatrixXd& by_entry = raw_derivative_;  // rows x 6: d(reading) / d(entering ray)
   Eigen::MatrixXd& by_deviation = whitened_;    // rows x 4 m: d(reading) / d(PSD deviations)
   Matrix6 T = Matrix6::Identity();
@@ -161,21 +176,19 @@ bool ChainResidual::evaluate(double const* const* parameters, double* residuals,
   }
   int row = 0, reading = 0;
   for (int k = 0; k < m; ++k) {
-    const int psd_block = n + 2 + k;
     const Eigen::Matrix3d R_drawn = T_fixture_psd_drawn_[k].linear();
     const Eigen::Vector3d p_drawn = T_fixture_psd_drawn_[k].translation();
     const Ray<double> in_drawn{R_drawn.transpose() * (ray.origin - p_drawn), R_drawn.transpose() * ray.direction};
     S10 deviation[4];
-    for (int c = 0; c < 4; ++c) deviation[c] = input<S10>(parameters[psd_block][c], 6 + c);
+    for (int c = 0; c < 4; ++c) deviation[c] = input<S10>(parameters[n + 2 + k][c], 6 + c);
     PsdStep<S10> at;
     if (!step_at_psd<S10>(input_ray<S10>(in_drawn), deviation, at)) return false;
     const Matrix6 into_drawn = both(R_drawn.transpose());
     if (lit_[k]) {
-      raw[row] = value_of(at.x) - readings_[reading].x();
-      raw[row + 1] = value_of(at.y) - readings_[reading].y();
+      raw_[row] = value_of(at.x) - readings_[reading].x();
+      raw_[row + 1] = value_of(at.y) - readings_[reading].y();
       if constexpr (D) {
-        int r = row;
-        for (const S10* coordinate : {&at.x, &at.y}) {
+        for (int r = row; const S10* coordinate : {&at.x, &at.y}) {
           const Eigen::Matrix<double, 1, 6> by_ray = coordinate->v.template head<6>().transpose() * into_drawn;
           by_entry.row(r) = by_ray * T;
           for (int j = 0; j < k; ++j) by_deviation.row(r).segment<4>(4 * j) = by_ray * E[static_cast<std::size_t>(j)];
@@ -196,48 +209,46 @@ bool ChainResidual::evaluate(double const* const* parameters, double* residuals,
       E[static_cast<std::size_t>(k)] = step.rightCols<4>();
     }
   }
-
-  Eigen::Map<Eigen::VectorXd>(residuals, rows).noalias() = sqrt_information_ * raw;
-  if constexpr (D) {
-    // Whitened, and to the blocks: the entering ray is R_fixture_base (base ray - t).
-    const Eigen::MatrixXd W_by_entry = sqrt_information_ * by_entry;  // rows x 6
-    Eigen::Matrix3d R;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) R(r, c) = R_fixture_base(r, c).a;
-    const Eigen::MatrixXd W_by_base = W_by_entry * both(R);  // rows x 6: d(whitened) / d(base-frame ray)
-    using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-    auto block = [&](int b, int size) { return Eigen::Map<RowMajor>(jacobians[b], rows, size); };
-    // A parameter that moves the base-frame beam by the twist (v, w) about p.
-    auto twist = [&](const Eigen::Vector3d& v, const Eigen::Vector3d& w, const Eigen::Vector3d& p) {
-      Eigen::Matrix<double, 6, 1> d;
-      d << v + w.cross(base_ray.origin - p), w.cross(base_ray.direction);
-      return Eigen::VectorXd(W_by_base * d);
-    };
-    for (int i = 0; i < n; ++i)
-      if (jacobians[i]) block(i, 1) = twist(arm.J.col(i).head<3>(), arm.J.col(i).tail<3>(), p_flange);
-    if (jacobians[n]) block(n, 4) = W_by_entry * lanes<0, 4>(origin_fixture, direction_fixture);
-    if (jacobians[n + 1]) block(n + 1, 3) = W_by_entry * lanes<4, 3>(origin_fixture, direction_fixture);
-    if (m > 0) {
-      const Eigen::MatrixXd W_by_deviation = sqrt_information_ * by_deviation;
-      for (int k = 0; k < m; ++k)
-        if (jacobians[n + 2 + k]) block(n + 2 + k, 4) = W_by_deviation.middleCols(4 * k, 4);
-    }
-    if (jacobians[laser_block]) {
-      const Eigen::Matrix<double, 6, 4> mount_d = lanes<0, 4>(beam_flange.origin, beam_flange.direction);
-      block(laser_block, 4) = W_by_base * both(R_flange) * mount_d;
-    }
-    if (with_links() && jacobians[link_block]) {
-      auto out = block(link_block, kLinkComponents * n);
-      auto link_column = [&](const Eigen::Vector3d& v, const Eigen::Vector3d& w, const Eigen::Vector3d& p, int c) {
-        out.col(c) = twist(v, w, p);
-      };
-      add_link_twists(arm, link_column);
-    }
-  }
   return true;
+}
+
+void ChainResidual::write_jacobians(const ArmState& arm, const EnteringRay& entering, double** jacobians) const {
+  // Whitened, and to the blocks: the entering ray is R_fixture_base (base ray - t).
+  const int n = joint_count(), m = chain_length(), rows = residual_count();
+  const int laser_block = n + 2 + m, link_block = n + 3 + m;
+  const Eigen::MatrixXd W_by_entry = sqrt_information_ * raw_derivative_;  // rows x 6
+  const Eigen::MatrixXd W_by_base = W_by_entry * both(entering.R_fixture_base);  // d(whitened) / d(base-frame ray)
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  auto block = [&](int b, int size) { return Eigen::Map<RowMajor>(jacobians[b], rows, size); };
+  // A parameter that moves the base-frame beam by the twist (v, w) about p.
+  auto twist = [&](const Eigen::Vector3d& v, const Eigen::Vector3d& w, const Eigen::Vector3d& p) {
+    Eigen::Matrix<double, 6, 1> d;
+    d << v + w.cross(entering.base.origin - p), w.cross(entering.base.direction);
+    return Eigen::VectorXd(W_by_base * d);
+  };
+  const Eigen::Vector3d p_flange = arm.T_base_flange.translation();
+  for (int i = 0; i < n; ++i)
+    if (jacobians[i]) block(i, 1) = twist(arm.J.col(i).head<3>(), arm.J.col(i).tail<3>(), p_flange);
+  if (jacobians[n]) block(n, 4) = W_by_entry * entering.by_rotation;
+  if (jacobians[n + 1]) block(n + 1, 3) = W_by_entry * entering.by_translation;
+  if (m > 0) {
+    const Eigen::MatrixXd W_by_deviation = sqrt_information_ * whitened_;
+    for (int k = 0; k < m; ++k)
+      if (jacobians[n + 2 + k]) block(n + 2 + k, 4) = W_by_deviation.middleCols(4 * k, 4);
+  }
+  if (jacobians[laser_block]) block(laser_block, 4) = W_by_base * entering.by_mount;
+  if (with_links() && jacobians[link_block]) {
+    auto out = block(link_block, kLinkComponents * n);
+    auto link_column = [&](const Eigen::Vector3d& v, const Eigen::Vector3d& w, const Eigen::Vector3d& p, int c) {
+      out.col(c) = twist(v, w, p);
+    };
+    add_link_twists(arm, link_column);
+  }
 }
 
 template bool ChainResidual::evaluate<true>(double const* const*, double*, double**) const;
 template bool ChainResidual::evaluate<false>(double const* const*, double*, double**) const;
+template bool ChainResidual::trace_psds<true>(double const* const*, kinematics::Ray<double>) const;
+template bool ChainResidual::trace_psds<false>(double const* const*, kinematics::Ray<double>) const;
 
 }  // namespace pointcal::solver

@@ -310,8 +310,20 @@ class ChainResidual {
   std::vector<Eigen::Vector2d> readings_;
   Eigen::MatrixXd sqrt_information_;
   std::shared_ptr<const kinematics::RobotModel> general_;  // with links: the arm as a general chain
-  /// Evaluate with (D) or without the Jacobian (chain_cost.cpp).
+  /// Evaluate with (D) or without the Jacobian (chain_cost.cpp), in steps:
+  /// the beam into the fixture frame, trace_psds along the chain (raw_ and,
+  /// with D, the readings' derivatives), write_jacobians.
   template <bool D> bool evaluate(double const* const* parameters, double* residuals, double** jacobians) const;
+  template <bool D> bool trace_psds(double const* const* parameters, kinematics::Ray<double> entering) const;
+  /// The beam entering the fixture frame and its derivatives (rows: origin, direction).
+  struct EnteringRay {
+    kinematics::Ray<double> base;              ///< the beam in the base frame
+    Eigen::Matrix3d R_fixture_base;            ///< the fixture pose's rotation, inverted
+    Eigen::Matrix<double, 6, 4> by_mount;      ///< d(base beam) / d(laser mount deviation)
+    Eigen::Matrix<double, 6, 4> by_rotation;   ///< d(entering ray) / d(the pose's quaternion)
+    Eigen::Matrix<double, 6, 3> by_translation;  ///< d(entering ray) / d(the pose's translation)
+  };
+  void write_jacobians(const ArmState& arm, const EnteringRay& entering, double** jacobians) const;
 
   std::vector<int> first_column_;  // block b's first column among all the blocks' (b = size: their count)
   mutable ArmState arm_;                                    // the last evaluation's arm (arm_at)
