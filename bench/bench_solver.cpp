@@ -92,7 +92,9 @@ void BM_ResidualJacobian(benchmark::State& state) {
   const Eigen::Vector3d t = problem.T_base_fixture_guess->translation();
   std::vector<double> translation{t.x(), t.y(), t.z()};
   std::vector<double> residuals(8), jacobian(8 * 64);
+  int pass = 0;
   for (auto _ : state) {
+    ++pass;
     for (std::size_t r = 0; r < costs.size(); ++r) {
       const ceres::CostFunction& cost = *costs[r];
       std::vector<double*> blocks, jacobians;
@@ -106,7 +108,7 @@ void BM_ResidualJacobian(benchmark::State& state) {
         jacobians.push_back(jacobian.data() + column);
         column += cost.num_residuals() * size;
       }
-      offsets[0] = 1e-9 * static_cast<double>(r % 2);  // a new arm each time, as in a solve
+      offsets[0] = 1e-9 * static_cast<double>(pass % 2);  // a new arm each pass, as in a solve's iterations
       benchmark::DoNotOptimize(cost.Evaluate(blocks.data(), residuals.data(), jacobians.data()));
     }
   }

@@ -6,8 +6,10 @@
 
 #include <memory>
 #include <random>
+#include <string>
 
 #include "aligned_poses.hpp"
+#include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/solver/link_errors.hpp"
 #include "pointcal/solver/chain_residual.hpp"
 
@@ -85,23 +87,49 @@ TEST(SolverResidual, JetDerivativesEqualCentralFiniteDifferences) {
 
 namespace {
 
-/// `cost` at `blocks`: the residuals, then every block's Jacobian (row-major), in one vector.
-std::vector<double> evaluated(const ceres::CostFunction& cost, const std::vector<double*>& blocks) {
+/// `cost` at `blocks`: the residuals, then every block's Jacobian
+/// (row-major), one vector per block. Evaluated as a solver does: the
+/// residuals alone first, then with the Jacobian at the same values; and
+/// once more with block `skipped`'s Jacobian not asked for (a constant
+/// block), which must leave the others as they were.
+std::vector<std::vector<double>> evaluated(const ceres::CostFunction& cost, const std::vector<double*>& blocks,
+                                           std::size_t skipped) {
   const int rows = cost.num_residuals();
-  std::vector<double> out(static_cast<std::size_t>(rows));
-  std::vector<std::vector<double>> storage;
-  std::vector<double*> jacobians;
-  for (int size : cost.parameter_block_sizes()) {
-    storage.emplace_back(static_cast<std::size_t>(rows * size));
-    jacobians.push_back(storage.back().data());
-  }
-  EXPECT_TRUE(cost.Evaluate(blocks.data(), out.data(), jacobians.data()));
   std::vector<double> residual_only(static_cast<std::size_t>(rows));
   EXPECT_TRUE(cost.Evaluate(blocks.data(), residual_only.data(), nullptr));
+  std::vector<std::vector<double>> out(1, std::vector<double>(static_cast<std::size_t>(rows)));
+  std::vector<double*> jacobians;
+  for (int size : cost.parameter_block_sizes()) {
+    out.emplace_back(static_cast<std::size_t>(rows * size));
+    jacobians.push_back(out.back().data());
+  }
+  EXPECT_TRUE(cost.Evaluate(blocks.data(), out[0].data(), jacobians.data()));
   for (std::size_t r = 0; r < residual_only.size(); ++r)  // the Jets' and double's arithmetic round alike to ~1 ulp
-    EXPECT_NEAR(residual_only[r], out[r], 1e-12 * std::max(1.0, std::abs(out[r]))) << "residual " << r;
-  for (const auto& j : storage) out.insert(out.end(), j.begin(), j.end());
+    EXPECT_NEAR(residual_only[r], out[0][r], 1e-12 * std::max(1.0, std::abs(out[0][r]))) << "residual " << r;
+  std::vector<std::vector<double>> again(out.size());
+  for (std::size_t b = 0; b < jacobians.size(); ++b) {
+    again[b + 1].assign(out[b + 1].size(), -1.0);
+    jacobians[b] = b == skipped ? nullptr : again[b + 1].data();
+  }
+  std::vector<double> residuals(static_cast<std::size_t>(rows));
+  EXPECT_TRUE(cost.Evaluate(blocks.data(), residuals.data(), jacobians.data()));
+  for (std::size_t b = 0; b < jacobians.size(); ++b)
+    if (b != skipped) EXPECT_EQ(again[b + 1], out[b + 1]) << "block " << b << " with block " << skipped << " not asked for";
   return out;
+}
+
+/// Each block of `got` equals `expected`'s within 1e-11 of that block's largest entry.
+void expect_same_blocks(const std::vector<std::vector<double>>& got, const std::vector<std::vector<double>>& expected,
+                        const std::string& what) {
+  ASSERT_EQ(got.size(), expected.size());
+  for (std::size_t b = 0; b < got.size(); ++b) {
+    ASSERT_EQ(got[b].size(), expected[b].size());
+    double largest = 1e-9;
+    for (double x : expected[b]) largest = std::max(largest, std::abs(x));
+    for (std::size_t i = 0; i < got[b].size(); ++i)
+      ASSERT_NEAR(got[b][i], expected[b][i], 1e-11 * largest)
+          << what << (b == 0 ? ", residual " : ", Jacobian block " + std::to_string(b - 1) + " entry ") << i;
+  }
 }
 
 }  // namespace
@@ -160,14 +188,74 @@ TEST(SolverResidual, ChainRuleCostEqualsDynamicAutoDiff) {
 
     std::unique_ptr<ceres::CostFunction> chained(solver::ChainResidual::Create(residual));
     std::unique_ptr<ceres::CostFunction> reference(solver::ChainResidual::CreateAutoDiff(residual));
-    const std::vector<double> got = evaluated(*chained, blocks), expected = evaluated(*reference, blocks);
-    ASSERT_EQ(got.size(), expected.size());
-    double largest = 0;
-    for (double x : expected) largest = std::max(largest, std::abs(x));
-    for (std::size_t i = 0; i < got.size(); ++i)
-      ASSERT_NEAR(got[i], expected[i], 1e-11 * largest) << "record " << record.id << (full ? " (full model)" : "")
-                                                        << ", value " << i << " of " << got.size();
-    compared += static_cast<int>(got.size());
+    const auto got = evaluated(*chained, blocks, r % sizes.size());
+    expect_same_blocks(got, evaluated(*reference, blocks, r % sizes.size()),
+                       "record " + std::to_string(record.id) + (full ? " (full model)" : ""));
+    for (const auto& block : got) compared += static_cast<int>(block.size());
   }
   EXPECT_GT(compared, 9 * 4 * 25);
+}
+
+// A chain of three PSDs (the third placed 60 mm along the beam reflected off
+// the second, its plane tilted 0.3 rad from square to it): the derivatives
+// of the first PSD's deviation carried through two reflections, which the
+// fixtures' two-PSD chains never reach.
+TEST(SolverResidual, ThreePsdChainEqualsDynamicAutoDiff) {
+  const test::TrueWorld world = test::default_world(5);
+  const auto records = test::aligned_records(world, test::random_pose_specs(world.fixture, {4, 4, 0}, 23), {}, 6);
+  const auto robot = std::make_shared<const kinematics::RobotModel>(world.robot);
+  std::mt19937 rng(9);
+  std::normal_distribution<double> unit(0, 1);
+  int chains = 0;
+  for (const records::Record& record : records) {
+    const kinematics::Target& target = world.fixture.targets[world.fixture.target_index(record.target)];
+    if (target.chain.size() != 2) continue;
+    std::vector<Eigen::Isometry3d> drawn;
+    std::vector<Eigen::Vector2d> readings;
+    for (const std::string& id : target.chain) {
+      drawn.push_back(world.fixture.psds[world.fixture.psd_index(id)].T_fixture_psd);
+      readings.emplace_back(record.psd.at(id).x_mm, record.psd.at(id).y_mm);
+    }
+    // The beam in the fixture frame at the truth, traced through the two PSDs.
+    Eigen::VectorXd joints = record.joints;
+    for (int i = 0; i < 6; ++i) joints[i] += world.delta_rad[i];
+    const Eigen::Isometry3d T_fixture_flange = world.T_base_fixture.inverse() * kinematics::flange_pose(world.robot, joints);
+    kinematics::Ray<double> ray{T_fixture_flange * world.laser.origin_flange_mm,
+                                T_fixture_flange.linear() * world.laser.direction_flange};
+    for (const Eigen::Isometry3d& psd : drawn) {
+      Eigen::Vector3d crossing;
+      double x = 0, y = 0;
+      ASSERT_TRUE(kinematics::cross_plane(ray, psd, crossing, x, y));
+      ray = {crossing, kinematics::reflect<double>(ray.direction, psd.linear().col(2))};
+    }
+    Eigen::Isometry3d third = Eigen::Isometry3d::Identity();
+    // (a rotation to rounding: the solver takes a PSD frame's rotation as orthonormal)
+    third.linear() = (Eigen::Quaterniond(Eigen::AngleAxisd(0.3, ray.direction.unitOrthogonal().normalized())) *
+                      Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), -ray.direction))
+                         .normalized()
+                         .toRotationMatrix();
+    third.translation() = ray.origin + 60.0 * ray.direction;
+    drawn.push_back(third);
+    readings.emplace_back(0.4, -0.7);
+    const solver::ChainResidual residual(robot, world.laser, drawn, std::vector<bool>(3, true), record.joints, readings,
+                                         Eigen::MatrixXd::Identity(6, 6) * 150.0);
+    const std::vector<int> sizes = residual.block_sizes();
+    std::vector<std::vector<double>> values;
+    for (int size : sizes) values.emplace_back(static_cast<std::size_t>(size), 0.0);
+    for (int i = 0; i < 6; ++i) values[i][0] = world.delta_rad[i] + 1e-3 * unit(rng);
+    const Eigen::Quaterniond q(world.T_base_fixture.linear());
+    values[6] = {q.x(), q.y(), q.z(), q.w()};
+    values[7] = {world.T_base_fixture.translation().x(), world.T_base_fixture.translation().y(),
+                 world.T_base_fixture.translation().z()};
+    for (std::size_t k = 8; k < values.size(); ++k)
+      values[k] = {0.05 * unit(rng), 0.05 * unit(rng), 3e-3 * unit(rng), 3e-3 * unit(rng)};
+    std::vector<double*> blocks;
+    for (auto& v : values) blocks.push_back(v.data());
+    std::unique_ptr<ceres::CostFunction> chained(solver::ChainResidual::Create(residual));
+    std::unique_ptr<ceres::CostFunction> reference(solver::ChainResidual::CreateAutoDiff(residual));
+    expect_same_blocks(evaluated(*chained, blocks, 8), evaluated(*reference, blocks, 8),
+                       "record " + std::to_string(record.id) + " (three PSDs)");
+    ++chains;
+  }
+  EXPECT_GE(chains, 6);
 }

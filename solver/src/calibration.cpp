@@ -187,11 +187,13 @@ class FullModel {
   const std::vector<PreparedRecord>& records() const { return records_; }
 
   /// The records the fixture-alone stage fits (fit_fixture): all of them up
-  /// to kFixtureStageRecords; beyond, that many spread evenly over each
-  /// group of records that share a target and a fixture pose (each group
-  /// keeps at least min(its size, 8)). Seven pose coordinates need far fewer
-  /// records than a calibration, and the full solve that follows starts from
-  /// the fitted pose with every record.
+  /// to kFixtureStageRecords; beyond, about that many spread evenly over
+  /// each group of records that share a target and a fixture pose, each
+  /// group its share and at least min(its size, 8) (so more than 64 where
+  /// there are many small groups). Seven pose coordinates need far fewer
+  /// records than a calibration; the full solve that follows starts from
+  /// the fitted pose with every record, and a pose at which any record's
+  /// beam misses its PSDs is no start.
   static constexpr std::size_t kFixtureStageRecords = 64;
   std::vector<std::size_t> fixture_stage_records() const {
     std::vector<std::size_t> all(records_.size());
@@ -251,6 +253,14 @@ class FullModel {
       J_q->resize(rows, n);
       for (int i = 0; i < n; ++i) J_q->col(i) = columns[i];
     }
+    return true;
+  }
+
+  /// Whether every record's beam reaches each PSD of its chain at `s`.
+  bool traces_every_record(State& s) const {
+    Eigen::VectorXd e;
+    for (std::size_t r = 0; r < records_.size(); ++r)
+      if (!raw_residual(r, s, e, nullptr)) return false;
     return true;
   }
 
@@ -527,7 +537,7 @@ double loss_weight(RobustLoss loss, double scale, double s) {
 /// A minimum of stage 1 (the fixture pose alone, offsets at zero).
 struct FixtureMinimum {
   Eigen::Isometry3d T_base_fixture = Eigen::Isometry3d::Identity();
-  double initial_cost = 0.0, final_cost = 0.0;
+  double final_cost = 0.0;  // of the records the stage fitted
 };
 
 bool same_pose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
@@ -551,7 +561,9 @@ std::vector<FixtureMinimum> fit_fixture(FullModel& model, State& state, const Fr
     const ceres::Solver::Summary s = model.solve(b);
     iterations += static_cast<int>(s.iterations.size());
     if (!s.IsSolutionUsable()) continue;
-    const FixtureMinimum m{state.T_base_fixture(), c0, s.final_cost};
+    // Fitted on a subset, the pose must still let every record's beam reach its PSDs.
+    if (subset && !model.traces_every_record(state)) continue;
+    const FixtureMinimum m{state.T_base_fixture(), s.final_cost};
     const auto seen = std::find_if(minima.begin(), minima.end(),
                                    [&](const FixtureMinimum& o) { return same_pose(o.T_base_fixture, m.T_base_fixture); });
     if (seen == minima.end()) minima.push_back(m);
@@ -573,7 +585,7 @@ std::vector<FixtureMinimum> guess_as_minimum(FullModel& model, State& state, con
   double c0 = 0.0;
   if (!b.problem->Evaluate(ceres::Problem::EvaluateOptions(), &c0, nullptr, nullptr, nullptr) || !std::isfinite(c0))
     return {};
-  return {{guess, c0, c0}};
+  return {{guess, c0}};
 }
 
 /// The largest |difference| of two solutions' estimated offsets in sigmas
@@ -799,7 +811,11 @@ void summarise_records(const CalibrationProblem& problem, const SolverOptions& o
     rr.record_id = records[r].record_id;
     rr.target = records[r].target;
     Eigen::VectorXd e;
-    model.raw_residual(r, state, e, nullptr);
+    if (!model.raw_residual(r, state, e, nullptr)) {  // only where the solve did not converge
+      result.warnings.push_back("record " + std::to_string(rr.record_id) +
+                                ": its beam misses a PSD plane at the estimate; no residual for it");
+      continue;
+    }
     int row = 0;
     for (std::size_t k = 0; k < records[r].chain_psd.size(); ++k) {
       if (!records[r].lit[k]) continue;

@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <optional>
 
 #include <Eigen/Eigenvalues>
@@ -104,20 +105,41 @@ std::vector<VectorPair> located_points(const std::vector<BeamObservation>& beams
   return points;
 }
 
-/// Beams compared in pairs (vector_pairs): beyond this many, as many spread
-/// evenly over the records, so that the comparison stays linear in them.
+/// Beams compared in pairs (vector_pairs): beyond this many, about as many
+/// so that the comparison stays linear in the records.
 constexpr std::size_t kPairedBeams = 64;
 
+/// The beams that can form a pair (those with an incoming direction), all of
+/// them up to kPairedBeams; beyond, spread evenly over each first PSD's
+/// beams, each its share and at least min(its count, 8), so that every
+/// target (the V fixture's A and B, whose parallel beams fix the rotation
+/// between them) is among them.
+std::vector<BeamObservation> paired_beams(const std::vector<BeamObservation>& all) {
+  std::map<int, std::vector<const BeamObservation*>> by_psd;
+  std::size_t count = 0;
+  for (const BeamObservation& o : all)
+    if (o.direction_fixture) {
+      by_psd[o.first_psd].push_back(&o);
+      ++count;
+    }
+  std::vector<BeamObservation> out;
+  for (const auto& [psd, members] : by_psd) {
+    const std::size_t take = count <= kPairedBeams
+                                 ? members.size()
+                                 : std::min(members.size(), std::max<std::size_t>(kPairedBeams * members.size() / count, 8));
+    for (std::size_t k = 0; k < take; ++k) out.push_back(*members[k * members.size() / take]);
+  }
+  return out;
+}
+
 /// Every unit vector known in both frames: incoming directions, the vector
-/// between two parallel beams through different points (among kPairedBeams
-/// of them), and the differences of located PSDs.
+/// between two parallel beams through different points (paired_beams), and
+/// the differences of located PSDs.
 std::vector<VectorPair> vector_pairs(const std::vector<BeamObservation>& all, const std::vector<VectorPair>& points) {
   std::vector<VectorPair> pairs;
   for (const BeamObservation& o : all)
     if (o.direction_fixture) pairs.push_back({*o.direction_fixture, o.direction_base});
-  std::vector<BeamObservation> beams;
-  const std::size_t paired = std::min(all.size(), kPairedBeams);
-  for (std::size_t k = 0; k < paired; ++k) beams.push_back(all[k * all.size() / paired]);
+  const std::vector<BeamObservation> beams = paired_beams(all);
   for (std::size_t i = 0; i < beams.size(); ++i)
     for (std::size_t j = i + 1; j < beams.size(); ++j) {
       const BeamObservation &a = beams[i], &b = beams[j];

@@ -2,8 +2,10 @@
 /// The residual of one aligned record (issue 6): for each lit PSD of the
 /// record's target chain, the predicted crossing of the beam minus the
 /// reading, in that PSD's frame (mm), whitened by a constant square-root
-/// information matrix. Auto-diffed, except the arm: its forward kinematics
-/// runs in double and enters the Jets through the joint twists (exact).
+/// information matrix. Auto-diffed step by step (Evaluate, chain_cost.cpp;
+/// operator() through Ceres' dynamic auto-diff is the second
+/// implementation), except the arm: its forward kinematics runs in double
+/// and enters through the joint twists (exact).
 ///
 /// Parameter blocks, in this order (n = joint count, m = chain length used):
 ///   [0, n)       delta_i            zero offset of joint i (rad), size 1 each
@@ -86,7 +88,8 @@ class ChainResidual {
  public:
   static constexpr int kStride = 8;  ///< Jet width of the dynamic auto-diff
 
-  /// `T_fixture_psd_drawn[k]` are the drawn frames of the chain's PSDs up to
+  /// `T_fixture_psd_drawn[k]` (rigid: orthonormal rotations, as the file
+  /// readers make them) are the drawn frames of the chain's PSDs up to
   /// the last lit one; `lit[k]` says which have a reading; `readings_mm`
   /// holds the lit ones in chain order; `joints_q_rad` the joint readings;
   /// `sqrt_information` (2 * lit count square) multiplies the raw residual.
@@ -107,8 +110,6 @@ class ChainResidual {
         readings_(std::move(readings_mm)),
         sqrt_information_(std::move(sqrt_information)) {
     if (with_links()) general_ = std::make_shared<const kinematics::RobotModel>(kinematics::to_general_chain(*robot_));
-    first_column_.push_back(0);
-    for (int size : block_sizes()) first_column_.push_back(first_column_.back() + size);
   }
 
   int joint_count() const { return robot_->joint_count(); }
@@ -233,8 +234,9 @@ class ChainResidual {
   };
 
   /// The arm at `parameters`' values, computed again only when they differ
-  /// from the last evaluation's (dynamic auto-diff calls the functor once
-  /// per Jet stride with the same values). Not for concurrent use: every
+  /// from the last evaluation's (Ceres evaluates an accepted step again with
+  /// derivatives; dynamic auto-diff calls operator() once per Jet stride
+  /// with the same values). Not for concurrent use: every
   /// residual block gets a cost function of its own (Create), never shared
   /// between blocks, and the solver runs Ceres with num_threads = 1.
   template <typename T> const ArmState& arm_at(T const* const* parameters, bool derivatives) const {
@@ -325,7 +327,6 @@ class ChainResidual {
   };
   void write_jacobians(const ArmState& arm, const EnteringRay& entering, double** jacobians) const;
 
-  std::vector<int> first_column_;  // block b's first column among all the blocks' (b = size: their count)
   mutable ArmState arm_;                                    // the last evaluation's arm (arm_at)
   mutable Eigen::MatrixXd raw_derivative_, whitened_;  // Evaluate's, sized once
   mutable Eigen::VectorXd raw_;
