@@ -196,18 +196,12 @@ class FullModel {
   /// beam misses its PSDs is no start.
   static constexpr std::size_t kFixtureStageRecords = 64;
   std::vector<std::size_t> fixture_stage_records() const {
-    std::vector<std::size_t> all(records_.size());
-    for (std::size_t r = 0; r < all.size(); ++r) all[r] = r;
-    if (records_.size() <= kFixtureStageRecords) return all;
-    std::map<std::pair<std::string, bool>, std::vector<std::size_t>> groups;
+    std::map<std::pair<std::string, bool>, std::vector<std::size_t>> by_group;
     for (std::size_t r = 0; r < records_.size(); ++r)
-      groups[{records_[r].target, options_.second_fixture_records.count(records_[r].record_id) > 0}].push_back(r);
-    std::vector<std::size_t> out;
-    for (const auto& [key, members] : groups) {
-      const std::size_t share = kFixtureStageRecords * members.size() / records_.size();
-      const std::size_t take = std::min(members.size(), std::max<std::size_t>(share, 8));
-      for (std::size_t k = 0; k < take; ++k) out.push_back(members[k * members.size() / take]);
-    }
+      by_group[{records_[r].target, options_.second_fixture_records.count(records_[r].record_id) > 0}].push_back(r);
+    std::vector<std::vector<std::size_t>> groups;
+    for (auto& [key, members] : by_group) groups.push_back(std::move(members));
+    std::vector<std::size_t> out = detail::spread_over_groups(groups, kFixtureStageRecords);
     std::sort(out.begin(), out.end());
     return out;
   }

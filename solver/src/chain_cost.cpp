@@ -220,15 +220,15 @@ void ChainResidual::write_jacobians(const ArmState& arm, const EnteringRay& ente
   const Eigen::MatrixXd W_by_base = W_by_entry * both(entering.R_fixture_base);  // d(whitened) / d(base-frame ray)
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   auto block = [&](int b, int size) { return Eigen::Map<RowMajor>(jacobians[b], rows, size); };
-  // A parameter that moves the base-frame beam by the twist (v, w) about p.
+  // The base-frame beam's move by the twist (v, w) about p, for a parameter moving it so.
   auto twist = [&](const Eigen::Vector3d& v, const Eigen::Vector3d& w, const Eigen::Vector3d& p) {
     Eigen::Matrix<double, 6, 1> d;
     d << v + w.cross(entering.base.origin - p), w.cross(entering.base.direction);
-    return Eigen::VectorXd(W_by_base * d);
+    return d;
   };
   const Eigen::Vector3d p_flange = arm.T_base_flange.translation();
   for (int i = 0; i < n; ++i)
-    if (jacobians[i]) block(i, 1) = twist(arm.J.col(i).head<3>(), arm.J.col(i).tail<3>(), p_flange);
+    if (jacobians[i]) block(i, 1).noalias() = W_by_base * twist(arm.J.col(i).head<3>(), arm.J.col(i).tail<3>(), p_flange);
   if (jacobians[n]) block(n, 4) = W_by_entry * entering.by_rotation;
   if (jacobians[n + 1]) block(n + 1, 3) = W_by_entry * entering.by_translation;
   if (m > 0) {
@@ -240,7 +240,7 @@ void ChainResidual::write_jacobians(const ArmState& arm, const EnteringRay& ente
   if (with_links() && jacobians[link_block]) {
     auto out = block(link_block, kLinkComponents * n);
     auto link_column = [&](const Eigen::Vector3d& v, const Eigen::Vector3d& w, const Eigen::Vector3d& p, int c) {
-      out.col(c) = twist(v, w, p);
+      out.col(c).noalias() = W_by_base * twist(v, w, p);
     };
     add_link_twists(arm, link_column);
   }

@@ -115,20 +115,13 @@ constexpr std::size_t kPairedBeams = 64;
 /// target (the V fixture's A and B, whose parallel beams fix the rotation
 /// between them) is among them.
 std::vector<BeamObservation> paired_beams(const std::vector<BeamObservation>& all) {
-  std::map<int, std::vector<const BeamObservation*>> by_psd;
-  std::size_t count = 0;
-  for (const BeamObservation& o : all)
-    if (o.direction_fixture) {
-      by_psd[o.first_psd].push_back(&o);
-      ++count;
-    }
+  std::map<int, std::vector<std::size_t>> by_psd;
+  for (std::size_t b = 0; b < all.size(); ++b)
+    if (all[b].direction_fixture) by_psd[all[b].first_psd].push_back(b);
+  std::vector<std::vector<std::size_t>> groups;
+  for (auto& [psd, members] : by_psd) groups.push_back(std::move(members));
   std::vector<BeamObservation> out;
-  for (const auto& [psd, members] : by_psd) {
-    const std::size_t take = count <= kPairedBeams
-                                 ? members.size()
-                                 : std::min(members.size(), std::max<std::size_t>(kPairedBeams * members.size() / count, 8));
-    for (std::size_t k = 0; k < take; ++k) out.push_back(*members[k * members.size() / take]);
-  }
+  for (std::size_t b : detail::spread_over_groups(groups, kPairedBeams)) out.push_back(all[b]);
   return out;
 }
 

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include "prepared_records.hpp"
 
 #include <cmath>
@@ -72,6 +73,19 @@ void beam_line_base(const kinematics::RobotModel& robot, const kinematics::Laser
   const Eigen::Isometry3d T_base_flange = kinematics::flange_pose(robot, joints_rad);
   origin = T_base_flange * laser.origin_flange_mm;
   direction = (T_base_flange.linear() * laser.direction_flange).normalized();
+}
+
+std::vector<std::size_t> spread_over_groups(const std::vector<std::vector<std::size_t>>& groups, std::size_t target) {
+  std::size_t count = 0;
+  for (const auto& members : groups) count += members.size();
+  std::vector<std::size_t> out;
+  for (const auto& members : groups) {
+    const std::size_t take =
+        count <= target ? members.size()
+                        : std::min(members.size(), std::max<std::size_t>(target * members.size() / count, 8));
+    for (std::size_t k = 0; k < take; ++k) out.push_back(members[k * members.size() / take]);
+  }
+  return out;
 }
 
 }  // namespace pointcal::solver::detail

@@ -56,4 +56,11 @@ std::vector<PreparedRecord> prepare_records(const CalibrationProblem& problem, s
 void beam_line_base(const kinematics::RobotModel& robot, const kinematics::LaserBeam& laser,
                     const Eigen::VectorXd& joints_rad, Eigen::Vector3d& origin, Eigen::Vector3d& direction);
 
+/// About `target` of the items in `groups` (each a list of item indices),
+/// spread evenly over each group: every item when they are `target` or
+/// fewer; else each group its share, and at least min(its size, 8). In the
+/// groups' order. The fixture start's subsets (fit_fixture's records, the
+/// beams compared in pairs) are drawn by it.
+std::vector<std::size_t> spread_over_groups(const std::vector<std::vector<std::size_t>>& groups, std::size_t target);
+
 }  // namespace pointcal::solver::detail
