@@ -34,12 +34,20 @@ set(no_sanitizer_tests
   "ColourFrames.*"
   # renders and detects colour frames with lamps and glints (149 s under
   # ASan); colour rendering and detection stay in the pass through
-  # SimColourFrames.GreyStaysGrey... and ColourSession.EveryPoseAligns...
+  # SimColourFrames.GreyStaysGrey... and ServoSession.AlignsOnTheColourFrames...
   "SimColourFrames.VisionFindsTheTrueSpotAndPoseWithLampsAndGlints"
-  # the colour session again (its set-up is the same simulated session as
-  # ColourSession.EveryPoseAligns..., which stays), then `detect` on the
-  # folder; `detect` stays in the pass through DetectImages.* (190 s under ASan)
-  "ColourSession.DetectOnTheFolderOfFramesWritesOneDocumentEach"
+  # `pointcal simulate` of the colour cell, 20 poses of colour frames (430 s
+  # under ASan, near the command's 540 s limit), then `calibrate`, and
+  # `detect` on its folder of frames; the colour session stays in the pass
+  # through ServoSession.AlignsOnTheColourFramesOfARedLaser (two poses, in
+  # process), `detect` through DetectImages.*, `calibrate` through every
+  # other command test
+  "ColourSession.*"
+  # four sessions with random device faults and a bad fixture estimate,
+  # checking every command against the limits (165 s under ASan); the
+  # faults' every path stays in the pass through SessionFaults.* and the
+  # other ServoSession tests
+  "ServoSession.NoCommandLeavesTheLimitsUnderRandomFaults"
   # 200 full-model PSD solves on the UR10 truth (45 s here, several minutes
   # under ASan), and the same truth through both models; the same solver
   # path runs in the pass in PsdFullModel.* (and the table check,

@@ -92,11 +92,11 @@ TEST(OtherRobotSession, NoReachablePoseIsOneErrorNamingTheTargets) {
   text.insert(at + key.size(), "  distance_range_mm: [3000, 3100]\n");
   const fs::path scenario = dir.path / "far.yaml";
   std::ofstream(scenario) << text;
-  // The planner tries every candidate of every target before it gives up:
-  // 6-7 s of CPU here, 120 s and more under the sanitizers on a loaded
-  // 2-core machine; the limit only guards against a hang.
+  // The planner tries every candidate of every target before it gives up;
+  // the IK refuses each at once by the arm's reach (under 1 s here, 7 s
+  // before that check). The limit only guards against a hang.
   const auto outcome =
-      test::run_pointcal({"simulate", "--scenario", scenario.string(), "--out", (dir.path / "dataset").string()}, 400);
+      test::run_pointcal({"simulate", "--scenario", scenario.string(), "--out", (dir.path / "dataset").string()}, 120);
   ASSERT_TRUE(outcome.exited) << "signal " << outcome.signal;
   EXPECT_NE(outcome.status, 0);
   EXPECT_EQ(outcome.error_lines(), 1) << outcome.err;

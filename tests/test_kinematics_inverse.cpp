@@ -229,6 +229,40 @@ TEST(InverseKinematics, HonoursZeroOffsets) {
   }
 }
 
+TEST(ReachBound, HoldsEveryPostureAndIsReachedAtFullStretch) {
+  // Sampled postures of every test arm (DH, MDH, and the UR5 as a general
+  // chain) keep the flange and a laser-like point inside the bound.
+  RobotModel seven = irb120();
+  seven.joints.push_back(JointDh{50, 0, M_PI / 2, 0, -3, 3});
+  std::mt19937 rng(31);
+  const Eigen::Vector3d point(5.0, 40.0, 30.0);
+  for (const RobotModel& robot : {irb120(), puma560_mdh(), ur5(), to_general_chain(ur5()), seven}) {
+    const ReachBound flange = reach_bound(robot), laser = reach_bound(robot, point);
+    double nearest_flange = INFINITY;
+    for (int trial = 0; trial < 2000; ++trial) {
+      const Eigen::Isometry3d T = flange_pose(robot, random_joints(robot, rng));
+      EXPECT_TRUE(flange.contains(T.translation(), 1e-9)) << robot.name;
+      EXPECT_TRUE(laser.contains(T * point, 1e-9)) << robot.name;
+      nearest_flange = std::min(nearest_flange, flange.radius_mm - (T.translation() - flange.centre_base).norm());
+    }
+    EXPECT_GT(flange.radius_mm, 300.0) << robot.name;
+    EXPECT_LT(nearest_flange, 0.5 * flange.radius_mm) << robot.name << ": the bound is far from any posture";
+  }
+  // A planar three-link arm stretched straight reaches the bound exactly,
+  // and the IK still solves that pose from a nearby seed.
+  RobotModel planar;
+  planar.name = "planar";
+  planar.joints = {JointDh{0, 100, 0, 0, -3, 3}, JointDh{0, 80, 0, 0, -3, 3}, JointDh{0, 60, 0, 0, -3, 3}};
+  const Eigen::VectorXd stretched = Eigen::VectorXd::Zero(3);
+  const Eigen::Isometry3d T = flange_pose(planar, stretched);
+  EXPECT_NEAR((T.translation() - reach_bound(planar).centre_base).norm(), reach_bound(planar).radius_mm, 1e-12);
+  EXPECT_NEAR(reach_bound(planar).radius_mm, 240.0, 1e-12);
+  EXPECT_FALSE(inverse_kinematics(planar, T, stretched, stretched).empty());
+  Eigen::Isometry3d beyond = T;
+  beyond.translation().x() += 1e-3;
+  EXPECT_TRUE(inverse_kinematics(planar, beyond, stretched, Eigen::VectorXd::Constant(3, 0.1)).empty());
+}
+
 TEST(InverseKinematics, Ur5NumericConvergesToTheTruthFromNearbySeed) {
   // Seeded within 0.3 rad per joint of a well-conditioned truth, damped least squares finds it.
   const RobotModel robot = ur5();

@@ -99,6 +99,32 @@ TEST(ServoSession, AlignsPlannedPosesOnTheSimulatorAndTheDatasetValidates) {
   }
 }
 
+// The colour cell (data/scenarios/irb120-colour.yaml: a colour camera, a
+// red laser, lamps and glints in view) in process, one pose of a line target
+// and one of the point target: the session finds the fixture and the spot
+// on colour frames and aligns both. The light twin of
+// ColourSession.EveryPoseAligns... (the whole `pointcal simulate` of that
+// cell), which the sanitizer pass skips for its time.
+TEST(ServoSession, AlignsOnTheColourFramesOfARedLaser) {
+  const auto scenario = sim::load_scenario(POINTCAL_SOURCE_DIR "/data/scenarios/irb120-colour.yaml");
+  ASSERT_TRUE(scenario.world.render.colour.has_value());
+  ASSERT_TRUE(scenario.laser.wavelength_nm.has_value());
+  auto world = sim::make_world(scenario);
+  MemorySink sink;
+  sink.world = world.get();
+  sink.fixture = &scenario.fixture;
+  servo::Session session(cell_of(scenario), options_of(scenario, {{"A", 1}, {"B", 0}, {"P", 1}}));
+  const auto summary = session.run({world->arm(), world->psds(), world->camera(), world->laser()}, sink);
+  ASSERT_TRUE(summary.fixture_found) << summary.fixture_message;
+  EXPECT_EQ(summary.planned, 2);
+  for (const auto& p : summary.poses) std::printf("  %s %s moves %d %s\n", p.target.c_str(), servo::to_string(p.result), p.moves, p.message.c_str());
+  EXPECT_EQ(summary.aligned, summary.planned);
+  ASSERT_EQ(static_cast<int>(sink.records.size()), summary.aligned);
+  for (double e : sink.true_error_mm) EXPECT_LT(e, session.options().fine.tolerance_mm + 0.03);
+  EXPECT_LT((summary.T_base_fixture.translation() - world->truth().T_base_fixture.translation()).norm(), 5.0);
+  EXPECT_EQ(world->camera().grab().channels(), 3) << "the session saw colour frames";
+}
+
 TEST(ServoSession, TagsNotFoundIsReported) {
   const auto scenario = sim::load_scenario(kScenario);
   auto world = sim::make_world(scenario);

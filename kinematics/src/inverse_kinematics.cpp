@@ -242,11 +242,25 @@ void add_distinct(std::vector<Eigen::VectorXd>& solutions, const Eigen::VectorXd
   solutions.push_back(q);
 }
 
+ReachBound standard_reach_bound(const RobotModel& std_model, const Eigen::Vector3d& point_flange_mm) {
+  ReachBound bound;
+  bound.centre_base = std_model.T_base_link0.translation();
+  bound.radius_mm = (std_model.T_linkN_flange * point_flange_mm).norm();
+  for (const JointDh& j : std_model.joints) bound.radius_mm += std::hypot(j.a_mm, j.d_mm);
+  return bound;
+}
+
 std::vector<Eigen::VectorXd> numeric_ik(const RobotModel& model, const Eigen::Isometry3d& T_target,
                                         const Eigen::VectorXd& delta, const Eigen::VectorXd& seed_q,
                                         const IkOptions& options, const IkTask& task = {}) {
   const RobotModel std_model = to_standard_dh(model);  // exact, and one axis rule for the Jacobian
   std::vector<Eigen::VectorXd> solutions;
+  // Out of reach whatever the readings: no start can succeed. The slack
+  // (rounding of the bound's sum, and the accepted position error) keeps a
+  // target at full stretch.
+  const ReachBound reach = standard_reach_bound(std_model, task.point_flange);
+  if (!reach.contains(T_target * task.point_flange, 1e-9 * reach.radius_mm + options.position_tolerance_mm))
+    return solutions;
   for (int start = -1; start < options.restarts; ++start) {
     Eigen::VectorXd q = start < 0 ? seed_q : restart_point(model, start);
     if (options.enforce_limits) project_onto_limits(model, q);
@@ -436,6 +450,10 @@ std::vector<Eigen::VectorXd> sorted_by_distance(std::vector<Eigen::VectorXd> sol
 }
 
 }  // namespace
+
+ReachBound reach_bound(const RobotModel& model, const Eigen::Vector3d& point_flange_mm) {
+  return standard_reach_bound(to_standard_dh(model), point_flange_mm);
+}
 
 bool has_closed_form_ik(const RobotModel& model) {
   if (model.joint_count() != 6) return false;

@@ -36,6 +36,23 @@ struct IkOptions {
   double distinct_tolerance_rad = 1e-7;
 };
 
+/// Where a point fixed in the flange frame can be, whatever the readings:
+/// within `radius_mm` of `centre_base` (link 0's origin, in the base frame).
+/// Every standard-DH link (to_standard_dh, exact for any convention) moves
+/// its frame by hypot(a, d) whatever its angle (every joint turns), so the
+/// radius is the sum of those plus the point's distance from the last
+/// link's origin. An upper bound, reached only by arms that can stretch
+/// every link along one line; the numeric IK gives up on targets beyond it
+/// at once instead of after every restart.
+struct ReachBound {
+  Eigen::Vector3d centre_base = Eigen::Vector3d::Zero();
+  double radius_mm = 0.0;
+  bool contains(const Eigen::Vector3d& p_base, double slack_mm = 0.0) const {
+    return (p_base - centre_base).norm() <= radius_mm + slack_mm;
+  }
+};
+ReachBound reach_bound(const RobotModel& model, const Eigen::Vector3d& point_flange_mm = Eigen::Vector3d::Zero());
+
 /// True when `model` has the structure the closed form needs, after it is
 /// re-expressed in standard DH (to_standard_dh): 6 joints, a4 = a5 = a6 = 0
 /// and d5 = 0 (spherical wrist, flange on axis 6), sin(alpha2) = 0 and
