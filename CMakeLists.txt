@@ -69,7 +69,7 @@ endif()
 
 # One library target per folder, in pipeline order (docs/ARCHITECTURE.md section 3):
 # a folder may depend only on those listed before it.
-set(POINTCAL_LAYERS kinematics records solver vision servo datasets sim drivers app)
+set(POINTCAL_LAYERS kinematics records solver vision servo datasets sim validation drivers app)
 foreach(dir ${POINTCAL_LAYERS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})

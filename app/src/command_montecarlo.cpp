@@ -1,6 +1,6 @@
 // `pointcal montecarlo --scenario FILE --trials N --out DIR [--jobs J] [--seed S] [--session]`:
 // N simulated calibrations, each solved as `calibrate` solves; checks the
-// reported sigma against the truth (app/include/pointcal/app/monte_carlo.hpp).
+// reported sigma against the truth (validation/monte_carlo.hpp).
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -9,12 +9,17 @@
 #include <unistd.h>
 
 #include "pointcal/app/command_registry.hpp"
-#include "pointcal/app/monte_carlo.hpp"
+#include "pointcal/app/monte_carlo_job.hpp"
 #include "pointcal/datasets/atomic_file.hpp"
 #include "pointcal/datasets/yaml_node.hpp"
 
 namespace pointcal::app {
 namespace {
+
+using validation::JointStatistics;
+using validation::MonteCarloOptions;
+using validation::MonteCarloSummary;
+using validation::TrialResult;
 
 struct MonteCarloArgs {
   std::string scenario;
@@ -34,11 +39,11 @@ int run_montecarlo(const MonteCarloArgs& args) {
   if (options.trials < 1) throw std::invalid_argument("--trials: expected at least 1, got " + std::to_string(args.trials));
   if (options.jobs < 1) throw std::invalid_argument("--jobs: expected at least 1, got " + std::to_string(args.jobs));
   const sim::Scenario scenario = sim::load_scenario(args.scenario);
-  options.ranges = read_monte_carlo_ranges(datasets::YamlNode::load_file(args.scenario));
+  options.ranges = validation::read_monte_carlo_ranges(datasets::YamlNode::load_file(args.scenario));
   const std::filesystem::path out = args.out;
   std::filesystem::create_directories(out);
   const bool tty = isatty(fileno(stderr));
-  const MonteCarloSummary summary = run_monte_carlo(scenario, options, [&](const TrialResult& r, int done, int total) {
+  const MonteCarloSummary summary = validation::run_monte_carlo(scenario, monte_carlo_setup(scenario), options, [&](const TrialResult& r, int done, int total) {
     if (!r.solved) std::fprintf(stderr, "%smontecarlo: trial %d not solved: %s\n", tty ? "\r\033[K" : "", r.trial + 1,
                                 r.failure.c_str());
     if (tty) std::fprintf(stderr, "\r\033[Kmontecarlo: %d of %d trials", done, total);

@@ -1,21 +1,19 @@
 #pragma once
-/// `pointcal montecarlo` (issue 8): N independent simulated calibrations of
-/// one scenario, each with new noise, new true offsets, a new fixture
-/// placement and new PSD manufacturing errors, each solved exactly as
-/// `pointcal calibrate` solves (problem_from_dataset + the job's solver
-/// options). Per joint: the mean and standard deviation of error / reported
-/// sigma, the share of trials whose truth lies in the reported 95 % interval
-/// and the RMS error, over the trials in which the joint was identified.
+/// The Monte Carlo check of the reported sigma (`pointcal montecarlo`, issue
+/// 8): N independent simulated calibrations of one scenario, each with new
+/// noise, new true offsets, a new fixture placement and new PSD
+/// manufacturing errors, each solved as `pointcal calibrate` solves (the
+/// TrialSetup the command layer gives: app::monte_carlo_setup). Per joint:
+/// the mean and standard deviation of error / reported sigma, the share of
+/// trials whose truth lies in the reported 95 % interval and the RMS error,
+/// over the trials in which the joint was identified.
 ///
 /// A trial's records come either from the closed-loop session against the
 /// simulator (`session = true`, minutes per trial) or, by default, from the
-/// simulator's truth: the planner's poses (planned on a vision-like fixture
-/// estimate) are put exactly on each target's true ideal line by inverse
-/// kinematics of the true arm, moved off it by the alignment residual the
-/// fine servo leaves (the noiseless crossings drawn uniformly within its
-/// tolerance), and then read through sim::World, so the joint scatter,
-/// encoder and PSD quantisation, PSD noise and the optics (reflections,
-/// housings) are the simulator's own.
+/// simulator's truth (truth_aligned.hpp): the planner's poses (planned on a
+/// vision-like fixture estimate) put exactly on each target's true ideal
+/// line, moved off it by the alignment residual the fine servo leaves, and
+/// read through sim::World.
 ///
 /// Trial t uses the seed trial_seed(seed, t) and nothing else, so results do
 /// not depend on how many threads run them.
@@ -34,9 +32,10 @@
 #include "pointcal/datasets/yaml_node.hpp"
 #include "pointcal/records/record.hpp"
 #include "pointcal/sim/scenario.hpp"
+#include "pointcal/servo/session.hpp"
 #include "pointcal/solver/calibration.hpp"
 
-namespace pointcal::app {
+namespace pointcal::validation {
 
 /// How each trial's world is drawn: the scenario's optional `montecarlo:`
 /// section (data/scenarios/README.md); defaults below.
@@ -67,9 +66,27 @@ struct MonteCarloOptions {
   std::uint64_t seed = 1;
   bool session = false;         ///< full closed-loop servo session per trial instead of truth-aligned records
   MonteCarloRanges ranges;
-  solver::SolverOptions solver;  ///< default: the calibration job's (default_job_solver_options)
-  MonteCarloOptions();
 };
+
+/// How every trial is recorded and solved: the choices of the command layer
+/// for the scenario (app::monte_carlo_setup gives `pointcal calibrate`'s).
+/// No defaults: a trial solved with other options than the command's would
+/// check another model's sigma.
+struct TrialSetup {
+  servo::SessionOptions session;  ///< the session the scenario asks for (planner, ranges, fine tolerance)
+  solver::SolverOptions solver;   ///< the model and the solve
+  /// `--model full` (solver.full_model): the priors of the joint origin
+  /// errors (CalibrationProblem::link_tolerance_mm / _rad).
+  std::optional<double> link_tolerance_mm, link_tolerance_rad;
+};
+
+/// The problem a trial solves: the nominal cell the pipeline is told (the
+/// scenario's robot, laser and fixture), its noise, `records`, and the
+/// setup's link priors under the full model. The same problem
+/// app::problem_from_dataset builds from the dataset `pointcal simulate`
+/// writes (a test checks it).
+solver::CalibrationProblem trial_problem(const sim::Scenario& scenario, const TrialSetup& setup,
+                                         std::vector<records::Record> records);
 
 /// The seed of trial `trial` (0-based) of a run seeded with `seed`.
 std::uint64_t trial_seed(std::uint64_t seed, int trial);
@@ -123,17 +140,12 @@ using TrialCallback = std::function<void(const TrialResult&, int done, int total
 /// Runs one trial. Never throws for a trial that goes wrong numerically (its
 /// failure is in the result); throws std::invalid_argument for a scenario
 /// that cannot be simulated at all.
-TrialResult run_trial(const sim::Scenario& scenario, const MonteCarloOptions& options, int trial);
+TrialResult run_trial(const sim::Scenario& scenario, const TrialSetup& setup, const MonteCarloOptions& options,
+                      int trial);
 
 /// Runs options.trials trials on options.jobs threads and summarises them.
 /// Throws std::invalid_argument for trials < 1 or jobs < 1.
-MonteCarloSummary run_monte_carlo(const sim::Scenario& scenario, const MonteCarloOptions& options,
-                                  const TrialCallback& progress = {});
+MonteCarloSummary run_monte_carlo(const sim::Scenario& scenario, const TrialSetup& setup,
+                                  const MonteCarloOptions& options, const TrialCallback& progress = {});
 
-/// DIR/montecarlo.yaml's text: trials, solved, joints: [{joint, identifiable,
-/// error_over_sigma_mean, error_over_sigma_std, coverage_95, rms_error_rad, ...}].
-std::string monte_carlo_yaml(const MonteCarloSummary& summary);
-/// A self-contained page: the table and a histogram of error/sigma per joint.
-std::string monte_carlo_html(const MonteCarloSummary& summary);
-
-}  // namespace pointcal::app
+}  // namespace pointcal::validation
