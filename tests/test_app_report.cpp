@@ -2,6 +2,9 @@
 // in headless Chromium as a person would see it, every figure drawn.
 #include <gtest/gtest.h>
 
+#include <map>
+#include <sstream>
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -125,10 +128,31 @@ TEST(Report, NumbersAreTheResultsNumbers) {
     EXPECT_NE(md.find("| " + std::to_string(j + 1) + " | " + offset + " | " + sigma + " |"), std::string::npos);
   }
   EXPECT_FALSE(f.result.identifiable[0]);  // the fixture pose absorbs joint 1
-  EXPECT_NE(html.find(fmt("%.3f", f.result.residual_rms_mm * 1e3) + " &micro;m"), std::string::npos);
+  const std::string rms = fmt("%.3f", f.result.residual_rms_mm * 1e3);
+  EXPECT_NE(html.find(rms + " µm"), std::string::npos);
+  EXPECT_NE(md.find(rms + " µm"), std::string::npos);
   EXPECT_NE(md.find("uncalibrated vs true"), std::string::npos);
+  // The terminal's offsets table: the same numbers, joint 1 with its reason.
   const std::string summary = app::terminal_summary(inputs_of(f));
-  EXPECT_NE(summary.find("not identifiable"), std::string::npos);
+  EXPECT_NE(summary.find("not identifiable: " + f.result.identifiability[0]), std::string::npos) << summary;
+  EXPECT_NE(summary.find("chi2/dof " + fmt("%.3f", f.result.reduced_chi2)), std::string::npos) << summary;
+  std::istringstream lines(summary);
+  std::map<std::string, std::string> row_of;  // the table's rows by their first word, the joint
+  for (std::string line; std::getline(lines, line);) {
+    std::istringstream words(line);
+    std::string first;
+    words >> first;
+    row_of.emplace(first, line);
+  }
+  for (int j = 1; j < 6; ++j) {
+    if (!f.result.identifiable[static_cast<std::size_t>(j)]) continue;
+    const std::string& row = row_of[std::to_string(j + 1)];
+    const std::size_t offset = row.find(fmt("%+.4f", f.result.offsets_rad[j] * 1e3));
+    const std::size_t sigma = row.find(fmt("%.4f", *f.result.offsets_sigma_rad[static_cast<std::size_t>(j)] * 1e3));
+    EXPECT_NE(offset, std::string::npos) << "joint " << j + 1 << "\n" << summary;
+    EXPECT_NE(sigma, std::string::npos) << "joint " << j + 1 << "\n" << summary;
+    EXPECT_LT(offset, sigma) << "joint " << j + 1 << ": the offset, then its sigma";
+  }
 }
 
 TEST(Report, RendersInHeadlessChromiumWithEveryFigureDrawn) {

@@ -1,7 +1,12 @@
 #pragma once
 /// The calibration report: one self-contained HTML page (inline SVG, no
-/// scripts, no network, readable printed) and a Markdown twin with the same
-/// numbers for a terminal or a ticket.
+/// scripts, no network, readable printed), a Markdown twin with the same
+/// sections and numbers, and the terminal summary. Each section is built
+/// once, by one function (app/src/report.cpp), and rendered for all three
+/// (report_section.hpp): the opening line, the verdict, the offsets, the
+/// joint origin errors (--model full), the fit, the residuals per record and
+/// PSD, the alignment of each pose, the held-out validation, the tool-point
+/// accuracy, the images, what to hand the robot, and the dataset.
 
 #include <filesystem>
 #include <optional>
@@ -45,9 +50,6 @@ std::vector<std::string> handover_lines(const ReportInputs& inputs);
 
 std::string report_html(const ReportInputs& inputs);
 std::string report_markdown(const ReportInputs& inputs);
-
-/// The reports' stylesheet (inline in every HTML page pointcal writes).
-const char* report_style();
 
 /// The terminal summary `calibrate` and `demo` print.
 std::string terminal_summary(const ReportInputs& inputs);
