@@ -725,60 +725,109 @@ void fill_link_parameters(const kinematics::RobotModel& robot, CalibrationResult
   result.origin_corrections = origin_corrections_of(robot, values);
 }
 
-// Fixes the free offset most aligned with a null direction of the
-// records' Jacobian, if it has one; false when it has none (or, with a
-// warning when `warn`, when the whole problem is rank deficient in other
-// parameters). Gauges are null directions of the records alone: a prior
-// (a laser mount or PSD tolerance) gives such a direction a finite sigma,
-// but that sigma is the prior's, not the data's (with the laser mount
-// free, a roll about the last joint axis moves the beam exactly as a mount
-// change does, so delta_N would carry the mount prior's number).
-bool fix_gauge(Built& b, bool warn, const SolverOptions& options, Freedom& freedom, State& state,
-               CalibrationResult& result) {
-  const Svd data_svd = analyse(whitened_jacobian(b, true));
+// A gauge: the free offset most aligned with a null direction of the
+// records' whitened Jacobian (columns `ids`), and that direction. Gauges are
+// null directions of the records alone: a prior (a laser mount or PSD
+// tolerance) gives such a direction a finite sigma, but that sigma is the
+// prior's, not the data's (with the laser mount free, a roll about the last
+// joint axis moves the beam exactly as a mount change does, so delta_N would
+// carry the mount prior's number).
+struct GaugeChoice {
+  int joint = -1;   // 0-based
+  int column = -1;  // its column in the Jacobian
+  Eigen::VectorXd direction;
+};
+
+std::optional<GaugeChoice> choose_gauge(const Eigen::MatrixXd& J_data, const std::vector<ParameterId>& ids,
+                                        const SolverOptions& options) {
+  const Svd data_svd = analyse(J_data);
   const double data_smax = data_svd.singular_values.size() ? data_svd.singular_values[0] : 0.0;
-  int chosen = -1;         // the joint
-  int chosen_column = -1;  // its column
+  std::optional<GaugeChoice> chosen;
   double best_component = 0.0;
-  Eigen::VectorXd v;
   for (Eigen::Index k = data_svd.singular_values.size() - 1; k >= 0; --k) {
     if (data_svd.singular_values[k] > options.null_tolerance * data_smax) break;
     const Eigen::VectorXd vk = data_svd.V.col(k);
     for (Eigen::Index c = 0; c < vk.size(); ++c) {
-      const ParameterId& id = b.ids[static_cast<std::size_t>(c)];
+      const ParameterId& id = ids[static_cast<std::size_t>(c)];
       if (id.kind == ParameterKind::joint_offset && std::abs(vk[c]) >= 0.05 && std::abs(vk[c]) > best_component) {
         best_component = std::abs(vk[c]);
-        chosen = id.index;
-        chosen_column = static_cast<int>(c);
-        v = vk;
+        chosen = GaugeChoice{id.index, static_cast<int>(c), vk};
       }
     }
   }
-  if (chosen < 0) {
+  return chosen;
+}
+
+// Holds the gauge's offset at 0 and says why (result.gauges, identifiability).
+void hold_gauge(const GaugeChoice& g, const std::vector<std::string>& labels, Freedom& freedom, State& state,
+                CalibrationResult& result) {
+  const auto components = components_of(g.direction, labels);
+  const std::string& chosen_label = labels[static_cast<std::size_t>(g.column)];
+  std::string partners;
+  for (const auto& [name, value] : components)
+    if (name != chosen_label) partners += (partners.empty() ? "" : ", ") + name;
+  const auto joint = static_cast<std::size_t>(g.joint);
+  freedom.offset[joint] = false;
+  state.offsets[joint] = 0.0;
+  result.gauges.push_back(chosen_label);
+  result.identifiability[joint] = "gauge: the data cannot tell it from " +
+                                    (partners.empty() ? std::string("nothing else (no record depends on it)") : partners) +
+                                    " (null direction " + describe(components) + "); held at 0";
+}
+
+// Fixes the free offset most aligned with a null direction of the
+// records' Jacobian, if it has one (choose_gauge); false when it has none
+// (or, with a warning when `warn`, when the whole problem is rank deficient
+// in other parameters).
+bool fix_gauge(Built& b, bool warn, const SolverOptions& options, Freedom& freedom, State& state,
+               CalibrationResult& result) {
+  const std::optional<GaugeChoice> chosen = choose_gauge(whitened_jacobian(b, true), b.ids, options);
+  if (!chosen) {
     // No offset in the records' null space; the full problem (priors
     // included) must still have full rank.
     if (!warn) return false;
     const Svd svd = analyse(whitened_jacobian(b));
     const double smax = svd.singular_values.size() ? svd.singular_values[0] : 0.0;
     const Eigen::Index last = svd.singular_values.size() - 1;
-    if (warn && last >= 0 && svd.singular_values[last] <= options.null_tolerance * smax)
+    if (last >= 0 && svd.singular_values[last] <= options.null_tolerance * smax)
       result.warnings.push_back("rank deficient in parameters other than the offsets: " +
                                 describe(components_of(svd.V.col(last), b.labels)));
     return false;
   }
-  const auto components = components_of(v, b.labels);
-  const std::string& chosen_label = b.labels[static_cast<std::size_t>(chosen_column)];
-  std::string partners;
-  for (const auto& [name, value] : components)
-    if (name != chosen_label) partners += (partners.empty() ? "" : ", ") + name;
-  freedom.offset[chosen] = false;
-  state.offsets[chosen] = 0.0;
+  hold_gauge(*chosen, b.labels, freedom, state, result);
   b.jacobian_current = false;  // b's values moved
-  result.gauges.push_back(chosen_label);
-  result.identifiability[chosen] = "gauge: the data cannot tell it from " +
-                                   (partners.empty() ? std::string("nothing else (no record depends on it)") : partners) +
-                                   " (null direction " + describe(components) + "); held at 0";
   return true;
+}
+
+// The gauges the start already shows (delta_1 against the fixture pose),
+// found before the first solve from one Jacobian: holding an offset that
+// is 0 already changes no value, so the next round's Jacobian is this one
+// without the held column (a held offset that was not 0 moves the values:
+// then the Jacobian is evaluated again).
+void hold_starting_gauges(FullModel& model, State& state, Freedom& freedom, const SolverOptions& options, int n,
+                          CalibrationResult& result) {
+  Built start = model.build(state, freedom, true);
+  Eigen::MatrixXd J = whitened_jacobian(start, true);
+  std::vector<ParameterId> ids = start.ids;
+  std::vector<std::string> labels = start.labels;
+  for (int round = 0; round < n; ++round) {
+    const std::optional<GaugeChoice> g = choose_gauge(J, ids, options);
+    if (!g) return;
+    const bool values_stay = state.offsets[static_cast<std::size_t>(g->joint)] == 0.0;
+    hold_gauge(*g, labels, freedom, state, result);
+    if (!values_stay) {
+      start = model.build(state, freedom, true);
+      J = whitened_jacobian(start, true);
+      ids = start.ids;
+      labels = start.labels;
+      continue;
+    }
+    const Eigen::Index c = g->column, after = J.cols() - c - 1;
+    J.middleCols(c, after) = J.rightCols(after).eval();
+    J.conservativeResize(Eigen::NoChange, J.cols() - 1);
+    ids.erase(ids.begin() + c);
+    labels.erase(labels.begin() + c);
+  }
 }
 
 // Stage 2: everything, whitening recomputed at the estimate between passes.
@@ -797,12 +846,8 @@ ceres::Solver::Summary solve_stage2(const SolverOptions& options, FullModel& mod
     if (pass == 0 && options.full_model) select_full_model(model, state, freedom, options, result);
     // Not with offset bounds: Ceres' bounded steps are path dependent, and
     // from this start they can stall on a bound at a higher cost.
-    if (pass == 0 && options.analyse && !options.offset_bound_rad && !options.full_model) {
-      for (int round = 0; round < n; ++round) {
-        Built start = model.build(state, freedom, true);
-        if (!fix_gauge(start, false, options, freedom, state, result)) break;
-      }
-    }
+    if (pass == 0 && options.analyse && !options.offset_bound_rad && !options.full_model)
+      hold_starting_gauges(model, state, freedom, options, n, result);
     for (int gauge_round = 0; gauge_round <= n; ++gauge_round) {
       built = model.build(state, freedom, true);
       summary = model.solve(built);
