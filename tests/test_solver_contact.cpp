@@ -10,6 +10,7 @@
 #include "contact_simulation.hpp"
 #include "pointcal/datasets/section_files.hpp"
 #include "pointcal/solver/contact_calibration.hpp"
+#include "pointcal/validation/monte_carlo.hpp"
 
 namespace {
 
@@ -127,28 +128,20 @@ TEST(ContactSolve, MonteCarloSigmaIsHonest) {
       z[5 + c].push_back((result.tool_point_tip_mm[c] - tool_eq[c]) / (*result.tool_point_sigma_mm)[c]);
   }
   const char* names[8] = {"delta_2", "delta_3", "delta_4", "delta_5", "delta_6", "tool.x", "tool.y", "tool.z"};
-  double pooled_sum2 = 0.0;
-  int pooled = 0, within3 = 0;
+  std::vector<double> pooled;
   for (int k = 0; k < 8; ++k) {
-    const double mean = std::accumulate(z[k].begin(), z[k].end(), 0.0) / trials;
-    double sum2 = 0.0;
-    for (double v : z[k]) {
-      sum2 += (v - mean) * (v - mean);
-      pooled_sum2 += v * v;
-      within3 += std::abs(v) < 3.0;
-      ++pooled;
-    }
-    const double std_z = std::sqrt(sum2 / (trials - 1));
-    std::printf("  %-8s mean err/sigma %+.3f  std %.3f\n", names[k], mean, std_z);
-    EXPECT_GT(std_z, 0.8) << names[k];
-    EXPECT_LT(std_z, 1.2) << names[k];
-    EXPECT_LT(std::abs(mean), 0.3) << names[k];
+    const pointcal::validation::SigmaCheck c = pointcal::validation::sigma_check(z[k]);
+    std::printf("  %-8s mean err/sigma %+.3f  std %.3f\n", names[k], c.mean, c.std);
+    EXPECT_GT(c.std, 0.8) << names[k];
+    EXPECT_LT(c.std, 1.2) << names[k];
+    EXPECT_LT(std::abs(c.mean), 0.3) << names[k];
+    pooled.insert(pooled.end(), z[k].begin(), z[k].end());
   }
-  const double rms_z = std::sqrt(pooled_sum2 / pooled);
-  std::printf("  pooled rms err/sigma %.3f over %d, within 3 sigma %.1f %%\n", rms_z, pooled, 100.0 * within3 / pooled);
-  EXPECT_GT(rms_z, 0.92);
-  EXPECT_LT(rms_z, 1.08);
-  EXPECT_GT(static_cast<double>(within3) / pooled, 0.98);
+  const pointcal::validation::SigmaCheck all = pointcal::validation::sigma_check(pooled);
+  std::printf("  pooled rms err/sigma %.3f over %d, within 3 sigma %.1f %%\n", all.rms, all.count, 100.0 * all.within_3);
+  EXPECT_GT(all.rms, 0.92);
+  EXPECT_LT(all.rms, 1.08);
+  EXPECT_GT(all.within_3, 0.98);
 }
 
 }  // namespace

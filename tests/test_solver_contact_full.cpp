@@ -19,6 +19,7 @@
 #include "pointcal/datasets/urdf_robot.hpp"
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/solver/contact_calibration.hpp"
+#include "pointcal/validation/monte_carlo.hpp"
 
 #ifdef POINTCAL_HAVE_KDL_PARSER
 #include <kdl/chainfksolverpos_recursive.hpp>
@@ -202,18 +203,11 @@ std::vector<double> monte_carlo_z(const RobotModel& robot, const std::vector<Eig
 }
 
 void expect_honest(const std::vector<double>& z, const char* arm, double rms_low, double rms_high, double share) {
-  double sum2 = 0.0;
-  int within3 = 0;
-  for (double v : z) {
-    sum2 += v * v;
-    within3 += std::abs(v) < 3.0;
-  }
-  const double rms = std::sqrt(sum2 / static_cast<double>(z.size()));
-  std::printf("%s: %zu errors, RMS err/sigma %.3f, %.1f %% within 3 sigma\n", arm, z.size(), rms,
-              100.0 * within3 / z.size());
-  EXPECT_GT(rms, rms_low);
-  EXPECT_LT(rms, rms_high);
-  EXPECT_GE(within3, static_cast<int>(share * static_cast<double>(z.size())));
+  const pointcal::validation::SigmaCheck c = pointcal::validation::sigma_check(z);
+  std::printf("%s: %d errors, RMS err/sigma %.3f, %.1f %% within 3 sigma\n", arm, c.count, c.rms, 100.0 * c.within_3);
+  EXPECT_GT(c.rms, rms_low);
+  EXPECT_LT(c.rms, rms_high);
+  EXPECT_GE(c.within_3, share);
 }
 
 TEST(ContactFullModel, MonteCarloSigmaIsHonest) {

@@ -19,6 +19,7 @@
 #include "pointcal/solver/calibration.hpp"
 #include "pointcal/solver/chain_residual.hpp"
 #include "pointcal/solver/cross_validation.hpp"
+#include "pointcal/validation/monte_carlo.hpp"
 
 using namespace pointcal;
 
@@ -261,19 +262,13 @@ TEST(PsdFullModel, MonteCarloSigmaIsHonest) {
       }
   }
   for (const auto* set : {&z, &z_identified}) {
-    double sum2 = 0.0;
-    int within3 = 0;
-    for (double v : *set) {
-      sum2 += v * v;
-      within3 += std::abs(v) < 3.0;
-    }
-    const double rms = std::sqrt(sum2 / static_cast<double>(set->size()));
-    std::printf("%d trials, %zu errors (%s): RMS err/sigma %.3f, %.1f %% within 3 sigma\n", trials, set->size(),
-                set == &z ? "every estimated origin error and offset" : "identified origin errors and offsets", rms,
-                100.0 * within3 / static_cast<double>(set->size()));
-    EXPECT_GT(rms, 0.85);
-    EXPECT_LT(rms, 1.15);
-    EXPECT_GE(within3, static_cast<int>(0.98 * static_cast<double>(set->size())));
+    const validation::SigmaCheck c = validation::sigma_check(*set);
+    std::printf("%d trials, %d errors (%s): RMS err/sigma %.3f, %.1f %% within 3 sigma\n", trials, c.count,
+                set == &z ? "every estimated origin error and offset" : "identified origin errors and offsets", c.rms,
+                100.0 * c.within_3);
+    EXPECT_GT(c.rms, 0.85);
+    EXPECT_LT(c.rms, 1.15);
+    EXPECT_GE(c.within_3, 0.98);
   }
   EXPECT_GT(z_identified.size(), z.size() / 2);
 }

@@ -21,6 +21,7 @@
 #include "pointcal/solver/calibration.hpp"
 #include "pointcal/solver/cross_validation.hpp"
 #include "pointcal/solver/verdict.hpp"
+#include "pointcal/validation/monte_carlo.hpp"
 
 using namespace pointcal;
 
@@ -172,18 +173,11 @@ TEST(Ur10FactoryCalibration, MonteCarloSigmaIsHonest) {
       if (r.offsets_sigma_rad[static_cast<std::size_t>(i)] && truth.offsets_sigma_rad[static_cast<std::size_t>(i)])
         z.push_back((r.offsets_rad[i] - truth.offsets_rad[i]) / *r.offsets_sigma_rad[static_cast<std::size_t>(i)]);
   }
-  double sum = 0.0, sum2 = 0.0;
-  int within3 = 0;
-  for (double v : z) {
-    sum += v;
-    sum2 += v * v;
-    within3 += std::abs(v) < 3.0;
-  }
-  const double n = static_cast<double>(z.size()), mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
-  std::printf("%d trials, %zu errors: std err/sigma %.3f (mean %+.3f), %.2f %% within 3 sigma (normal: 99.73), "
-              "largest %.2f (trial %d)\n", trials, z.size(), sd, mean, 100.0 * within3 / n, worst, worst_trial);
-  EXPECT_GT(sd, 0.9);
-  EXPECT_LT(sd, 1.1);
-  EXPECT_LT(std::abs(mean), 0.1);
-  EXPECT_GE(within3, static_cast<int>(0.99 * n));
+  const validation::SigmaCheck c = validation::sigma_check(z);
+  std::printf("%d trials, %d errors: std err/sigma %.3f (mean %+.3f), %.2f %% within 3 sigma (normal: 99.73), "
+              "largest %.2f (trial %d)\n", trials, c.count, c.std, c.mean, 100.0 * c.within_3, c.largest, worst_trial);
+  EXPECT_GT(c.std, 0.9);
+  EXPECT_LT(c.std, 1.1);
+  EXPECT_LT(std::abs(c.mean), 0.1);
+  EXPECT_GE(c.within_3, 0.99);
 }

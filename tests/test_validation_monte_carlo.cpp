@@ -40,6 +40,21 @@ TEST(MonteCarloStatistics, MatchHandComputedValues) {
   EXPECT_NEAR(s.rms_sigma_rad, std::sqrt(3.25 / 4.0), 1e-15);
 }
 
+TEST(MonteCarloStatistics, SigmaCheckMatchesHandComputedValues) {
+  // z = {1, -2, 3, 1}: mean 0.75, sample variance 12.75 / 3, rms sqrt(15 / 4),
+  // two within 1.96, three within 3 (|3| is not), largest 3.
+  const validation::SigmaCheck c = validation::sigma_check({1.0, -2.0, 3.0, 1.0});
+  EXPECT_EQ(c.count, 4);
+  EXPECT_DOUBLE_EQ(c.mean, 0.75);
+  EXPECT_NEAR(c.std, std::sqrt(12.75 / 3.0), 1e-15);
+  EXPECT_NEAR(c.rms, std::sqrt(15.0 / 4.0), 1e-15);
+  EXPECT_DOUBLE_EQ(c.coverage_95, 0.5);
+  EXPECT_DOUBLE_EQ(c.within_3, 0.75);
+  EXPECT_DOUBLE_EQ(c.largest, 3.0);
+  EXPECT_EQ(validation::sigma_check({}).count, 0);
+  EXPECT_THROW(validation::sigma_check({1.0, NAN}), std::invalid_argument);
+}
+
 TEST(MonteCarloStatistics, CoverageOfHonestSigmasIsThatOfTheNormal) {
   // Errors drawn with the sigma they report: coverage 0.95 +- 4 binomial
   // sigmas, std of e/sigma 1 +- 4 / sqrt(2N), mean 0 +- 4 / sqrt(N).

@@ -150,6 +150,31 @@ std::uint64_t trial_seed(std::uint64_t seed, int trial) {
   return splitmix64(splitmix64(seed) + static_cast<std::uint64_t>(trial));
 }
 
+SigmaCheck sigma_check(const std::vector<double>& z) {
+  SigmaCheck c;
+  c.count = static_cast<int>(z.size());
+  if (z.empty()) return c;
+  double sum = 0, sum2 = 0;
+  int inside_95 = 0, inside_3 = 0;
+  for (std::size_t k = 0; k < z.size(); ++k) {
+    if (!std::isfinite(z[k])) throw std::invalid_argument("sigma_check: error / sigma " + std::to_string(k) + " is not finite");
+    sum += z[k];
+    sum2 += z[k] * z[k];
+    inside_95 += std::abs(z[k]) <= kZ95;
+    inside_3 += std::abs(z[k]) < 3.0;
+    c.largest = std::max(c.largest, std::abs(z[k]));
+  }
+  const double n = static_cast<double>(z.size());
+  c.mean = sum / n;
+  double ss = 0;
+  for (double v : z) ss += (v - c.mean) * (v - c.mean);
+  c.std = z.size() > 1 ? std::sqrt(ss / (n - 1)) : 0.0;
+  c.rms = std::sqrt(sum2 / n);
+  c.coverage_95 = inside_95 / n;
+  c.within_3 = inside_3 / n;
+  return c;
+}
+
 JointStatistics joint_statistics(int joint, const std::vector<double>& errors_rad, const std::vector<double>& sigmas_rad) {
   if (errors_rad.size() != sigmas_rad.size())
     throw std::invalid_argument("joint_statistics: " + std::to_string(errors_rad.size()) + " errors but " +
@@ -159,25 +184,20 @@ JointStatistics joint_statistics(int joint, const std::vector<double>& errors_ra
   const std::size_t n = errors_rad.size();
   s.trials_identified = static_cast<int>(n);
   if (n == 0) return s;
-  double sum = 0, sum_e2 = 0, sum_s2 = 0;
-  int inside = 0;
+  double sum_e2 = 0, sum_s2 = 0;
   for (std::size_t k = 0; k < n; ++k) {
     const double e = errors_rad[k], sigma = sigmas_rad[k];
     if (!std::isfinite(e) || !std::isfinite(sigma) || !(sigma > 0))
       throw std::invalid_argument("joint_statistics: joint " + std::to_string(joint) + ", trial " + std::to_string(k) +
                                   ": error and sigma must be finite and sigma > 0");
-    const double z = e / sigma;
-    s.error_over_sigma.push_back(z);
-    sum += z;
+    s.error_over_sigma.push_back(e / sigma);
     sum_e2 += e * e;
     sum_s2 += sigma * sigma;
-    if (std::abs(z) <= kZ95) ++inside;
   }
-  s.error_over_sigma_mean = sum / static_cast<double>(n);
-  double ss = 0;
-  for (double z : s.error_over_sigma) ss += (z - s.error_over_sigma_mean) * (z - s.error_over_sigma_mean);
-  s.error_over_sigma_std = n > 1 ? std::sqrt(ss / static_cast<double>(n - 1)) : 0.0;
-  s.coverage_95 = static_cast<double>(inside) / static_cast<double>(n);
+  const SigmaCheck c = sigma_check(s.error_over_sigma);
+  s.error_over_sigma_mean = c.mean;
+  s.error_over_sigma_std = c.std;
+  s.coverage_95 = c.coverage_95;
   s.rms_error_rad = std::sqrt(sum_e2 / static_cast<double>(n));
   s.rms_sigma_rad = std::sqrt(sum_s2 / static_cast<double>(n));
   return s;

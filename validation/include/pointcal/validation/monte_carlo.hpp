@@ -108,6 +108,23 @@ struct TrialResult {
   std::string rejection;               ///< why, when rejected
 };
 
+/// What errors over their reported sigma, z = (estimate - truth) / sigma,
+/// say of the sigma: honest sigma give mean 0, std and rms 1, 95 % within
+/// 1.96 and 99.73 % within 3. The one summary the Monte Carlo command and the
+/// tests' Monte Carlo loops judge sigma by.
+struct SigmaCheck {
+  int count = 0;
+  double mean = 0.0;
+  double std = 0.0;          ///< sample standard deviation (n - 1)
+  double rms = 0.0;          ///< sqrt(mean of z^2)
+  double coverage_95 = 0.0;  ///< share with |z| <= 1.959964
+  double within_3 = 0.0;     ///< share with |z| < 3
+  double largest = 0.0;      ///< the largest |z|
+};
+
+/// Throws std::invalid_argument naming the entry for a non-finite z. Empty: zeros.
+SigmaCheck sigma_check(const std::vector<double>& z);
+
 /// The statistics of one joint over the trials in which it was identified.
 struct JointStatistics {
   int joint = 1;                       ///< 1-based
