@@ -147,3 +147,24 @@ TEST(SolverCalibration, BadRecordsAreNamed) {
   problem.records = records;
   EXPECT_THROW(solver::calibrate(problem), std::invalid_argument);
 }
+
+TEST(SolverCalibration, APsdFrameThatIsNotRigidIsRefusedByName) {
+  // Built in code (the file readers make frames rigid): a PSD frame scaled
+  // by 1 %, or mirrored, would be traced with a wrong inverse and give
+  // wrong crossings; the solver names the PSD instead.
+  const TrueWorld world = test::default_world(17);
+  const auto records = test::aligned_records(world, test::random_pose_specs(world.fixture, {2, 2, 0}, 2), {}, 2);
+  for (const double scale : {1.01, -1.0}) {
+    solver::CalibrationProblem problem = problem_of(world, records, {});
+    problem.fixture.psds[1].T_fixture_psd.linear().col(0) *= scale;
+    try {
+      solver::calibrate(problem);
+      FAIL() << "no exception for a column scaled by " << scale;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("'" + problem.fixture.psds[1].id + "'"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("rigid"), std::string::npos) << e.what();
+    }
+  }
+  // The rigid frames of the same problem are solved.
+  EXPECT_TRUE(solver::calibrate(problem_of(world, records, {})).converged);
+}

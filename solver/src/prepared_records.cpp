@@ -18,6 +18,17 @@ std::vector<PreparedRecord> prepare_records(const CalibrationProblem& problem, s
   if (!(problem.laser.direction_flange.norm() > 0) || !problem.laser.direction_flange.allFinite() ||
       !problem.laser.origin_flange_mm.allFinite())
     throw std::invalid_argument("laser: origin and a non-zero direction must be finite");
+  // The chain residual traces each PSD in its drawn frame and takes the
+  // rotation's transpose as its inverse: a frame that is not rigid would
+  // give wrong crossings without an error. The file readers make them rigid.
+  for (const kinematics::Psd& psd : fixture.psds) {
+    const Eigen::Matrix3d R = psd.T_fixture_psd.linear();
+    if (!psd.T_fixture_psd.matrix().allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-9 ||
+        R.determinant() < 0)
+      throw std::invalid_argument("fixture PSD '" + psd.id +
+                                  "': T_fixture_psd is not a rigid transform (its rotation must be orthonormal, "
+                                  "determinant +1, within 1e-9)");
+  }
   std::vector<PreparedRecord> out;
   for (const records::Record& record : problem.records) {
     const std::string where = "record " + std::to_string(record.id);
