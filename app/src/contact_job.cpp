@@ -87,66 +87,6 @@ datasets::ResultFile result_file_of(const solver::ContactResult& r, int records,
   return f;
 }
 
-std::string summary_of(const ContactJob& job) {
-  const solver::ContactResult& r = job.result;
-  std::ostringstream out;
-  char line[1024];
-  out << "contact calibration (--model " << (r.link_parameters.empty() ? "offsets" : "full")
-      << "): " << job.problem.records.size() << " records"
-      << (job.outliers.empty() ? std::string() : " (" + std::to_string(job.outliers.size()) + " set aside)") << ", "
-      << job.problem.socket_names.size() << " sockets, " << r.status << ", reduced chi2 " << r.reduced_chi2 << "\n";
-  for (int i = 0; i < static_cast<int>(r.offsets_rad.size()); ++i) {
-    if (r.offsets_sigma_rad[i]) {
-      std::snprintf(line, sizeof line, "  delta_%d = %+.6f rad  sigma %.6f  %s\n", i + 1, r.offsets_rad[i],
-                    *r.offsets_sigma_rad[i], r.identifiability[i].c_str());
-    } else {
-      std::snprintf(line, sizeof line, "  delta_%d held: %s\n", i + 1, r.identifiability[i].c_str());
-    }
-    out << line;
-  }
-  int held = 0;
-  for (const solver::LinkParameter& p : r.link_parameters) {
-    if (p.held) {
-      ++held;
-      continue;
-    }
-    if (!p.sigma) {
-      std::snprintf(line, sizeof line, "  %-16s = %+.4f %s  no sigma: %s\n", p.name.c_str(), p.value,
-                    p.component < 3 ? "mm " : "rad", p.identifiability.c_str());
-      out << line;
-      continue;
-    }
-    std::snprintf(line, sizeof line, "  %-16s = %+.4f %s  sigma %.4f  %s\n", p.name.c_str(), p.value,
-                  p.component < 3 ? "mm " : "rad", *p.sigma, p.identifiability.c_str());
-    out << line;
-  }
-  if (held > 0) out << "  " << held << " origin errors held at 0: the data cannot tell them from the others (result.yaml link_parameters says which)\n";
-  const Eigen::Vector3d& c = r.tool_point_tip_mm;
-  std::snprintf(line, sizeof line, "  ball centre (tip frame) [%.3f, %.3f, %.3f] mm%s\n", c.x(), c.y(), c.z(),
-                job.problem.tool_tolerance_mm ? (r.tool_point_sigma_mm ? "" : " (no sigma: covariance failed)")
-                                              : " (exact, not estimated)");
-  out << line;
-  out << "  socket                 records  scatter mm  rms mm\n";
-  for (const solver::SocketScatter& s : r.sockets) {
-    std::snprintf(line, sizeof line, "  %-22s %7d  %10.3f  %6.3f\n", s.socket.c_str(), s.records, s.mean_distance_mm,
-                  s.rms_residual_mm);
-    out << line;
-  }
-  for (const solver::DistanceError& d : r.distances) {
-    std::snprintf(line, sizeof line, "  distance %s - %s: %.3f mm (nominal %.3f, error %+.3f)\n", d.socket_a.c_str(),
-                  d.socket_b.c_str(), d.estimated_mm, d.nominal_mm, d.estimated_mm - d.nominal_mm);
-    out << line;
-  }
-  if (job.held_out) {
-    std::snprintf(line, sizeof line, "  held out (%d %s folds): full %.3f mm, offsets %.3f mm\n", job.held_out->folds,
-                  job.held_out->scheme.c_str(), job.held_out->full_mm, job.held_out->offsets_mm);
-    out << line;
-  }
-  for (const solver::SetAside& o : job.outliers) out << "  set aside: record " << o.record_id << ": " << o.reason << "\n";
-  for (const std::string& w : r.warnings) out << "  warning: " << w << "\n";
-  return out.str();
-}
-
 // `--model full` must not predict what it did not see worse than the
 // offsets alone (an arm too noisy for its many parameters): compared on
 // held-out placements or postures; worse rejects, in words.
@@ -278,7 +218,7 @@ ContactJob run_contact_job(const std::filesystem::path& dataset_dir, const std::
   std::vector<std::filesystem::path> stale;
   if (!job.accepted()) stale.push_back(out_dir / "calibrated.urdf");
   datasets::write_output_set(out_dir, outputs, stale);
-  job.summary = summary_of(job);
+  job.summary = sections_terminal(sections);
   if (job.accepted())
     job.summary += "wrote " + job.calibrated_urdf_path.string() + " (the ball centre is link '" + ball_link + "')\n";
   return job;

@@ -139,7 +139,7 @@ ReportSection& ReportSection::terminal_line(std::string text) {
   return *this;
 }
 
-ReportSection origin_errors_section(const std::vector<solver::LinkParameter>& parameters) {
+ReportSection origin_errors_section(const std::vector<solver::LinkParameter>& parameters, bool kept_in_terminal) {
   ReportSection s{"Joint origin errors (--model full)", {}};
   int held = 0, identified = 0;
   for (const solver::LinkParameter& p : parameters) {
@@ -153,15 +153,20 @@ ReportSection origin_errors_section(const std::vector<solver::LinkParameter>& pa
               true);
   s.paragraph("Per joint, the translation of its origin frame (x, y, z) and the tilt of its axis (tilt_u, tilt_v); "
               "held ones are combinations of the others the data cannot tell apart.");
-  std::vector<std::vector<std::string>> rows{{"parameter", "value", "sigma", "unit", "status"}};
+  std::vector<std::vector<std::string>> rows{{"parameter", "value", "sigma", "unit", "status"}}, kept{rows.front()};
   for (const solver::LinkParameter& p : parameters) {
     char value[32], sigma[32];
     std::snprintf(value, sizeof value, "%+.4f", p.value);
     std::snprintf(sigma, sizeof sigma, "%.4f", p.sigma.value_or(0.0));
     rows.push_back({p.name, value, p.held ? "held" : p.sigma ? sigma : "no sigma", p.component < 3 ? "mm" : "rad",
                     p.identifiability});
+    if (!p.held) kept.push_back(rows.back());
   }
   s.table(std::move(rows));
+  if (kept_in_terminal && kept.size() > 1) {
+    s.table(std::move(kept), true);
+    s.blocks.back().in_reports = false;  // the reports show every row above
+  }
   return s;
 }
 
@@ -208,8 +213,13 @@ std::string section_markdown(const ReportSection& section) {
 
 std::string section_terminal(const ReportSection& section) {
   std::ostringstream s;
+  bool titled = section.title.empty();
   for (const ReportBlock& b : section.blocks) {
     if (!b.in_terminal) continue;
+    if (b.kind == ReportBlock::Kind::table && !titled) {  // a table says what it is
+      s << section.title << ":\n";
+      titled = true;
+    }
     switch (b.kind) {
       case ReportBlock::Kind::paragraph:
       case ReportBlock::Kind::note: s << b.terminal_prefix << b.text << "\n"; break;

@@ -53,12 +53,13 @@ struct ReportSection {
   ReportSection& terminal_line(std::string text);
 };
 
-/// The joint origin errors of `--model full` (contact or PSD data).
-ReportSection origin_errors_section(const std::vector<solver::LinkParameter>& parameters);
+/// The joint origin errors of `--model full` (contact or PSD data); with
+/// `kept_in_terminal` the terminal lists the ones estimated (not held) too.
+ReportSection origin_errors_section(const std::vector<solver::LinkParameter>& parameters, bool kept_in_terminal = false);
 
 /// One section as an HTML fragment, as Markdown ("## title", paragraphs,
 /// lists, tables; no figures), and as terminal lines (its terminal blocks
-/// only: tables in aligned columns).
+/// only: tables in aligned columns, the first one under "title:").
 std::string section_html(const ReportSection& section);
 std::string section_markdown(const ReportSection& section);
 std::string section_terminal(const ReportSection& section);
