@@ -89,7 +89,7 @@ std::string fmt(const char* format, double v) {
 
 TEST(Report, HtmlIsSelfContainedAndEveryChartHasContent) {
   ASSERT_TRUE(fixture().result.converged) << fixture().result.status;
-  const std::string html = app::report_html(inputs_of(fixture()));
+  const std::string html = app::render_report(inputs_of(fixture())).html;
   EXPECT_EQ(html.find("<script"), std::string::npos);
   EXPECT_EQ(count(html, "http://"), count(html, "xmlns=\"http://www.w3.org/2000/svg\""));  // only SVG's namespace
   EXPECT_EQ(count(html, "https://"), 0);
@@ -115,8 +115,9 @@ TEST(Report, HtmlIsSelfContainedAndEveryChartHasContent) {
 
 TEST(Report, NumbersAreTheResultsNumbers) {
   const auto& f = fixture();
-  const std::string html = app::report_html(inputs_of(f));
-  const std::string md = app::report_markdown(inputs_of(f));
+  const app::RenderedReport report = app::render_report(inputs_of(f));
+  const std::string& html = report.html;
+  const std::string& md = report.markdown;
   for (int j = 0; j < 6; ++j) {
     if (!f.result.identifiable[static_cast<std::size_t>(j)]) {
       EXPECT_NE(md.find("| " + std::to_string(j + 1) + " | — |"), std::string::npos) << "joint " << j + 1;
@@ -133,7 +134,7 @@ TEST(Report, NumbersAreTheResultsNumbers) {
   EXPECT_NE(md.find(rms + " µm"), std::string::npos);
   EXPECT_NE(md.find("uncalibrated vs true"), std::string::npos);
   // The terminal's offsets table: the same numbers, joint 1 with its reason.
-  const std::string summary = app::terminal_summary(inputs_of(f));
+  const std::string& summary = report.terminal;
   EXPECT_NE(summary.find("not identifiable: " + f.result.identifiability[0]), std::string::npos) << summary;
   EXPECT_NE(summary.find("chi2/dof " + fmt("%.3f", f.result.reduced_chi2)), std::string::npos) << summary;
   std::istringstream lines(summary);
@@ -165,7 +166,7 @@ TEST(Report, RendersInHeadlessChromiumWithEveryFigureDrawn) {
   const auto dir = std::filesystem::temp_directory_path() / ("pointcal-report-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir / "profile");
   const auto page = dir / "report.html", shot = dir / "shot.png", dom = dir / "dom.html";
-  std::ofstream(page) << app::report_html(inputs_of(fixture()));
+  std::ofstream(page) << app::render_report(inputs_of(fixture())).html;
   const std::string flags = " --headless --no-sandbox --disable-gpu --no-first-run --disable-background-networking"
                             " --disable-component-update --disable-sync --hide-scrollbars --user-data-dir=" +
                             (dir / "profile").string();

@@ -255,8 +255,9 @@ TEST(ReachBound, HoldsEveryPostureAndIsReachedAtFullStretch) {
   planar.joints = {JointDh{0, 100, 0, 0, -3, 3}, JointDh{0, 80, 0, 0, -3, 3}, JointDh{0, 60, 0, 0, -3, 3}};
   const Eigen::VectorXd stretched = Eigen::VectorXd::Zero(3);
   const Eigen::Isometry3d T = flange_pose(planar, stretched);
-  EXPECT_NEAR((T.translation() - reach_bound(planar).centre_base).norm(), reach_bound(planar).radius_mm, 1e-12);
-  EXPECT_NEAR(reach_bound(planar).radius_mm, 240.0, 1e-12);
+  const ReachBound planar_reach = reach_bound(planar);
+  EXPECT_NEAR((T.translation() - planar_reach.centre_base).norm(), planar_reach.radius_mm, 1e-12);
+  EXPECT_NEAR(planar_reach.radius_mm, 240.0, 1e-12);
   EXPECT_FALSE(inverse_kinematics(planar, T, stretched, stretched).empty());
   Eigen::Isometry3d beyond = T;
   beyond.translation().x() += 1e-3;

@@ -371,9 +371,10 @@ void write_outputs(CalibrationJob& job, const std::filesystem::path& dataset_dir
   job.result_path = out_dir / "result.yaml";
   job.report_html_path = out_dir / "report.html";
   job.report_markdown_path = out_dir / "report.md";
+  RenderedReport report = render_report(inputs);
   std::vector<std::pair<std::filesystem::path, std::string>> outputs = {
-      {job.report_html_path, report_html(inputs)},
-      {job.report_markdown_path, report_markdown(inputs)},
+      {job.report_html_path, std::move(report.html)},
+      {job.report_markdown_path, std::move(report.markdown)},
       {job.result_path, datasets::result_to_yaml(result_file_with_comparison(job, dataset_dir, out_dir))}};
   // CONTRACT.md §6 (1.1): the offsets folded into the input URDF; never for a
   // rejected result, which nothing may apply.
@@ -382,7 +383,7 @@ void write_outputs(CalibrationJob& job, const std::filesystem::path& dataset_dir
   const bool full = !job.result.link_parameters.empty();
   if (job.accepted() && (job.dataset.robot.urdf || full))
     outputs.insert(outputs.begin(), {out_dir / "calibrated.urdf", calibrated_urdf_of(job.dataset.robot, job.result)});
-  job.summary = terminal_summary(inputs);
+  job.summary = std::move(report.terminal);
   // A rejected result must not sit beside an earlier run's calibrated.urdf.
   std::vector<std::filesystem::path> stale;
   if (!(job.accepted() && (job.dataset.robot.urdf || full))) stale.push_back(out_dir / "calibrated.urdf");

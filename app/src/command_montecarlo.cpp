@@ -43,12 +43,13 @@ int run_montecarlo(const MonteCarloArgs& args) {
   const std::filesystem::path out = args.out;
   std::filesystem::create_directories(out);
   const bool tty = isatty(fileno(stderr));
-  const MonteCarloSummary summary = validation::run_monte_carlo(scenario, monte_carlo_setup(scenario), options, [&](const TrialResult& r, int done, int total) {
+  const auto progress = [&](const TrialResult& r, int done, int total) {
     if (!r.solved) std::fprintf(stderr, "%smontecarlo: trial %d not solved: %s\n", tty ? "\r\033[K" : "", r.trial + 1,
                                 r.failure.c_str());
     if (tty) std::fprintf(stderr, "\r\033[Kmontecarlo: %d of %d trials", done, total);
     else if (done % 50 == 0 || done == total) std::fprintf(stderr, "montecarlo: %d of %d trials\n", done, total);
-  });
+  };
+  const MonteCarloSummary summary = validation::run_monte_carlo(scenario, monte_carlo_setup(scenario), options, progress);
   if (tty) std::fprintf(stderr, "\n");
   datasets::write_file_atomically(out / "montecarlo.yaml", monte_carlo_yaml(summary));
   datasets::write_file_atomically(out / "montecarlo.html", monte_carlo_html(summary));

@@ -1,17 +1,11 @@
 #include "pointcal/app/contact_report.hpp"
 
-#include <cstdio>
 #include <sstream>
-
 
 namespace pointcal::app {
 namespace {
 
-std::string fmt(const char* format, double v) {
-  char text[64];
-  std::snprintf(text, sizeof text, format, v);
-  return text;
-}
+std::string fmt(const char* format, double v) { return report_number(format, v); }
 
 std::string sigma_text(const std::optional<double>& sigma, const char* format) {
   return sigma ? fmt(format, *sigma) : "held";

@@ -1,12 +1,13 @@
 #include "pointcal/app/monte_carlo_job.hpp"
 
-#include <cmath>
-#include <cstdio>
+#include <algorithm>
 #include <sstream>
+#include <stdexcept>
 
 #include <yaml-cpp/yaml.h>
 
 #include "pointcal/app/calibration_job.hpp"
+#include "pointcal/app/report_section.hpp"
 #include "pointcal/app/simulation_job.hpp"
 #include "pointcal/app/svg_chart.hpp"
 #include "pointcal/datasets/contract_sections.hpp"
@@ -18,12 +19,7 @@ using validation::JointStatistics;
 using validation::MonteCarloSummary;
 using validation::TrialResult;
 
-std::string number(double v) {
-  if (!std::isfinite(v)) return "n/a";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4g", v);
-  return buf;
-}
+std::string number(double v) { return report_number("%.4g", v); }
 
 }  // namespace
 

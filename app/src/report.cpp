@@ -18,12 +18,7 @@ constexpr double kUm = 1e3;
 
 using Rows = std::vector<std::vector<std::string>>;
 
-std::string fmt(const char* format, double v) {
-  if (!std::isfinite(v)) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, v);
-  return buf;
-}
+std::string fmt(const char* format, double v) { return report_number(format, v); }
 
 // A 1-sigma (0: none) in units of `scale`.
 std::string sigma_text(double sigma, const char* format, double scale) {
@@ -381,11 +376,11 @@ std::vector<ReportSection> report_sections(const ReportInputs& in) {
 
 }  // namespace
 
-std::string report_html(const ReportInputs& in) { return sections_html(report_title(in), report_sections(in)); }
-
-std::string report_markdown(const ReportInputs& in) { return sections_markdown(report_title(in), report_sections(in)); }
-
-std::string terminal_summary(const ReportInputs& in) { return sections_terminal(report_sections(in)); }
+RenderedReport render_report(const ReportInputs& in) {
+  const std::vector<ReportSection> sections = report_sections(in);  // checks the inputs first
+  const std::string title = report_title(in);
+  return {sections_html(title, sections), sections_markdown(title, sections), sections_terminal(sections)};
+}
 
 std::vector<std::string> handover_lines(const ReportInputs& in) {
   std::vector<std::string> lines;

@@ -1,6 +1,7 @@
 #include "pointcal/app/report_section.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -139,6 +140,13 @@ ReportSection& ReportSection::terminal_line(std::string text) {
   return *this;
 }
 
+std::string report_number(const char* format, double v) {
+  if (!std::isfinite(v)) return "n/a";
+  char text[64];
+  std::snprintf(text, sizeof text, format, v);
+  return text;
+}
+
 ReportSection origin_errors_section(const std::vector<solver::LinkParameter>& parameters, bool kept_in_terminal) {
   ReportSection s{"Joint origin errors (--model full)", {}};
   int held = 0, identified = 0;
@@ -155,10 +163,8 @@ ReportSection origin_errors_section(const std::vector<solver::LinkParameter>& pa
               "held ones are combinations of the others the data cannot tell apart.");
   std::vector<std::vector<std::string>> rows{{"parameter", "value", "sigma", "unit", "status"}}, kept{rows.front()};
   for (const solver::LinkParameter& p : parameters) {
-    char value[32], sigma[32];
-    std::snprintf(value, sizeof value, "%+.4f", p.value);
-    std::snprintf(sigma, sizeof sigma, "%.4f", p.sigma.value_or(0.0));
-    rows.push_back({p.name, value, p.held ? "held" : p.sigma ? sigma : "no sigma", p.component < 3 ? "mm" : "rad",
+    rows.push_back({p.name, report_number("%+.4f", p.value),
+                    p.held ? "held" : p.sigma ? report_number("%.4f", *p.sigma) : "no sigma", p.component < 3 ? "mm" : "rad",
                     p.identifiability});
     if (!p.held) kept.push_back(rows.back());
   }

@@ -775,17 +775,15 @@ void hold_gauge(const GaugeChoice& g, const std::vector<std::string>& labels, Fr
                                     " (null direction " + describe(components) + "); held at 0";
 }
 
-// Fixes the free offset most aligned with a null direction of the
-// records' Jacobian, if it has one (choose_gauge); false when it has none
-// (or, with a warning when `warn`, when the whole problem is rank deficient
-// in other parameters).
-bool fix_gauge(Built& b, bool warn, const SolverOptions& options, Freedom& freedom, State& state,
-               CalibrationResult& result) {
+// After a solve: fixes the free offset most aligned with a null direction
+// of the records' Jacobian, if it has one (choose_gauge); false when it has
+// none (with a warning when the whole problem is rank deficient in other
+// parameters). Before the first solve: hold_starting_gauges.
+bool fix_gauge(Built& b, const SolverOptions& options, Freedom& freedom, State& state, CalibrationResult& result) {
   const std::optional<GaugeChoice> chosen = choose_gauge(whitened_jacobian(b, true), b.ids, options);
   if (!chosen) {
     // No offset in the records' null space; the full problem (priors
     // included) must still have full rank.
-    if (!warn) return false;
     const Svd svd = analyse(whitened_jacobian(b));
     const double smax = svd.singular_values.size() ? svd.singular_values[0] : 0.0;
     const Eigen::Index last = svd.singular_values.size() - 1;
@@ -855,7 +853,7 @@ ceres::Solver::Summary solve_stage2(const SolverOptions& options, FullModel& mod
       result.iterations += static_cast<int>(summary.iterations.size());
       if (!summary.IsSolutionUsable()) break;
       if (!options.analyse) break;
-      if (!fix_gauge(built, true, options, freedom, state, result)) break;
+      if (!fix_gauge(built, options, freedom, state, result)) break;
     }
     if (!summary.IsSolutionUsable()) break;
   }

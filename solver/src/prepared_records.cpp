@@ -1,6 +1,6 @@
-#include <algorithm>
 #include "prepared_records.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <stdexcept>

@@ -214,11 +214,11 @@ TrialResult run_trial(const sim::Scenario& scenario, const TrialSetup& setup, co
     r.true_offsets_rad = s.truth.joint_offsets_rad;
     const std::unique_ptr<sim::World> world = sim::make_world(s);
     const servo::SessionOptions& session = setup.session;
+    const servo::CellModel model{s.robot, s.laser, s.camera, s.fixture};
     std::vector<records::Record> records;
-    std::optional<Eigen::Isometry3d> start;
+    Eigen::Isometry3d start = w.T_base_fixture_estimate;  // the session's own estimate when it runs
     std::string skipped;
     if (options.session) {
-      const servo::CellModel model{s.robot, s.laser, s.camera, s.fixture};
       servo::Session runner(model, session);
       MemorySink sink;
       const servo::SessionSummary summary =
@@ -228,14 +228,12 @@ TrialResult run_trial(const sim::Scenario& scenario, const TrialSetup& setup, co
       records = std::move(sink.records);
       start = summary.T_base_fixture;
     } else {
-      const servo::CellModel model{s.robot, s.laser, s.camera, s.fixture};
       Eigen::VectorXd q_reference = s.session.view_joints.empty() ? world->readings() : s.session.view_joints.front();
       const servo::PosePlan plan = session.planner
                                        ? session.planner(model, w.T_base_fixture_estimate, q_reference)
                                        : servo::plan_poses(model, w.T_base_fixture_estimate, q_reference, session.plan);
       r.planned = static_cast<int>(plan.poses.size());
       records = truth_aligned_records(*world, plan, session, r.seed, skipped);
-      start = w.T_base_fixture_estimate;
     }
     r.records = static_cast<int>(records.size());
     solver::CalibrationProblem problem = trial_problem(s, setup, std::move(records));

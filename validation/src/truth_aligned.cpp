@@ -50,15 +50,12 @@ std::optional<kinematics::Ray<double>> true_line_base(const sim::WorldTruth& tru
                                  truth.T_base_fixture.linear() * line_fixture.direction};
 }
 
-// The true arm's joints putting the beam on `line_base` at the pose's distance and planned roll, on the planned
-// joints' branch; none when there are none.
-std::optional<Eigen::VectorXd> true_line_joints(const sim::WorldTruth& truth, const servo::PlannedPose& pose,
-                                                const kinematics::Ray<double>& line_base,
-                                                const servo::SessionOptions& session) {
-  // The roll that keeps the planned flange orientation: the roll-0
-  // reference of the true mount may differ from the nominal's (its axis
-  // choice depends on the mount), so measure the planned pose's roll about
-  // the line against the true mount's roll 0.
+// The flange pose on the true line at the pose's distance whose roll about
+// it is the planned pose's: the roll-0 reference of the true mount may
+// differ from the nominal's (its axis choice depends on the mount), so the
+// planned roll is measured against the true mount's roll 0.
+Eigen::Isometry3d planned_roll_on_line(const sim::WorldTruth& truth, const servo::PlannedPose& pose,
+                                       const kinematics::Ray<double>& line_base, const servo::SessionOptions& session) {
   const Eigen::Isometry3d T_roll0 =
       kinematics::flange_pose_on_line(truth.laser, line_base, pose.distance_mm, 0.0, session.plan.roll_reference_base);
   const Eigen::Vector3d u = line_base.direction.normalized();
@@ -69,8 +66,14 @@ std::optional<Eigen::VectorXd> true_line_joints(const sim::WorldTruth& truth, co
   a -= a.dot(u) * u;
   b -= b.dot(u) * u;
   const double roll = std::atan2(u.dot(a.cross(b)), a.dot(b));
-  const Eigen::Isometry3d T_goal = kinematics::flange_pose_on_line(truth.laser, line_base, pose.distance_mm, roll,
-                                                                   session.plan.roll_reference_base);
+  return kinematics::flange_pose_on_line(truth.laser, line_base, pose.distance_mm, roll, session.plan.roll_reference_base);
+}
+
+// The true arm's joints putting the beam on `line_base` at the pose's distance and planned roll, on the planned
+// joints' branch; none when there are none.
+std::optional<Eigen::VectorXd> true_line_joints(const sim::WorldTruth& truth, const servo::PlannedPose& pose,
+                                                const kinematics::Ray<double>& line_base,
+                                                const servo::SessionOptions& session) {
   // An arm with fewer than six joints is planned with the roll free (as
   // servo's planner does): put it on the true beam, whatever its roll.
   std::optional<Eigen::VectorXd> q;
@@ -79,6 +82,7 @@ std::optional<Eigen::VectorXd> true_line_joints(const sim::WorldTruth& truth, co
                                                              truth.joint_offsets_rad, pose.joints);
     if (!on_beam.empty()) q = on_beam.front();
   } else {
+    const Eigen::Isometry3d T_goal = planned_roll_on_line(truth, pose, line_base, session);
     q = kinematics::nearest_inverse_kinematics(truth.robot, T_goal, truth.joint_offsets_rad, pose.joints);
   }
   // The servo starts from the planned joints and stays on their branch.

@@ -12,9 +12,10 @@
 
 namespace pointcal::app {
 
-/// The session of the scenario's session: section (session_options_from_scenario)
-/// and the solve of `pointcal calibrate` with `job`'s options (by default
-/// its defaults: default_job_solver_options, the link priors of --model full).
+/// The session that the scenario's `session:` section asks for
+/// (session_options_from_scenario) and the solve of `pointcal calibrate`
+/// with `job`'s options (by default its own: default_job_solver_options,
+/// the link priors of --model full).
 validation::TrialSetup monte_carlo_setup(const sim::Scenario& scenario, const CalibrationJobOptions& job = {});
 
 /// DIR/montecarlo.yaml's text: trials, solved, joints: [{joint, identifiable,
@@ -22,6 +23,5 @@ validation::TrialSetup monte_carlo_setup(const sim::Scenario& scenario, const Ca
 std::string monte_carlo_yaml(const validation::MonteCarloSummary& summary);
 /// A self-contained page: the table and a histogram of error/sigma per joint.
 std::string monte_carlo_html(const validation::MonteCarloSummary& summary);
-
 
 }  // namespace pointcal::app

@@ -48,10 +48,14 @@ struct ReportInputs {
 /// Empty for a rejected result or without an out_dir.
 std::vector<std::string> handover_lines(const ReportInputs& inputs);
 
-std::string report_html(const ReportInputs& inputs);
-std::string report_markdown(const ReportInputs& inputs);
+/// The three renderings of one report, its sections built once.
+struct RenderedReport {
+  std::string html;      ///< report.html
+  std::string markdown;  ///< report.md
+  std::string terminal;  ///< the summary `calibrate` and `demo` print
+};
 
-/// The terminal summary `calibrate` and `demo` print.
-std::string terminal_summary(const ReportInputs& inputs);
+/// Throws std::invalid_argument without a dataset or a result.
+RenderedReport render_report(const ReportInputs& inputs);
 
 }  // namespace pointcal::app

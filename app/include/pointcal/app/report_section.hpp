@@ -53,6 +53,10 @@ struct ReportSection {
   ReportSection& terminal_line(std::string text);
 };
 
+/// `v` printed with a printf `format` for one number ("%+.4f"); "n/a" when
+/// it is not finite, which no report prints as a number.
+std::string report_number(const char* format, double v);
+
 /// The joint origin errors of `--model full` (contact or PSD data); with
 /// `kept_in_terminal` the terminal lists the ones estimated (not held) too.
 ReportSection origin_errors_section(const std::vector<solver::LinkParameter>& parameters, bool kept_in_terminal = false);

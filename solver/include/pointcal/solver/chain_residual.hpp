@@ -128,10 +128,10 @@ class ChainResidual {
     return sizes;
   }
 
-  /// The residual at any scalar (double or ceres::Jet), for Ceres' dynamic
-  /// auto-diff (CreateAutoDiff). Defined in chain_autodiff.cpp, the one
-  /// translation unit that instantiates it: its Jets would cost every file
-  /// including this header several seconds of compile time.
+  /// The residual on Ceres' Jets, for its dynamic auto-diff (CreateAutoDiff,
+  /// the only caller). Defined in chain_autodiff.cpp, the one translation
+  /// unit that instantiates it: its Jets would cost every file including
+  /// this header several seconds of compile time.
   template <typename T> bool operator()(T const* const* parameters, T* residuals) const;
 
   /// The cost function of this residual (caller owns it), the one the solver
