@@ -212,41 +212,55 @@ TEST(ContactRealPanda, FullModelJudgedThroughCalibratedUrdf) {
                                                                         r.tool_point_tip_mm))};
   };
   const UrdfBall nominal(pointcal::datasets::calibrated_urdf_of(robot, Eigen::VectorXd::Zero(7)));
+  // The floor of the held-out column: the full model fitted on all nine
+  // placements, scored in sample on each. No model of the arm's geometry
+  // fitted on one placement can be expected to score the other eight better.
+  const auto [all, all_ball] = fit(groups, true);
+  std::map<std::string, double> floor;
+  for (const std::string& g : groups) floor[g] = urdf_score(dataset, g, all_ball).consistency_mm;
   std::printf("\n| fitted on | nominal | offsets train | offsets held out | full train | full held out | "
-              "full reduced chi2 | distance error held out: offsets / full |\n|---|---|---|---|---|---|---|---|\n");
-  double sums[5] = {0, 0, 0, 0, 0};
+              "floor: all-placements full fit on the other 8 | full reduced chi2 | "
+              "distance error held out: offsets / full |\n|---|---|---|---|---|---|---|---|---|\n");
+  double sums[6] = {0, 0, 0, 0, 0, 0};
   int full_worse = 0;
   for (const std::string& train : groups) {
     const auto [offsets, offsets_ball] = fit({train}, false);
     const auto [full, full_ball] = fit({train}, true);
-    double held[2] = {0, 0}, distance[2] = {0, 0};
+    double held[3] = {0, 0, 0}, distance[2] = {0, 0};
     for (const std::string& other : groups) {
       if (other == train) continue;
       const auto a = urdf_score(dataset, other, offsets_ball), b = urdf_score(dataset, other, full_ball);
       held[0] += a.consistency_mm / 8.0;
       held[1] += b.consistency_mm / 8.0;
+      held[2] += floor[other] / 8.0;
       distance[0] += a.distance_error_mm / 8.0;
       distance[1] += b.distance_error_mm / 8.0;
     }
-    const double row[5] = {urdf_score(dataset, train, nominal).consistency_mm,
+    const double row[6] = {urdf_score(dataset, train, nominal).consistency_mm,
                            urdf_score(dataset, train, offsets_ball).consistency_mm, held[0],
-                           urdf_score(dataset, train, full_ball).consistency_mm, held[1]};
-    for (int k = 0; k < 5; ++k) sums[k] += row[k] / 9.0;
+                           urdf_score(dataset, train, full_ball).consistency_mm, held[1], held[2]};
+    for (int k = 0; k < 6; ++k) sums[k] += row[k] / 9.0;
     full_worse += held[1] > held[0];
-    std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %.3f / %.3f |\n", train.c_str(), row[0], row[1], row[2],
-                row[3], row[4], full.reduced_chi2, distance[0], distance[1]);
+    // A fit on one placement does not score the others better than the fit on all of them does in sample.
+    EXPECT_GT(held[1], held[2]) << train;
+    std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %.3f / %.3f |\n", train.c_str(), row[0], row[1],
+                row[2], row[3], row[4], row[5], full.reduced_chi2, distance[0], distance[1]);
     // The solver's own scatter of the training sockets is the KDL chain's: calibrated.urdf is the fitted model.
     double scatter = 0;
     int records = 0;
     for (const auto& s : full.sockets) scatter += s.mean_distance_mm * s.records, records += s.records;
     EXPECT_NEAR(scatter / records, row[3], 1e-6) << train;
   }
-  std::printf("| **mean** | %.3f | %.3f | %.3f | %.3f | %.3f | | |\n", sums[0], sums[1], sums[2], sums[3], sums[4]);
-  const auto [all, all_ball] = fit(groups, true);
-  double in_sample = 0;
-  for (const std::string& g : groups) in_sample += urdf_score(dataset, g, all_ball).consistency_mm / 9.0;
-  std::printf("full model fitted on all nine placements, in sample: %.3f mm, reduced chi2 %.2f; "
-              "full held out worse than offsets on %d of 9 placements\n", in_sample, all.reduced_chi2, full_worse);
+  std::printf("| **mean** | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | | |\n", sums[0], sums[1], sums[2], sums[3], sums[4],
+              sums[5]);
+  double in_sample = 0, in_sample_but_high = 0;
+  for (const std::string& g : groups) {
+    in_sample += floor[g] / 9.0;
+    if (g != "high") in_sample_but_high += floor[g] / 8.0;
+  }
+  std::printf("full model fitted on all nine placements, in sample: %.3f mm (%.3f mm without high), reduced chi2 "
+              "%.2f; full held out worse than offsets on %d of 9 placements\n",
+              in_sample, in_sample_but_high, all.reduced_chi2, full_worse);
   // All placements, as `pointcal calibrate` judges them at 0.15 mm play:
   // postures set aside, then each placement left out in turn (the job's
   // held-out comparison), on the kept postures and on all of them.
