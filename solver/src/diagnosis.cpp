@@ -155,8 +155,9 @@ std::vector<std::size_t> step_candidates(const CalibrationProblem& problem, cons
   }
   std::sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
   std::vector<std::size_t> out;
-  for (const auto& [stat, k] : scored) {
+  for (const auto& candidate : scored) {
     if (static_cast<int>(out.size()) >= count) break;
+    const std::size_t k = candidate.second;
     if (std::none_of(out.begin(), out.end(), [&](std::size_t c) { return c + 2 > k && k + 2 > c; })) out.push_back(k);
   }
   // Back to positions in problem.records.
