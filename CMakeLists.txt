@@ -12,11 +12,24 @@ endif()
 # ccache, where installed (scripts/install-deps.sh installs it): a second
 # build directory or worktree of the same tree recompiles only what differs.
 find_program(POINTCAL_CCACHE ccache)
+# With precompiled headers (below) ccache caches only when told that the
+# header's macros and time stamps may be ignored (its "sloppiness"), and a
+# clang header must carry no time stamp.
 if(POINTCAL_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
-  set(CMAKE_C_COMPILER_LAUNCHER ${POINTCAL_CCACHE})
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${POINTCAL_CCACHE})
+  set(ccache_launcher ${CMAKE_COMMAND} -E env CCACHE_SLOPPINESS=pch_defines,time_macros ${POINTCAL_CCACHE})
+  set(CMAKE_C_COMPILER_LAUNCHER ${ccache_launcher})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${ccache_launcher})
+  add_compile_options("$<$<COMPILE_LANG_AND_ID:CXX,Clang>:SHELL:-Xclang -fno-pch-timestamp>")
 endif()
 
+# Link only the shared libraries a program uses (Debian's g++ does by
+# default, clang++ does not): a test program that loaded all of OpenCV's
+# took 0.3 s to start instead of 0.03 s.
+add_link_options(LINKER:--as-needed)
+
+# Precompiled headers for the test files and the command files (CMake's
+# target_precompile_headers): about 15-25 % of their compile time.
+option(POINTCAL_PCH "Precompile the headers the test and command files share" ON)
 option(POINTCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(POINTCAL_BUILD_BENCH "Build the benchmarks in bench/" ON)
 if(POINTCAL_SANITIZE)

@@ -11,7 +11,17 @@ JOBS ?= 2
 # about 30 % of a test file's compile time and most of its link; the code is
 # the same (-g never changes code generation). For full debug info:
 # make CMAKE_FLAGS=-DCMAKE_BUILD_TYPE=RelWithDebInfo (in a fresh BUILD).
-CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" \
+# g++ with LLVM's linker lld, which links the 84 test programs in a fifth of
+# GNU ld's time. clang++ compiles 10 % faster but its code renders the
+# simulated camera frames 1.8 times slower, which the tests spend more on
+# (docs/PERFORMANCE.md, "Build and test time"). In a fresh BUILD:
+# make CXX_COMPILER=clang++ C_COMPILER=clang, or LINKER=bfd for GNU ld.
+CXX_COMPILER ?= g++
+C_COMPILER ?= gcc
+LINKER ?= lld
+CMAKE_FLAGS ?= -DCMAKE_CXX_COMPILER=$(CXX_COMPILER) -DCMAKE_C_COMPILER=$(C_COMPILER) \
+               -DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=$(LINKER) \
+               -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" \
                "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG"
 # The sanitizer pass (make sanitize; CI runs it after make test): the unit tests under AddressSanitizer (with
 # LeakSanitizer) and UndefinedBehaviorSanitizer, in their own build

@@ -26,3 +26,8 @@ set_property(GLOBAL APPEND PROPERTY POINTCAL_LIBRARIES pointcal::app)
 add_executable(pointcal ${command_sources})
 target_link_libraries(pointcal PRIVATE pointcal_app)
 target_compile_options(pointcal PRIVATE -Wall -Wextra -Wpedantic)
+# CLI11 is header-only in Debian (2.1.2) and most of each command file's
+# compile: parsed once (POINTCAL_PCH).
+if(POINTCAL_PCH)
+  target_precompile_headers(pointcal PRIVATE <CLI/CLI.hpp> <Eigen/Core> <string> <vector>)
+endif()

@@ -17,6 +17,7 @@ packages=(
   # Optional for the build, used by bench/peers (the peer comparison and its
   # ctest, which skips without them): Octave's lsqnonlin and scipy.
   octave octave-optim python3-scipy
+  lld                 # the linker of make build and make test (Makefile)
   clang libclang-rt-14-dev   # `make fuzz`: libFuzzer harnesses with ASan/UBSan
 )
 

@@ -79,9 +79,28 @@ target_link_libraries(pointcal_test_support INTERFACE pointcal::kinematics point
 # `make test` builds only this.
 add_custom_target(pointcal_test_programs)
 set(test_executables)  # for NoSanitizerPatterns.EachNamesATest (below)
+# One precompiled header for every test file (POINTCAL_PCH): GoogleTest,
+# Eigen and the standard headers they all include, built once with the
+# first test and reused by the others (their compile flags are the same).
+# Only outside headers: a test that forgets to include a pointcal header
+# still fails to compile. docs/PERFORMANCE.md, "Build and test time".
+set(test_pch_owner)
 foreach(source ${test_sources})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
+  # GCC 12 warns that std::string's inlined memcpy overflows its small
+  # buffer once the string header comes precompiled (a false positive of
+  # -Wstringop-overflow on libstdc++'s own code, in 4 test files).
+  target_compile_options(${name} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-stringop-overflow>)
+  if(POINTCAL_PCH)
+    if(test_pch_owner)
+      target_precompile_headers(${name} REUSE_FROM ${test_pch_owner})
+    else()
+      set(test_pch_owner ${name})
+      target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <Eigen/Dense> <Eigen/Geometry> <algorithm> <cmath>
+                                <filesystem> <functional> <map> <memory> <optional> <sstream> <string> <vector>)
+    endif()
+  endif()
   list(APPEND test_executables $<TARGET_FILE:${name}>)
   add_dependencies(pointcal_test_programs ${name})
   # Ceres explicitly: the auto-diff tests include ceres/jet.h whatever the libraries link.
