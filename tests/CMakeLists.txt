@@ -130,6 +130,18 @@ foreach(source ${test_sources})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${no_sanitizer_filter}"
                        PROPERTIES TIMEOUT 600 LABELS no_sanitizer)
 endforeach()
+# ctest -j2 starts the longest tests first when it knows their times, which
+# it keeps in Testing/Temporary/CTestCostData.txt after every run. A fresh
+# build has none, and ran the tests in file order: the 47 s colour-frame test
+# started among the last and ran alone at the end (ctest 165 s against 135 s
+# with the times known). ctest-cost-data.txt holds the tests that took 2 s or
+# more in one run of make test (name, runs, seconds; no comments: ctest stops
+# reading at a short line); it seeds a build directory that has no times of
+# its own and is never copied over them. A test not in it runs after those.
+set(ctest_cost_data ${PROJECT_BINARY_DIR}/Testing/Temporary/CTestCostData.txt)
+if(NOT EXISTS ${ctest_cost_data})
+  configure_file(${CMAKE_CURRENT_SOURCE_DIR}/ctest-cost-data.txt ${ctest_cost_data} COPYONLY)
+endif()
 # Every pattern of no_sanitizer_tests names at least one test.
 add_test(NAME NoSanitizerPatterns.EachNamesATest
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_no_sanitizer_patterns.sh "${no_sanitizer_filter}" ${test_executables})
