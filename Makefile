@@ -36,12 +36,16 @@ SAN_ENV = ASAN_OPTIONS=detect_leaks=1:check_initialization_order=1:strict_string
           UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
           LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizers/lsan.supp
 
-.PHONY: all deps configure build demo test sanitize bench fuzz fuzz-build clean
+.PHONY: all deps configure build demo test sanitize bench fuzz fuzz-build clean print-cmake-flags
 
 all: build
 
 deps:
 	@bash scripts/install-deps.sh
+
+# CMAKE_FLAGS one argument per line, for scripts/build-profile.sh.
+print-cmake-flags:
+	@printf '%s\n' $(CMAKE_FLAGS)
 
 $(BUILD)/CMakeCache.txt: | deps
 	cmake -S . -B $(BUILD) $(CMAKE_FLAGS)

@@ -3,9 +3,9 @@
 # build-profile) with every compile and link timed by scripts/time-command.sh
 # (no ccache), builds what `make test` builds (TARGET, default
 # pointcal_test_programs; TARGET=all for everything) with the Makefile's
-# flags (-O2 -g1) and tools (CXX_COMPILER, C_COMPILER, LINKER as in the
-# Makefile; default g++, gcc, lld), and prints the CPU time per kind
-# of step and the most expensive translation units and links.
+# CMAKE_FLAGS (-O2 -g1; g++, gcc and lld unless CXX_COMPILER, C_COMPILER,
+# LINKER say otherwise), and prints the CPU time per kind of step and the
+# most expensive translation units and links.
 #
 #   [TARGET=...] scripts/build-profile.sh [BUILD_DIR] [JOBS] [-- extra cmake arguments]
 #
@@ -20,10 +20,10 @@ mkdir -p "$build"
 build="$(cd "$build" && pwd)"
 export POINTCAL_TIME_LOG="$build/time.log"
 launcher="$root/scripts/time-command.sh"
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_COMPILER="${CXX_COMPILER:-g++}" -DCMAKE_C_COMPILER="${C_COMPILER:-gcc}" \
-  -DCMAKE_EXE_LINKER_FLAGS=-fuse-ld="${LINKER:-lld}" \
-  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" \
+# The Makefile's own CMAKE_FLAGS (CXX_COMPILER, C_COMPILER, LINKER from the
+# environment reach them as make variables).
+mapfile -t flags < <(make -s --no-print-directory -C "$root" print-cmake-flags)
+cmake -S "$root" -B "$build" "${flags[@]}" \
   -DCMAKE_CXX_COMPILER_LAUNCHER="$launcher" -DCMAKE_C_COMPILER_LAUNCHER="$launcher" \
   -DCMAKE_CXX_LINKER_LAUNCHER="$launcher" -DCMAKE_C_LINKER_LAUNCHER="$launcher" "$@" >/dev/null
 start=$(date +%s)

@@ -216,8 +216,8 @@ TEST(ContactRealPanda, FullModelJudgedThroughCalibratedUrdf) {
   // placements, scored in sample on each. No model of the arm's geometry
   // fitted on one placement can be expected to score the other eight better.
   const auto [all, all_ball] = fit(groups, true);
-  std::map<std::string, double> floor;
-  for (const std::string& g : groups) floor[g] = urdf_score(dataset, g, all_ball).consistency_mm;
+  std::map<std::string, double> floor_mm;
+  for (const std::string& g : groups) floor_mm[g] = urdf_score(dataset, g, all_ball).consistency_mm;
   std::printf("\n| fitted on | nominal | offsets train | offsets held out | full train | full held out | "
               "floor: all-placements full fit on the other 8 | full reduced chi2 | "
               "distance error held out: offsets / full |\n|---|---|---|---|---|---|---|---|---|\n");
@@ -232,7 +232,7 @@ TEST(ContactRealPanda, FullModelJudgedThroughCalibratedUrdf) {
       const auto a = urdf_score(dataset, other, offsets_ball), b = urdf_score(dataset, other, full_ball);
       held[0] += a.consistency_mm / 8.0;
       held[1] += b.consistency_mm / 8.0;
-      held[2] += floor[other] / 8.0;
+      held[2] += floor_mm[other] / 8.0;
       distance[0] += a.distance_error_mm / 8.0;
       distance[1] += b.distance_error_mm / 8.0;
     }
@@ -255,8 +255,8 @@ TEST(ContactRealPanda, FullModelJudgedThroughCalibratedUrdf) {
               sums[5]);
   double in_sample = 0, in_sample_but_high = 0;
   for (const std::string& g : groups) {
-    in_sample += floor[g] / 9.0;
-    if (g != "high") in_sample_but_high += floor[g] / 8.0;
+    in_sample += floor_mm[g] / 9.0;
+    if (g != "high") in_sample_but_high += floor_mm[g] / 8.0;
   }
   std::printf("full model fitted on all nine placements, in sample: %.3f mm (%.3f mm without high), reduced chi2 "
               "%.2f; full held out worse than offsets on %d of 9 placements\n",
