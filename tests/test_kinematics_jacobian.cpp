@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <random>
+#include <stdexcept>
+#include <vector>
 
 #include "pointcal/kinematics/forward_kinematics.hpp"
 #include "pointcal/kinematics/jacobian.hpp"
@@ -103,5 +105,26 @@ TEST(Jacobian, DerivativeWithRespectToOffsetEqualsDerivativeWithRespectToReading
     const Eigen::Vector3d v =
         (flange_pose(robot, q, dp).translation() - flange_pose(robot, q, dm).translation()) / (2 * kStepRad);
     EXPECT_LT((J.block<3, 1>(0, i) - v).norm(), 1e-5) << "joint " << i + 1;
+  }
+}
+
+TEST(Jacobian, FromKeptFramesEqualsFromJointsAndTheLastFrameIsTheFlange) {
+  // The overloads a solver uses to evaluate many times (storage kept from
+  // call to call): the frames' last one times the tool frame is flange_pose,
+  // bit for bit, and the Jacobian from them is the one from the joints; a
+  // frame list of the wrong length is refused. Reused storage of another
+  // arm's size must not leak into the result.
+  std::mt19937 rng(47);
+  std::vector<Eigen::Isometry3d> frames(11, Eigen::Isometry3d::Identity());
+  Matrix6X J = Matrix6X::Constant(6, 9, 7.0);
+  for (const RobotModel& robot : arms()) {
+    const Eigen::VectorXd q = random_joints(robot.joint_count(), rng);
+    link_frames(robot, q, frames);
+    ASSERT_EQ(frames.size(), static_cast<std::size_t>(robot.joint_count() + 1)) << robot.name;
+    EXPECT_EQ((frames.back() * robot.T_linkN_flange).matrix(), flange_pose(robot, q).matrix()) << robot.name;
+    geometric_jacobian(robot, frames, J);
+    EXPECT_EQ(J, geometric_jacobian(robot, q)) << robot.name;
+    frames.pop_back();
+    EXPECT_THROW(geometric_jacobian(robot, frames, J), std::invalid_argument) << robot.name;
   }
 }

@@ -26,16 +26,20 @@ Eigen::Isometry3d flange_pose(const RobotModel& model, const Eigen::VectorXd& q)
 }
 
 std::vector<Eigen::Isometry3d> link_frames(const RobotModel& model, const Eigen::VectorXd& joints) {
-  require_size(model, joints.size(), "joint values");
   std::vector<Eigen::Isometry3d> frames;
-  frames.reserve(model.joints.size() + 1);
-  frames.push_back(model.T_base_link0);
+  link_frames(model, joints, frames);
+  return frames;
+}
+
+void link_frames(const RobotModel& model, const Eigen::VectorXd& joints, std::vector<Eigen::Isometry3d>& frames) {
+  require_size(model, joints.size(), "joint values");
+  frames.resize(model.joints.size() + 1);
+  frames[0] = model.T_base_link0;
   for (std::size_t i = 0; i < model.joints.size(); ++i) {
     const JointDh& joint = model.joints[i];
-    frames.push_back(frames.back() *
-                     link_transform<double>(model.convention, joint, joints[static_cast<Eigen::Index>(i)] + joint.theta_offset_rad));
+    frames[i + 1] = frames[i] * link_transform<double>(model.convention, joint,
+                                                       joints[static_cast<Eigen::Index>(i)] + joint.theta_offset_rad);
   }
-  return frames;
 }
 
 }  // namespace pointcal::kinematics

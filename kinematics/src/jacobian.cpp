@@ -1,5 +1,8 @@
 #include "pointcal/kinematics/jacobian.hpp"
 
+#include <stdexcept>
+#include <string>
+
 #include "pointcal/kinematics/forward_kinematics.hpp"
 
 namespace pointcal::kinematics {
@@ -25,16 +28,23 @@ void joint_axis(const RobotModel& model, const std::vector<Eigen::Isometry3d>& f
 }  // namespace
 
 Matrix6X geometric_jacobian(const RobotModel& model, const Eigen::VectorXd& joints) {
-  const std::vector<Eigen::Isometry3d> frames = link_frames(model, joints);
+  Matrix6X J;
+  geometric_jacobian(model, link_frames(model, joints), J);
+  return J;
+}
+
+void geometric_jacobian(const RobotModel& model, const std::vector<Eigen::Isometry3d>& frames, Matrix6X& J) {
+  if (frames.size() != model.joints.size() + 1)
+    throw std::invalid_argument("geometric Jacobian: " + std::to_string(frames.size()) + " link frames for " +
+                                std::to_string(model.joint_count()) + " joints (link_frames gives one more)");
   const Eigen::Vector3d p_flange = (frames.back() * model.T_linkN_flange).translation();
-  Matrix6X J(6, model.joint_count());
+  J.resize(6, model.joint_count());
   for (std::size_t i = 0; i < model.joints.size(); ++i) {
     Eigen::Vector3d z, o;
     joint_axis(model, frames, i, z, o);
     J.block<3, 1>(0, static_cast<Eigen::Index>(i)) = z.cross(p_flange - o);
     J.block<3, 1>(3, static_cast<Eigen::Index>(i)) = z;
   }
-  return J;
 }
 
 std::vector<Eigen::Matrix4d> flange_pose_derivatives(const RobotModel& model, const Eigen::VectorXd& joints) {

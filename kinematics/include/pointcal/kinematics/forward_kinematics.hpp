@@ -66,4 +66,8 @@ Eigen::Isometry3d flange_pose(const RobotModel& model, const Eigen::VectorXd& q)
 /// at `joints` = q + delta; the flange is T_base_link_N * T_linkN_flange.
 std::vector<Eigen::Isometry3d> link_frames(const RobotModel& model, const Eigen::VectorXd& joints);
 
+/// The same into `frames` (resized to N+1), whose storage a caller that
+/// evaluates many times keeps from call to call.
+void link_frames(const RobotModel& model, const Eigen::VectorXd& joints, std::vector<Eigen::Isometry3d>& frames);
+
 }  // namespace pointcal::kinematics

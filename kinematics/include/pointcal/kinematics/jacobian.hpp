@@ -19,6 +19,11 @@ using Matrix6X = Eigen::Matrix<double, 6, Eigen::Dynamic>;
 /// derivative with respect to the readings q and to the offsets delta.
 Matrix6X geometric_jacobian(const RobotModel& model, const Eigen::VectorXd& joints);
 
+/// The same from the link frames at those joints (link_frames), into `J`
+/// (resized to 6 x N): no forward kinematics of its own, for a caller that
+/// has the frames already.
+void geometric_jacobian(const RobotModel& model, const std::vector<Eigen::Isometry3d>& frames, Matrix6X& J);
+
 /// d T_base_flange / d delta_i (= d / d q_i) as 4x4 matrices, one per joint:
 /// hat(xi_i) * T_base_flange with xi_i the joint's unit twist in the base frame.
 std::vector<Eigen::Matrix4d> flange_pose_derivatives(const RobotModel& model,
