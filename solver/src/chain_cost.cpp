@@ -216,8 +216,10 @@ void ChainResidual::write_jacobians(const ArmState& arm, const EnteringRay& ente
   // Whitened, and to the blocks: the entering ray is R_fixture_base (base ray - t).
   const int n = joint_count(), m = chain_length(), rows = residual_count();
   const int laser_block = n + 2 + m, link_block = n + 3 + m;
-  const Eigen::MatrixXd W_by_entry = sqrt_information_ * raw_derivative_;  // rows x 6
-  const Eigen::MatrixXd W_by_base = W_by_entry * both(entering.R_fixture_base);  // d(whitened) / d(base-frame ray)
+  Eigen::MatrixXd& W_by_entry = w_by_entry_;  // rows x 6 (member scratch: no allocation per evaluation)
+  Eigen::MatrixXd& W_by_base = w_by_base_;    // d(whitened) / d(base-frame ray)
+  W_by_entry.noalias() = sqrt_information_ * raw_derivative_;
+  W_by_base.noalias() = W_by_entry * both(entering.R_fixture_base);
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   auto block = [&](int b, int size) { return Eigen::Map<RowMajor>(jacobians[b], rows, size); };
   // The base-frame beam's move by the twist (v, w) about p, for a parameter moving it so.
@@ -232,7 +234,8 @@ void ChainResidual::write_jacobians(const ArmState& arm, const EnteringRay& ente
   if (jacobians[n]) block(n, 4) = W_by_entry * entering.by_rotation;
   if (jacobians[n + 1]) block(n + 1, 3) = W_by_entry * entering.by_translation;
   if (m > 0) {
-    const Eigen::MatrixXd W_by_deviation = sqrt_information_ * whitened_;
+    Eigen::MatrixXd& W_by_deviation = w_by_deviation_;
+    W_by_deviation.noalias() = sqrt_information_ * whitened_;
     for (int k = 0; k < m; ++k)
       if (jacobians[n + 2 + k]) block(n + 2 + k, 4) = W_by_deviation.middleCols(4 * k, 4);
   }

@@ -94,12 +94,15 @@ class ChainResidual {
   /// holds the lit ones in chain order; `joints_q_rad` the joint readings;
   /// `sqrt_information` (2 * lit count square) multiplies the raw residual.
   /// `link_tilt_axes` (link_errors.hpp, one pair per joint) adds the block of
-  /// the origin errors (`--model full`); empty: the offsets model.
+  /// the origin errors (`--model full`); empty: the offsets model. With
+  /// them, `general_chain` is `kinematics::to_general_chain(*robot)` where
+  /// the caller has it (one for many records), else made here.
   ChainResidual(std::shared_ptr<const kinematics::RobotModel> robot, const kinematics::LaserBeam& laser,
                 std::vector<Eigen::Isometry3d> T_fixture_psd_drawn, std::vector<bool> lit,
                 Eigen::VectorXd joints_q_rad, std::vector<Eigen::Vector2d> readings_mm,
                 Eigen::MatrixXd sqrt_information,
-                std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> link_tilt_axes = {})
+                std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> link_tilt_axes = {},
+                std::shared_ptr<const kinematics::RobotModel> general_chain = nullptr)
       : robot_(std::move(robot)),
         tilt_axes_(std::move(link_tilt_axes)),
         laser_(laser),
@@ -109,7 +112,9 @@ class ChainResidual {
         q_(std::move(joints_q_rad)),
         readings_(std::move(readings_mm)),
         sqrt_information_(std::move(sqrt_information)) {
-    if (with_links()) general_ = std::make_shared<const kinematics::RobotModel>(kinematics::to_general_chain(*robot_));
+    if (with_links())
+      general_ = general_chain ? std::move(general_chain)
+                               : std::make_shared<const kinematics::RobotModel>(kinematics::to_general_chain(*robot_));
   }
 
   int joint_count() const { return robot_->joint_count(); }
@@ -163,7 +168,7 @@ class ChainResidual {
     std::optional<kinematics::RobotModel> corrected;  ///< with links: the corrected general chain
     Eigen::Isometry3d T_base_flange = Eigen::Isometry3d::Identity();
     kinematics::Matrix6X J;
-    std::vector<Eigen::Isometry3d> frames;  ///< with links: kinematics::link_frames
+    std::vector<Eigen::Isometry3d> frames;  ///< for Jet evaluations: kinematics::link_frames
     bool with_derivatives = false;
     bool valid = false;
   };
@@ -176,29 +181,32 @@ class ChainResidual {
   /// between blocks, and the solver runs Ceres with num_threads = 1.
   template <typename T> const ArmState& arm_at(T const* const* parameters, bool derivatives) const {
     const int n = joint_count(), m = chain_length();
-    Eigen::VectorXd joints(n);
-    for (int i = 0; i < n; ++i) joints[i] = q_[i] + value_of(parameters[i][0]);
-    std::vector<double> links;
-    if (with_links())
-      for (int k = 0; k < kLinkComponents * n; ++k) links.push_back(value_of(parameters[n + 3 + m][k]));
+    const int link_count = with_links() ? kLinkComponents * n : 0;
+    const T* links = with_links() ? parameters[n + 3 + m] : nullptr;
     ArmState& a = arm_;
-    const bool same_arm = a.valid && a.joints == joints && a.links == links;
+    // Compared in place: no allocation on the evaluations that find the arm unchanged.
+    bool same_arm = a.valid && a.joints.size() == n && static_cast<int>(a.links.size()) == link_count;
+    for (int i = 0; same_arm && i < n; ++i) same_arm = a.joints[i] == q_[i] + value_of(parameters[i][0]);
+    for (int k = 0; same_arm && k < link_count; ++k) same_arm = a.links[static_cast<std::size_t>(k)] == value_of(links[k]);
     if (same_arm && (a.with_derivatives || !derivatives)) return a;
     a.valid = false;  // until the arm below is complete (a throw leaves no half-updated state behind)
     if (!same_arm) {  // else only the derivatives are missing (a solver's step is evaluated without, then with them)
-      a.joints = std::move(joints);
-      a.links = std::move(links);
+      a.joints.resize(n);
+      for (int i = 0; i < n; ++i) a.joints[i] = q_[i] + value_of(parameters[i][0]);
+      a.links.resize(static_cast<std::size_t>(link_count));
+      for (int k = 0; k < link_count; ++k) a.links[static_cast<std::size_t>(k)] = value_of(links[k]);
       a.corrected.reset();
       if (with_links()) a.corrected = corrected_arm(a.links);
-      const kinematics::RobotModel& arm_model = a.corrected ? *a.corrected : *robot_;
-      a.T_base_flange = kinematics::flange_pose(arm_model, a.joints);
     }
     const kinematics::RobotModel& model = a.corrected ? *a.corrected : *robot_;
-    a.with_derivatives = derivatives;
-    if (derivatives) {
-      a.J = kinematics::geometric_jacobian(model, a.joints);
-      if (with_links()) a.frames = kinematics::link_frames(model, a.joints);
+    if (derivatives) {  // one pass of forward kinematics for the pose and the twists
+      kinematics::link_frames(model, a.joints, a.frames);
+      a.T_base_flange = a.frames.back() * model.T_linkN_flange;
+      kinematics::geometric_jacobian(model, a.frames, a.J);
+    } else {
+      a.T_base_flange = kinematics::flange_pose(model, a.joints);
     }
+    a.with_derivatives = derivatives;
     a.valid = true;
     return a;
   }
@@ -264,6 +272,7 @@ class ChainResidual {
 
   mutable ArmState arm_;                                    // the last evaluation's arm (arm_at)
   mutable Eigen::MatrixXd raw_derivative_, whitened_;  // Evaluate's, sized once
+  mutable Eigen::MatrixXd w_by_entry_, w_by_base_, w_by_deviation_;  // write_jacobians', sized once
   mutable Eigen::VectorXd raw_;
   mutable std::vector<Eigen::Matrix<double, 6, 4>> deviation_scratch_;
 };
