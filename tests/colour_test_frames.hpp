@@ -85,7 +85,10 @@ class ColourFrameRenderer {
       : camera_(std::move(pinhole)), fixture_(std::move(fixture)) {
     for (const auto& tag : fixture_.tags) {
       codes_.push_back(tag_code(tag.id));
-      T_tag_fixture_.push_back(tag.T_fixture_tag.inverse());
+      const Eigen::Isometry3d T_tag_fixture = tag.T_fixture_tag.inverse();
+      Eigen::Matrix<double, 2, 3> A;
+      A << T_tag_fixture.linear().topLeftCorner<2, 2>(), T_tag_fixture.translation().head<2>();
+      in_plane_.push_back(A);
     }
     lo_ = Eigen::Vector2d::Constant(1e300), hi_ = -lo_;
     for (const auto& tag : fixture_.tags) {
@@ -134,10 +137,15 @@ class ColourFrameRenderer {
 
  private:
   // 0 background, 1 plate, 2 label white, 3 label black.
+  // The tags are looked at only inside their bounding box (lo_, hi_, which
+  // holds every label), each through the in-plane part of T_tag_fixture
+  // (the plate point has z = 0): the same sums as the full transform.
   int material(const Eigen::Vector2d& q, const FrameSpec& s) const {
-    for (std::size_t i = 0; i < fixture_.tags.size(); ++i) {
+    const bool near_tags = q.x() >= lo_.x() && q.x() <= hi_.x() && q.y() >= lo_.y() && q.y() <= hi_.y();
+    for (std::size_t i = 0; near_tags && i < fixture_.tags.size(); ++i) {
       const auto& tag = fixture_.tags[i];
-      const Eigen::Vector3d local = T_tag_fixture_[i] * Eigen::Vector3d(q.x(), q.y(), 0);
+      const Eigen::Matrix<double, 2, 3>& A = in_plane_[i];
+      const Eigen::Vector2d local(A(0, 0) * q.x() + A(0, 1) * q.y() + A(0, 2), A(1, 0) * q.x() + A(1, 1) * q.y() + A(1, 2));
       const double cell = tag.size_mm / 8.0, half = 5.0 * cell;
       if (std::abs(local.x()) >= half || std::abs(local.y()) >= half) continue;
       const int col = std::min(9, static_cast<int>((local.x() + half) / cell));
@@ -246,7 +254,7 @@ class ColourFrameRenderer {
   vision::CameraModel camera_;
   kinematics::Fixture fixture_;
   std::vector<std::vector<std::uint8_t>> codes_;
-  std::vector<Eigen::Isometry3d> T_tag_fixture_;
+  std::vector<Eigen::Matrix<double, 2, 3>> in_plane_;  // per tag: fixture (x, y, 1) to the tag frame's (x, y)
   Eigen::Vector2d lo_, hi_;
 };
 
