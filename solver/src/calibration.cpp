@@ -148,6 +148,30 @@ struct Freedom {
   std::vector<bool> link;    // per origin error (5 n, `--model full`); empty otherwise
 };
 
+/// A cost function that evaluates another it does not own: the problem
+/// built for each solve owns this small forwarder, FullModel keeps the
+/// record's cost (and its cached arm) from one problem to the next.
+class ForwardedCost final : public ceres::CostFunction {
+ public:
+  explicit ForwardedCost(const ceres::CostFunction& cost) : cost_(cost) {
+    set_num_residuals(cost.num_residuals());
+    *mutable_parameter_block_sizes() = cost.parameter_block_sizes();
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    return cost_.Evaluate(parameters, residuals, jacobians);
+  }
+
+ private:
+  const ceres::CostFunction& cost_;
+};
+
+struct Svd {
+  Eigen::VectorXd singular_values;  // descending, of the column-scaled Jacobian
+  Eigen::MatrixXd V;
+  Eigen::VectorXd scale;            // the column norms the Jacobian was divided by (1 for a zero column)
+  double condition = 0;
+};
+
 struct Built {
   std::unique_ptr<ceres::Problem> problem;
   std::vector<ceres::ResidualBlockId> data_blocks;  // one per record
@@ -162,6 +186,7 @@ struct Built {
   int data_residuals = 0;
   Eigen::MatrixXd jacobian;  // whitened_jacobian's, at the values of the last solve
   bool jacobian_current = false;
+  std::optional<Svd> analysis;  // analyse(jacobian), while jacobian_current (analysis_at)
 };
 
 /// One more free tangent coordinate of `b`: what it is, its label and its prior.
@@ -200,7 +225,10 @@ class FullModel {
         records_(std::move(records)),
         layout_(detail::parameter_layout(problem, options, records_)),
         sqrt_information_(records_.size()) {
-    if (options.full_model) tilt_axes_ = link_tilt_axes(problem.robot);
+    if (options.full_model) {
+      tilt_axes_ = link_tilt_axes(problem.robot);
+      general_ = std::make_shared<const kinematics::RobotModel>(kinematics::to_general_chain(problem.robot));
+    }
   }
 
   const std::vector<PreparedRecord>& records() const { return records_; }
@@ -231,7 +259,8 @@ class FullModel {
     const PreparedRecord& rec = records_[r];
     std::vector<Eigen::Isometry3d> drawn;
     for (int psd : rec.chain_psd) drawn.push_back(problem_.fixture.psds[static_cast<std::size_t>(psd)].T_fixture_psd);
-    return ChainResidual(robot_, problem_.laser, drawn, rec.lit, rec.joints_q_rad, rec.readings_mm, W, tilt_axes_);
+    return ChainResidual(robot_, problem_.laser, drawn, rec.lit, rec.joints_q_rad, rec.readings_mm, W, tilt_axes_,
+                         general_);
   }
 
   std::vector<double*> blocks_of(std::size_t r, State& s) const {
@@ -249,24 +278,30 @@ class FullModel {
   /// Raw residual (mm) of record r and its Jacobian with respect to the
   /// readings q (= with respect to the offsets, since theta = q + delta).
   bool raw_residual(std::size_t r, State& s, Eigen::VectorXd& e, Eigen::MatrixXd* J_q) const {
-    const ChainResidual res = residual(r, Eigen::MatrixXd::Identity(2 * records_[r].readings_mm.size(),
-                                                                    2 * records_[r].readings_mm.size()));
-    std::unique_ptr<ceres::CostFunction> cost(ChainResidual::Create(res));
+    // One unwhitened cost function per record, made on first use and kept
+    // (its arm's pose stays cached between calls at the same values).
+    if (raw_costs_.empty()) raw_costs_.resize(records_.size());
+    std::unique_ptr<ceres::CostFunction>& cost = raw_costs_[r];
+    const int rows = 2 * static_cast<int>(records_[r].readings_mm.size());
+    if (!cost) cost.reset(ChainResidual::Create(residual(r, Eigen::MatrixXd::Identity(rows, rows))));
     const std::vector<double*> blocks = blocks_of(r, s);
-    const int n = robot_->joint_count(), rows = res.residual_count();
+    const int n = robot_->joint_count();
     e.resize(rows);
     std::vector<double*> jacobians(blocks.size(), nullptr);
-    std::vector<Eigen::VectorXd> columns;
-    if (J_q) {
-      columns.assign(static_cast<std::size_t>(n), Eigen::VectorXd(rows));
-      for (int i = 0; i < n; ++i) jacobians[i] = columns[i].data();
-    }
-    if (!cost->Evaluate(blocks.data(), e.data(), J_q ? jacobians.data() : nullptr)) return false;
-    if (J_q) {
+    if (J_q) {  // column i of the (column-major) rows x n matrix is the rows x 1 block of offset i
       J_q->resize(rows, n);
-      for (int i = 0; i < n; ++i) J_q->col(i) = columns[i];
+      for (int i = 0; i < n; ++i) jacobians[static_cast<std::size_t>(i)] = J_q->col(i).data();
     }
-    return true;
+    return cost->Evaluate(blocks.data(), e.data(), J_q ? jacobians.data() : nullptr);
+  }
+
+  /// Record r's whitened cost function (its current sqrt_information_),
+  /// made on first use and kept until its weights change (update_weights).
+  const ceres::CostFunction& whitened_cost(std::size_t r) const {
+    if (whitened_costs_.empty()) whitened_costs_.resize(records_.size());
+    std::unique_ptr<ceres::CostFunction>& cost = whitened_costs_[r];
+    if (!cost) cost.reset(ChainResidual::Create(residual(r, sqrt_information_[r])));
+    return *cost;
   }
 
   /// Whether every record's beam reaches each PSD of its chain at `s`.
@@ -299,6 +334,7 @@ class FullModel {
           W != sqrt_information_[r]) {
         changed = true;
         sqrt_information_[r] = std::move(W);
+        if (r < whitened_costs_.size()) whitened_costs_[r].reset();  // made again with the new weights
       }
     }
     return changed;
@@ -316,9 +352,9 @@ class FullModel {
       ceres::LossFunction* loss = nullptr;
       if (with_loss && options_.loss == RobustLoss::huber) loss = new ceres::HuberLoss(options_.loss_scale);
       if (with_loss && options_.loss == RobustLoss::cauchy) loss = new ceres::CauchyLoss(options_.loss_scale);
-      const ChainResidual res = residual(r, sqrt_information_[r]);
-      b.data_residuals += res.residual_count();
-      b.data_blocks.push_back(p.AddResidualBlock(ChainResidual::Create(res), loss, blocks_of(r, s)));
+      const ceres::CostFunction& cost = whitened_cost(r);
+      b.data_residuals += cost.num_residuals();
+      b.data_blocks.push_back(p.AddResidualBlock(new ForwardedCost(cost), loss, blocks_of(r, s)));
     }
     for (double* q : {s.q_base_fixture.data(), s.q_base_fixture_2.data()})
       if (p.HasParameterBlock(q)) p.SetManifold(q, new ceres::EigenQuaternionManifold);
@@ -446,6 +482,9 @@ class FullModel {
   detail::ParameterLayout layout_;
   std::vector<Eigen::MatrixXd> sqrt_information_;
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> tilt_axes_;  // `--model full` only
+  std::shared_ptr<const kinematics::RobotModel> general_;                 // `--model full` only: the general chain
+  mutable std::vector<std::unique_ptr<ceres::CostFunction>> raw_costs_;    // raw_residual's, one per record
+  mutable std::vector<std::unique_ptr<ceres::CostFunction>> whitened_costs_;  // whitened_cost's, one per record
 };
 
 /// Whitened Jacobian over the free blocks at the current values; with
@@ -465,6 +504,7 @@ Eigen::MatrixXd whitened_jacobian(Built& b, bool data_only = false) {
     for (int r = 0; r < crs.num_rows; ++r)
       for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) b.jacobian(r, crs.cols[k]) = crs.values[k];
     b.jacobian_current = true;
+    b.analysis.reset();
   }
   if (!data_only || b.jacobian.size() == 0) return b.jacobian;
   return b.jacobian.topRows(b.data_residuals);
@@ -482,12 +522,6 @@ std::string describe(const std::vector<std::pair<std::string, double>>& componen
   return out.str();
 }
 
-struct Svd {
-  Eigen::VectorXd singular_values;  // descending, of the column-scaled Jacobian
-  Eigen::MatrixXd V;
-  double condition = 0;
-};
-
 Svd analyse(const Eigen::MatrixXd& J) {
   if (J.size() == 0) {  // the residuals could not be evaluated at this state: nothing to analyse
     Svd none;
@@ -502,6 +536,7 @@ Svd analyse(const Eigen::MatrixXd& J) {
   Svd out;
   out.singular_values = svd.singularValues();
   out.V = svd.matrixV();
+  out.scale = std::move(scale);
   if (out.singular_values.size() && J.rows() < J.cols()) {
     // fewer rows than parameters: the missing singular values are zero
     Eigen::VectorXd s = Eigen::VectorXd::Zero(J.cols());
@@ -512,6 +547,16 @@ Svd analyse(const Eigen::MatrixXd& J) {
   const double smin = out.singular_values.size() ? out.singular_values[out.singular_values.size() - 1] : 0.0;
   out.condition = smin > 0 ? smax / smin : std::numeric_limits<double>::infinity();
   return out;
+}
+
+/// analyse() of the whole whitened Jacobian of `b` (priors' rows too), made
+/// once per solution: the gauge check after a solve and the analysis share it.
+const Svd& analysis_at(Built& b) {
+  if (!b.jacobian_current || !b.analysis) {
+    const Eigen::MatrixXd J = whitened_jacobian(b);
+    b.analysis = analyse(J);
+  }
+  return *b.analysis;
 }
 
 std::vector<std::pair<std::string, double>> components_of(const Eigen::VectorXd& v,
@@ -784,7 +829,7 @@ bool fix_gauge(Built& b, const SolverOptions& options, Freedom& freedom, State& 
   if (!chosen) {
     // No offset in the records' null space; the full problem (priors
     // included) must still have full rank.
-    const Svd svd = analyse(whitened_jacobian(b));
+    const Svd& svd = analysis_at(b);
     const double smax = svd.singular_values.size() ? svd.singular_values[0] : 0.0;
     const Eigen::Index last = svd.singular_values.size() - 1;
     if (last >= 0 && svd.singular_values[last] <= options.null_tolerance * smax)
@@ -941,8 +986,7 @@ void parameter_values(Built& built, State& state, CalibrationResult& result) {
 // Jacobian, its weak directions named; per joint why its offset is weak ("" when not).
 std::vector<std::string> weak_offsets_at(Built& built, const SolverOptions& options, int n, Svd& svd_out,
                                          CalibrationResult& result) {
-  const Eigen::MatrixXd J = whitened_jacobian(built);
-  svd_out = analyse(J);
+  svd_out = analysis_at(built);
   const Svd& svd = svd_out;
   result.singular_values = svd.singular_values;
   result.condition_number = svd.condition;
@@ -965,30 +1009,39 @@ std::vector<std::string> weak_offsets_at(Built& built, const SolverOptions& opti
   return weak_reason;
 }
 
+/// The covariance of the free parameters, (J^T J)^+ in the tangent space,
+/// from the SVD of the column-scaled whitened Jacobian J D^-1 = U S V^T at
+/// the solution (the one the analysis made): D^-1 V S^-2 V^T D^-1, with the
+/// last `null_rank` singular values dropped (a pseudo-inverse across the
+/// nuisance's null directions). None when a kept singular value is below
+/// 1e-7 of the largest: rank deficient (Ceres' DENSE_SVD test, its
+/// min_reciprocal_condition_number of 1e-14 on the squares, here on the
+/// scaled Jacobian, where units do not count).
+std::optional<Eigen::MatrixXd> covariance_from(const Svd& svd, int null_rank) {
+  const Eigen::Index m = svd.singular_values.size();
+  if (m == 0 || svd.V.cols() != m || svd.scale.size() != m || null_rank >= m) return std::nullopt;
+  const double smax = svd.singular_values[0];
+  Eigen::VectorXd inverse_squared = Eigen::VectorXd::Zero(m);
+  for (Eigen::Index k = 0; k < m - null_rank; ++k) {
+    if (!(smax > 0) || !(svd.singular_values[k] >= 1e-7 * smax)) return std::nullopt;
+    inverse_squared[k] = 1.0 / (svd.singular_values[k] * svd.singular_values[k]);
+  }
+  const Eigen::MatrixXd DV = svd.scale.cwiseInverse().asDiagonal() * svd.V;
+  return Eigen::MatrixXd(DV * inverse_squared.asDiagonal() * DV.transpose());
+}
+
 // The covariance of the free parameters (nuisance null directions by the
 // pseudo-inverse), their sigmas, correlations, and each offset's identifiability.
 void covariance_at(Built& built, const Svd& svd, const SolverOptions& options, int n,
                    const std::vector<std::string>& weak_reason, CalibrationResult& result) {
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::DENSE_SVD;
-  co.null_space_rank = 0;
-  co.num_threads = 1;
-  ceres::Covariance covariance(co);
-  std::vector<const double*> blocks(built.free_blocks.begin(), built.free_blocks.end());
   const int m = static_cast<int>(built.labels.size());
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov(m, m);
-  bool covariance_ok = covariance.Compute(blocks, built.problem.get()) &&
-                       covariance.GetCovarianceMatrixInTangentSpace(blocks, cov.data());
-  const std::vector<Eigen::VectorXd> nuisance = covariance_ok ? std::vector<Eigen::VectorXd>{}
-                                                              : nuisance_gauges(svd, built.ids);
+  std::optional<Eigen::MatrixXd> full = covariance_from(svd, 0);
+  const std::vector<Eigen::VectorXd> nuisance = full ? std::vector<Eigen::VectorXd>{} : nuisance_gauges(svd, built.ids);
   std::vector<bool> undetermined(built.labels.size(), false);
   if (!nuisance.empty()) {
     // The offsets do not take part in these null directions: their covariance
     // is the pseudo-inverse's whatever fixes the gauge.
-    co.null_space_rank = static_cast<int>(nuisance.size());
-    ceres::Covariance pseudo_inverse(co);
-    covariance_ok = pseudo_inverse.Compute(blocks, built.problem.get()) &&
-                    pseudo_inverse.GetCovarianceMatrixInTangentSpace(blocks, cov.data());
+    full = covariance_from(svd, static_cast<int>(nuisance.size()));
     for (const Eigen::VectorXd& v : nuisance) {
       result.warnings.push_back("not determined by the records (no offset depends on it; no sigma given): " +
                                 describe(components_of(v, built.labels)));
@@ -996,6 +1049,8 @@ void covariance_at(Built& built, const Svd& svd, const SolverOptions& options, i
         if (std::abs(v[c]) > 0.1) undetermined[static_cast<std::size_t>(c)] = true;
     }
   }
+  const bool covariance_ok = full && full->rows() == m;
+  const Eigen::MatrixXd cov = covariance_ok ? *full : Eigen::MatrixXd();
   if (!covariance_ok) {
     result.warnings.push_back("covariance not computed: the whitened Jacobian is rank deficient at the solution "
                               "(condition number " + std::to_string(svd.condition) + ")");
