@@ -30,11 +30,14 @@ void BM_FullModel(benchmark::State& state) {
   const solver::CalibrationProblem problem = problem_with(static_cast<int>(state.range(0)));
   solver::SolverOptions options;
   options.analyse = state.range(1) != 0;
+  int iterations = 0;
   for (auto _ : state) {
     const solver::CalibrationResult r = solver::calibrate(problem, options);
     if (!r.converged) state.SkipWithError(r.status.c_str());
     benchmark::DoNotOptimize(r.offsets_rad.data());
+    iterations = r.iterations;
   }
+  state.counters["solver_iterations"] = iterations;  // Ceres iterations of one calibrate, every stage
   state.SetComplexityN(state.range(0));
 }
 BENCHMARK(BM_FullModel)->ArgsProduct({{8, 32, 128, 1024}, {0, 1}})->Unit(benchmark::kMillisecond)->Complexity();
