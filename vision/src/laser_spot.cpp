@@ -69,11 +69,11 @@ struct GaussianWindowError {
   std::vector<Sample> samples;
 };
 
-/// The colour path's refinement of a clipped spot: the Gaussian fit over the
-/// window's unclipped pixels, started wide and high (the plateau hides the
-/// peak). False when the fit is unusable.
-bool gaussian_refine_clipped(LaserSpotDetection& spot, const cv::Point& p, int rw, const cv::Mat& saturation_source,
-                             double saturation_level, const detail::SignedContrast& signed_at) {
+/// The colour path's Gaussian fit of an unclipped spot over the window,
+/// started wide and high (the spot may be wider than the grey path's).
+/// False when the fit is unusable.
+bool gaussian_refine_wide(LaserSpotDetection& spot, const cv::Point& p, int rw, const cv::Mat& saturation_source,
+                          double saturation_level, const detail::SignedContrast& signed_at) {
   std::vector<GaussianWindowError::Sample> samples;
   for (int r = p.y - rw; r <= p.y + rw; ++r)
     for (int c = p.x - rw; c <= p.x + rw; ++c)
@@ -232,13 +232,21 @@ LaserSpotResult spot_from_contrast(const cv::Mat& contrast, const cv::Mat& satur
     }
   if (!(sw > 0)) return none("no spot: the centre window holds no contrast");
   spot.pixel_px = Eigen::Vector2d(su / sw, sv / sw);
+  if (search.centre_clipped_from_ring && spot.saturated_px > 0) {
+    // Whatever the method: a Gaussian through a clipped core is the wrong
+    // model, and the filled plateau's centroid is biased by its rim.
+    const ClippedCentre centre =
+        centre_clipped_spot(p, rw, saturation_source, saturation_level, signed_at, k.peaks[best], spot.pixel_px,
+                            spot.saturated_px);
+    if (!centre.centre) return none(centre.reason);
+    spot.pixel_px = *centre.centre;
+    return {spot, ""};
+  }
   if (o.method == SpotCentreMethod::gaussian_fit &&
-      !(search.fit_when_clipped
-            ? gaussian_refine_clipped(spot, p, rw, saturation_source, saturation_level, signed_at)
+      !(search.centre_clipped_from_ring
+            ? gaussian_refine_wide(spot, p, rw, saturation_source, saturation_level, signed_at)
             : gaussian_refine(spot, p, rw, saturation_source, saturation_level, signed_at)))
     return none("the Gaussian fit of the spot failed");
-  if (o.method != SpotCentreMethod::gaussian_fit && search.fit_when_clipped && spot.saturated_px > 0)
-    gaussian_refine_clipped(spot, p, rw, saturation_source, saturation_level, signed_at);
   return {spot, ""};
 }
 

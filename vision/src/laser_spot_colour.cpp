@@ -87,7 +87,7 @@ ContrastSearch colour_search(const LaserSpotOptions& o, LaserChannel channel) {
   search.min_contrast = o.min_contrast_chroma;
   search.max_saturated_px = INT_MAX;  // the clipped core is filled, not a reason to refuse
   search.window_fits_blob = true;
-  search.fit_when_clipped = true;
+  search.centre_clipped_from_ring = true;
   search.roi_margin_px = 2 * o.colour_background_radius_px + 8;
   search.what = describe(channel);
   return search;

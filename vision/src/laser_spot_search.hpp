@@ -2,8 +2,10 @@
 // Internal to vision/src: the search for one spot in a contrast image that
 // the grey (laser_spot.cpp) and colour (laser_spot_colour.cpp) paths share.
 #include <functional>
+#include <optional>
 #include <string>
 
+#include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
 
 #include "pointcal/vision/laser_spot.hpp"
@@ -21,11 +23,12 @@ struct ContrastSearch {
   /// Centre window at least the candidate's extent + 2 px (an over-exposed
   /// colour spot is wider than the grey window); false: the fixed window.
   bool window_fits_blob = false;
-  /// A spot with clipped pixels is centred by the Gaussian fit over its
-  /// unclipped tail (the clipped plateau's sharp rim, sampled by the pixel
-  /// grid, biases a centroid by up to a tenth of a pixel); the centroid stays
-  /// when the fit fails.
-  bool fit_when_clipped = false;
+  /// A spot with clipped pixels is centred from its unclipped ring
+  /// (centre_clipped_spot: the clipped plateau's sharp rim, sampled by the
+  /// pixel grid, biases a centroid by up to 0.3 px), or refused when the ring
+  /// and the core disagree; an unclipped one as the method says (the
+  /// Gaussian fit started wide).
+  bool centre_clipped_from_ring = false;
   /// >= 0: candidates are searched within this margin of the pixels reaching
   /// min_contrast (not over every pixel above half of it); -1: everywhere.
   int roi_margin_px = -1;
@@ -38,6 +41,26 @@ struct ContrastSearch {
 LaserSpotResult spot_from_contrast(const cv::Mat& contrast, const cv::Mat& saturation_source, double saturation_level,
                                    const SignedContrast& signed_at, const LaserSpotOptions& options,
                                    const ContrastSearch& search);
+
+/// A centre, or none and the reason.
+struct ClippedCentre {
+  std::optional<Eigen::Vector2d> centre;
+  std::string reason;  ///< empty when `centre` is set
+};
+
+/// The centre of a spot whose core clips (laser_spot_clipped.cpp): circles
+/// fitted to where the signed contrast of the window (centre `p`, radius
+/// `rw`; the pixels of `clipped_source` at or above `saturation_level` left
+/// out) crosses 15, 30 and 45 % of `plateau` (the filled core's contrast),
+/// with one centre. None (the reason says why and what to do) when fewer than
+/// two levels' crossings make a circle around the core, when the levels alone
+/// disagree on the centre by more than 0.3 px, or when it lies more than 1 px
+/// from `centroid` (the plateau's weighted centroid). A core of at most 20
+/// clipped pixels (`clipped_px`) whose ring makes no two circles keeps the
+/// centroid. docs/COLOUR.md.
+ClippedCentre centre_clipped_spot(const cv::Point& p, int rw, const cv::Mat& clipped_source, double saturation_level,
+                                  const SignedContrast& signed_at, double plateau, const Eigen::Vector2d& centroid,
+                                  int clipped_px);
 
 /// The colour paths (laser_spot_colour.cpp); images are CV_8UC3, checked by the caller.
 LaserSpotResult locate_colour_pair(const cv::Mat& laser_on, const cv::Mat& laser_off, const LaserSpotOptions& options);
