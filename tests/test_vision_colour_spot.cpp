@@ -211,27 +211,94 @@ TEST_F(ColourFrames, TheLaserColourDecides) {
   EXPECT_FALSE(vision::locate_laser_spot_single(red, {}, green_options).spot);
 }
 
+// An over-exposed spot (peak 20000, sigma 2.5 px: every channel clips over
+// a disc of several pixels, the white core, with blooming) on draw `index`
+// of plate `plate` (frame(plate, index), its lamps and glints included),
+// seen through a 128 x 128 window of the sensor around the spot: the same
+// pinhole with its principal point shifted by the window's corner, so the
+// renderer draws exactly that part of the full frame (the light gradient
+// aside) at a hundredth of the cost. The truth is the renderer's own spot
+// centre in the window.
 TEST_F(ColourFrames, AnOverExposedWhiteCoreIsCentredFromItsRing) {
-  // A spot so bright that every channel clips over a disc of several pixels
-  // (the white core), with blooming: still within 0.1 px, on every plate.
+  // 100 draws per plate, single frame and on/off pair. Every centre returned
+  // within kTolerancePx of the truth; a refusal (the core and the ring
+  // disagree) is allowed but counted, and kept rare.
+  constexpr int kDraws = 100;
+  constexpr double kTolerancePx = 0.1;
+  constexpr int kMaxRefusedPerPlate = 2;  // per path, of kDraws
+  const kinematics::Fixture fixture = test::four_tag_fixture();
+  for (int plate = 0; plate < static_cast<int>(std::size(kPlates)); ++plate) {
+    std::vector<double> single_px, pair_px;
+    int single_over = 0, pair_over = 0, single_refused = 0, pair_refused = 0;
+    for (int i = 0; i < kDraws; ++i) {
+      FrameSpec s = frame(plate, i);
+      s.spots[0].peak = 20000.0;
+      s.spots[0].sigma_px = 2.5;
+      const cv::Point corner(static_cast<int>(std::lround(s.spots[0].centre_px.x())) - 64,
+                             static_cast<int>(std::lround(s.spots[0].centre_px.y())) - 64);
+      vision::CameraModel window = test::test_camera(false);
+      window.width_px = window.height_px = 128;
+      window.cx_px -= corner.x, window.cy_px -= corner.y;
+      const Eigen::Vector2d shift(corner.x, corner.y);
+      s.spots[0].centre_px -= shift;
+      for (auto& lamp : s.lamps) lamp.centre_px -= shift;
+      for (auto& glint : s.glints) glint.centre_px -= shift;
+      const test::colour::ColourFrameRenderer r(window, fixture);
+      const cv::Mat on = r.render(s), off = r.render(laser_off(s));
+      const Eigen::Vector2d truth = s.spots[0].centre_px;
+      cv::Mat planes[3];
+      cv::split(on, planes);
+      ASSERT_EQ(planes[0].at<std::uint8_t>(64, 64), 255) << kPlates[plate].name << " draw " << i << ": the core is white";
+      ASSERT_EQ(planes[1].at<std::uint8_t>(64, 64), 255) << kPlates[plate].name << " draw " << i;
+      const auto single = vision::locate_laser_spot_single(on, {});
+      const auto pair = vision::locate_laser_spot(on, off);
+      for (const auto* result : {&single, &pair}) {
+        const bool is_single = result == &single;
+        if (!result->spot) {
+          ++(is_single ? single_refused : pair_refused);
+          std::cout << kPlates[plate].name << " draw " << i << (is_single ? " single" : " pair")
+                    << " refused: " << result->reason << "\n";
+          EXPECT_NE(result->reason.find("over-exposed"), std::string::npos)
+              << kPlates[plate].name << " draw " << i << ": " << result->reason;
+          continue;
+        }
+        EXPECT_GT(result->spot->saturated_px, 20);
+        const double error = (result->spot->pixel_px - truth).norm();
+        (is_single ? single_px : pair_px).push_back(error);
+        (is_single ? single_over : pair_over) += error > kTolerancePx;
+        EXPECT_LT(error, kTolerancePx) << kPlates[plate].name << " draw " << i << (is_single ? " single" : " pair")
+                                       << ": centre " << result->spot->pixel_px.transpose() << ", truth "
+                                       << truth.transpose();
+      }
+    }
+    EXPECT_LE(single_refused, kMaxRefusedPerPlate) << kPlates[plate].name;
+    EXPECT_LE(pair_refused, kMaxRefusedPerPlate) << kPlates[plate].name;
+    std::cout << kPlates[plate].name << ": over-exposed spot, " << kDraws << " draws; single worst " << worst(single_px)
+              << " px, over " << kTolerancePx << " px " << single_over << ", refused " << single_refused
+              << "; pair worst " << worst(pair_px) << " px, over " << pair_over << ", refused " << pair_refused << "\n";
+  }
+}
+
+TEST_F(ColourFrames, ALopsidedOverExposedSpotIsRefusedNotCentred) {
+  // An over-exposed spot with a second, weaker one merged into its side (a
+  // reflection, a double beam): one blob, no centre to be had. The clipped
+  // core and the ring disagree; the answer is a refusal that says so.
   for (int plate = 0; plate < static_cast<int>(std::size(kPlates)); ++plate) {
     FrameSpec s = frame(plate, 9);
     s.spots[0].peak = 20000.0;
     s.spots[0].sigma_px = 2.5;
-    const cv::Mat on = renderer().render(s);
-    cv::Mat planes[3];
-    cv::split(on, planes);
-    const cv::Point c(static_cast<int>(std::lround(s.spots[0].centre_px.x())),
-                      static_cast<int>(std::lround(s.spots[0].centre_px.y())));
-    ASSERT_EQ(planes[0].at<std::uint8_t>(c), 255) << "the core is white (blue clipped too)";
-    ASSERT_EQ(planes[1].at<std::uint8_t>(c), 255);
-    const auto single = vision::locate_laser_spot_single(on, {});
-    ASSERT_TRUE(single.spot) << kPlates[plate].name << ": " << single.reason;
-    EXPECT_GT(single.spot->saturated_px, 20);
-    EXPECT_LT((single.spot->pixel_px - s.spots[0].centre_px).norm(), 0.1) << kPlates[plate].name;
-    const auto pair = vision::locate_laser_spot(on, renderer().render(laser_off(s)));
-    ASSERT_TRUE(pair.spot) << kPlates[plate].name << ": " << pair.reason;
-    EXPECT_LT((pair.spot->pixel_px - s.spots[0].centre_px).norm(), 0.1) << kPlates[plate].name;
+    test::colour::Spot side = s.spots[0];
+    side.centre_px.x() += 6.0;
+    side.peak = 3000.0;
+    s.spots.push_back(side);
+    const cv::Mat on = renderer().render(s), off = renderer().render(laser_off(s));
+    for (const auto& result : {vision::locate_laser_spot_single(on, {}), vision::locate_laser_spot(on, off)}) {
+      std::cout << kPlates[plate].name << ": " << (result.spot ? "centre " : "refused: ") << result.reason;
+      if (result.spot) std::cout << result.spot->pixel_px.transpose() << " main " << s.spots[0].centre_px.transpose();
+      std::cout << "\n";
+      EXPECT_FALSE(result.spot) << kPlates[plate].name;
+      EXPECT_NE(result.reason.find("over-exposed spot: "), std::string::npos) << result.reason;
+    }
   }
 }
 
