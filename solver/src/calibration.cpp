@@ -16,6 +16,7 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <Eigen/SVD>
 
 #include "pointcal/kinematics/forward_kinematics.hpp"
@@ -295,6 +296,28 @@ class FullModel {
     return cost->Evaluate(blocks.data(), e.data(), J_q ? jacobians.data() : nullptr);
   }
 
+  /// The raw residual's Jacobian with respect to the joint readings of
+  /// record r at `s` (= with respect to the offsets). From the whitened
+  /// cost where it has one, unwhitened (W^-1 of its Jacobian): after a solve
+  /// that cost already holds the Jacobian at the solution (ChainResidual::
+  /// Evaluate keeps it), where the raw one would evaluate the record again.
+  bool joint_jacobian(std::size_t r, State& s, Eigen::MatrixXd& J_q) const {
+    if (r >= whitened_costs_.size() || !whitened_costs_[r]) {
+      Eigen::VectorXd e;
+      return raw_residual(r, s, e, &J_q);
+    }
+    const ceres::CostFunction& cost = *whitened_costs_[r];
+    const std::vector<double*> blocks = blocks_of(r, s);
+    const int n = robot_->joint_count(), rows = cost.num_residuals();
+    Eigen::VectorXd whitened(rows);
+    Eigen::MatrixXd J_w(rows, n);
+    std::vector<double*> jacobians(blocks.size(), nullptr);
+    for (int i = 0; i < n; ++i) jacobians[static_cast<std::size_t>(i)] = J_w.col(i).data();
+    if (!cost.Evaluate(blocks.data(), whitened.data(), jacobians.data())) return false;
+    J_q = sqrt_information_[r].partialPivLu().solve(J_w);  // W is square and invertible (whitening)
+    return true;
+  }
+
   /// Record r's whitened cost function (its current sqrt_information_),
   /// made on first use and kept until its weights change (update_weights).
   const ceres::CostFunction& whitened_cost(std::size_t r) const {
@@ -325,9 +348,8 @@ class FullModel {
     const std::size_t count = subset ? subset->size() : records_.size();
     for (std::size_t i = 0; i < count; ++i) {
       const std::size_t r = subset ? (*subset)[i] : i;
-      Eigen::VectorXd e;
       Eigen::MatrixXd J_q;
-      const bool with_joints = s_q2 > 0 && raw_residual(r, s, e, &J_q);
+      const bool with_joints = s_q2 > 0 && joint_jacobian(r, s, J_q);
       Eigen::MatrixXd W =
           detail::whitening(records_[r].residual_covariance(problem_.noise.psd_mm, with_joints ? s_q2 : 0.0, J_q));
       if (W.rows() != sqrt_information_[r].rows() || W.cols() != sqrt_information_[r].cols() ||

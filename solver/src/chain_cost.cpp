@@ -5,6 +5,7 @@
 // ray and deviation 10), and the steps are chained by 6 x 6 products, where
 // dynamic auto-diff would run the whole path once per stride of 8
 // parameters. The arm is in double with its twists, as in operator().
+#include <algorithm>
 #include <type_traits>
 
 #include <ceres/jet.h>
@@ -111,8 +112,44 @@ ceres::CostFunction* ChainResidual::Create(const ChainResidual& residual) {
   return new Cost(residual);
 }
 
+bool ChainResidual::at_evaluated(double const* const* parameters) const {
+  if (!last_.valid) return false;
+  std::size_t at = 0;
+  for (std::size_t b = 0; b < block_sizes_.size(); ++b)
+    for (int c = 0; c < block_sizes_[b]; ++c)
+      if (parameters[b][c] != last_.values[at++]) return false;
+  return true;
+}
+
 bool ChainResidual::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  return jacobians ? evaluate<true>(parameters, residuals, jacobians) : evaluate<false>(parameters, residuals, nullptr);
+  const std::vector<int>& sizes = block_sizes_;
+  const int rows = residual_count();
+  // Without derivatives always evaluated: the Jet path's residual may differ
+  // from the double path's in the last bit, and a caller must get the same
+  // value whatever was evaluated before.
+  if (!jacobians) return evaluate<false>(parameters, residuals, nullptr);
+  if (!at_evaluated(parameters)) {
+    // With derivatives: every block's (the next call may ask for others), kept.
+    last_.valid = false;
+    if (last_.jacobians.size() != sizes.size()) {  // the storage, once per cost function
+      last_.residuals.resize(static_cast<std::size_t>(rows));
+      last_.jacobians.resize(sizes.size());
+      last_.pointers.resize(sizes.size());
+      for (std::size_t b = 0; b < sizes.size(); ++b) {
+        last_.jacobians[b].resize(static_cast<std::size_t>(rows * sizes[b]));
+        last_.pointers[b] = last_.jacobians[b].data();
+      }
+    }
+    last_.values.clear();
+    for (std::size_t b = 0; b < sizes.size(); ++b)
+      last_.values.insert(last_.values.end(), parameters[b], parameters[b] + sizes[b]);
+    if (!evaluate<true>(parameters, last_.residuals.data(), last_.pointers.data())) return false;
+    last_.valid = true;
+  }
+  std::copy(last_.residuals.begin(), last_.residuals.end(), residuals);
+  for (std::size_t b = 0; b < sizes.size(); ++b)
+    if (jacobians[b]) std::copy(last_.jacobians[b].begin(), last_.jacobians[b].end(), jacobians[b]);
+  return true;
 }
 
 template <bool D>
@@ -141,7 +178,7 @@ bool ChainResidual::evaluate(double const* const* parameters, double* residuals,
   const Vector3<S7> direction_fixture = R_fixture_base * base_ray.direction.cast<S7>();
 
   if (!trace_psds<D>(parameters, {values(origin_fixture), values(direction_fixture)})) return false;
-  Eigen::Map<Eigen::VectorXd>(residuals, residual_count()).noalias() = sqrt_information_ * raw_;
+  Eigen::Map<Eigen::VectorXd>(residuals, residual_count()).noalias() = sqrt_information_.lazyProduct(raw_);
   if constexpr (D) {
     EnteringRay entering;
     for (int r = 0; r < 3; ++r)
@@ -214,12 +251,14 @@ template <bool D> bool ChainResidual::trace_psds(double const* const* parameters
 
 void ChainResidual::write_jacobians(const ArmState& arm, const EnteringRay& entering, double** jacobians) const {
   // Whitened, and to the blocks: the entering ray is R_fixture_base (base ray - t).
+  // The products are a few rows by at most 6: coefficient by coefficient
+  // (lazyProduct), not through the general matrix product's blocking.
   const int n = joint_count(), m = chain_length(), rows = residual_count();
   const int laser_block = n + 2 + m, link_block = n + 3 + m;
   Eigen::MatrixXd& W_by_entry = w_by_entry_;  // rows x 6 (member scratch: no allocation per evaluation)
   Eigen::MatrixXd& W_by_base = w_by_base_;    // d(whitened) / d(base-frame ray)
-  W_by_entry.noalias() = sqrt_information_ * raw_derivative_;
-  W_by_base.noalias() = W_by_entry * both(entering.R_fixture_base);
+  W_by_entry.noalias() = sqrt_information_.lazyProduct(raw_derivative_);
+  W_by_base.noalias() = W_by_entry.lazyProduct(both(entering.R_fixture_base));
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   auto block = [&](int b, int size) { return Eigen::Map<RowMajor>(jacobians[b], rows, size); };
   // The base-frame beam's move by the twist (v, w) about p, for a parameter moving it so.
@@ -230,20 +269,20 @@ void ChainResidual::write_jacobians(const ArmState& arm, const EnteringRay& ente
   };
   const Eigen::Vector3d p_flange = arm.T_base_flange.translation();
   for (int i = 0; i < n; ++i)
-    if (jacobians[i]) block(i, 1).noalias() = W_by_base * twist(arm.J.col(i).head<3>(), arm.J.col(i).tail<3>(), p_flange);
-  if (jacobians[n]) block(n, 4) = W_by_entry * entering.by_rotation;
-  if (jacobians[n + 1]) block(n + 1, 3) = W_by_entry * entering.by_translation;
+    if (jacobians[i]) block(i, 1).noalias() = W_by_base.lazyProduct(twist(arm.J.col(i).head<3>(), arm.J.col(i).tail<3>(), p_flange));
+  if (jacobians[n]) block(n, 4).noalias() = W_by_entry.lazyProduct(entering.by_rotation);
+  if (jacobians[n + 1]) block(n + 1, 3).noalias() = W_by_entry.lazyProduct(entering.by_translation);
   if (m > 0) {
     Eigen::MatrixXd& W_by_deviation = w_by_deviation_;
-    W_by_deviation.noalias() = sqrt_information_ * whitened_;
+    W_by_deviation.noalias() = sqrt_information_.lazyProduct(whitened_);
     for (int k = 0; k < m; ++k)
       if (jacobians[n + 2 + k]) block(n + 2 + k, 4) = W_by_deviation.middleCols(4 * k, 4);
   }
-  if (jacobians[laser_block]) block(laser_block, 4) = W_by_base * entering.by_mount;
+  if (jacobians[laser_block]) block(laser_block, 4).noalias() = W_by_base.lazyProduct(entering.by_mount);
   if (with_links() && jacobians[link_block]) {
     auto out = block(link_block, kLinkComponents * n);
     auto link_column = [&](const Eigen::Vector3d& v, const Eigen::Vector3d& w, const Eigen::Vector3d& p, int c) {
-      out.col(c).noalias() = W_by_base * twist(v, w, p);
+      out.col(c).noalias() = W_by_base.lazyProduct(twist(v, w, p));
     };
     add_link_twists(arm, link_column);
   }

@@ -115,6 +115,12 @@ class ChainResidual {
     if (with_links())
       general_ = general_chain ? std::move(general_chain)
                                : std::make_shared<const kinematics::RobotModel>(kinematics::to_general_chain(*robot_));
+    block_sizes_.assign(static_cast<std::size_t>(joint_count()), 1);
+    block_sizes_.push_back(4);
+    block_sizes_.push_back(3);
+    for (int k = 0; k < chain_length(); ++k) block_sizes_.push_back(4);
+    block_sizes_.push_back(4);
+    if (with_links()) block_sizes_.push_back(kLinkComponents * joint_count());
   }
 
   int joint_count() const { return robot_->joint_count(); }
@@ -123,15 +129,7 @@ class ChainResidual {
   bool with_links() const { return !tilt_axes_.empty(); }
 
   /// The parameter block sizes in order (see the file comment).
-  std::vector<int> block_sizes() const {
-    std::vector<int> sizes(static_cast<std::size_t>(joint_count()), 1);
-    sizes.push_back(4);
-    sizes.push_back(3);
-    for (int k = 0; k < chain_length(); ++k) sizes.push_back(4);
-    sizes.push_back(4);
-    if (with_links()) sizes.push_back(kLinkComponents * joint_count());
-    return sizes;
-  }
+  const std::vector<int>& block_sizes() const { return block_sizes_; }
 
   /// The residual on Ceres' Jets, for its dynamic auto-diff (CreateAutoDiff,
   /// the only caller). Defined in chain_autodiff.cpp, the one translation
@@ -156,6 +154,12 @@ class ChainResidual {
   /// each PSD's crossing and reflection (the incoming ray's 6 and the PSD's
   /// 4). The PSDs are traced in the fixture frame, operator() traces them in
   /// the base frame: the same residual to rounding (about 1e-13 mm).
+  /// The last evaluation with derivatives is kept (its values, residuals
+  /// and every block's Jacobian) and returned again for a call with
+  /// derivatives at the same values: the solver asks for the Jacobian where
+  /// it already has it (the start of a solve after the gauge check, the
+  /// analysis after a solve's last step, the weights after the analysis).
+  /// A call without derivatives is always evaluated.
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const;
 
  private:
@@ -255,6 +259,7 @@ class ChainResidual {
   std::vector<Eigen::Vector2d> readings_;
   Eigen::MatrixXd sqrt_information_;
   std::shared_ptr<const kinematics::RobotModel> general_;  // with links: the arm as a general chain
+  std::vector<int> block_sizes_;
   /// Evaluate with (D) or without the Jacobian (chain_cost.cpp), in steps:
   /// the beam into the fixture frame, trace_psds along the chain (raw_ and,
   /// with D, the readings' derivatives), write_jacobians.
@@ -271,6 +276,25 @@ class ChainResidual {
   void write_jacobians(const ArmState& arm, const EnteringRay& entering, double** jacobians) const;
 
   mutable ArmState arm_;                                    // the last evaluation's arm (arm_at)
+  /// Evaluate's last evaluation with derivatives (see Evaluate). A copy
+  /// starts empty: `pointers` point into the storage of the one copied.
+  struct Evaluated {
+    Evaluated() = default;
+    Evaluated(const Evaluated&) {}
+    Evaluated& operator=(const Evaluated&) {
+      *this = Evaluated();
+      return *this;
+    }
+    Evaluated(Evaluated&&) = default;
+    Evaluated& operator=(Evaluated&&) = default;
+    std::vector<double> values;                 ///< every block's values, in order
+    std::vector<double> residuals;
+    std::vector<std::vector<double>> jacobians;  ///< every block's, row-major
+    std::vector<double*> pointers;               ///< to each of `jacobians`
+    bool valid = false;
+  };
+  bool at_evaluated(double const* const* parameters) const;  // whether `parameters` are last_'s values
+  mutable Evaluated last_;
   mutable Eigen::MatrixXd raw_derivative_, whitened_;  // Evaluate's, sized once
   mutable Eigen::MatrixXd w_by_entry_, w_by_base_, w_by_deviation_;  // write_jacobians', sized once
   mutable Eigen::VectorXd raw_;
