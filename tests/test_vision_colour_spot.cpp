@@ -302,6 +302,45 @@ TEST_F(ColourFrames, ALopsidedOverExposedSpotIsRefusedNotCentred) {
   }
 }
 
+TEST_F(ColourFrames, ACoreOffTheCentreOfItsHaloIsRefusedOrKeptNearItsCore) {
+  // A narrow over-exposed core inside a wide, unclipped halo whose centre
+  // lies 1.5 px away (a beam with a side lobe, a dirty lens): the clipped
+  // core and the ring around it do not share a centre. Both checks of the
+  // ring must fire somewhere (its levels disagree; its centre is off the
+  // core's), and what is not refused stays within their bound of the core
+  // (1 px, and the 0.3 px the levels may scatter; where the plate's own light
+  // clips with the halo, white, the clipped core is the halo's and so is
+  // the centre: 1.5 px).
+  int levels_disagree = 0, core_disagrees = 0, centred = 0;
+  for (int plate = 0; plate < static_cast<int>(std::size(kPlates)); ++plate) {
+    FrameSpec s = frame(plate, 9);
+    s.spots[0].peak = 20000.0;
+    s.spots[0].sigma_px = 1.5;
+    test::colour::Spot halo = s.spots[0];
+    halo.centre_px += Eigen::Vector2d(1.2, -0.9);
+    halo.peak = 200.0;  // below clipping alone: the core is what clips
+    halo.sigma_px = 5.0;
+    s.spots.push_back(halo);
+    const cv::Mat on = renderer().render(s), off = renderer().render(laser_off(s));
+    for (const auto& result : {vision::locate_laser_spot_single(on, {}), vision::locate_laser_spot(on, off)}) {
+      std::cout << kPlates[plate].name << ": " << (result.spot ? "centre, px from the core " : "refused: ")
+                << (result.spot ? std::to_string((result.spot->pixel_px - s.spots[0].centre_px).norm()) : result.reason)
+                << "\n";
+      levels_disagree += result.reason.find("the levels of its ring disagree") != std::string::npos;
+      core_disagrees += result.reason.find("its clipped core and its ring disagree") != std::string::npos;
+      if (!result.spot) {
+        EXPECT_EQ(result.reason.find("over-exposed spot: "), 0u) << result.reason;
+        continue;
+      }
+      ++centred;
+      EXPECT_LT((result.spot->pixel_px - s.spots[0].centre_px).norm(), plate == 0 ? 1.6 : 1.3) << kPlates[plate].name;
+    }
+  }
+  EXPECT_GE(levels_disagree, 1);
+  EXPECT_GE(core_disagrees, 1);
+  EXPECT_LE(centred, 4);
+}
+
 TEST(LaserChannel, WavelengthsMapToTheChannelThatSeesThem) {
   EXPECT_EQ(vision::laser_channel(650.0), vision::LaserChannel::red);
   EXPECT_EQ(vision::laser_channel(635.0), vision::LaserChannel::red);

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -24,10 +25,10 @@ constexpr int kMinCrossings = 12;        // per level
 constexpr double kOutlierPx = 0.5;       // a crossing this far off its circle is dropped
 // The checks (docs/COLOUR.md, "Over-exposed spot"). The levels alone scatter
 // by up to 0.19 px (white plate, 800 spots of the test's sweep): a wider
-// disagreement is not noise. The plateau's centroid is biased by its rim's
-// sampling (a hard disc of 3..12 px on the pixel grid: up to 0.28 px) and by
-// whatever clips with the spot (up to 0.56 px on the white plate): farther
-// than 1 px, the ring is not the core's.
+// disagreement is not noise. The clipped pixels' centroid is biased by the
+// rim's sampling (a hard disc of 3..12 px on the pixel grid: up to 0.28 px)
+// and by whatever clips with the spot (the test's sweep refuses no draw at
+// 1 px): farther than 1 px, the ring is not the core's.
 constexpr double kLevelsAgreePx = 0.3;
 constexpr double kCoreAgreesPx = 1.0;
 // A core of at most this many clipped pixels (a disc of radius <= 2.5 px)
@@ -158,6 +159,22 @@ bool surrounds(const std::vector<Crossing>& x, const std::vector<bool>& used, in
   return n >= kMinCrossings && octants == 0xffu;
 }
 
+/// The centroid of the window's clipped pixels (image coordinates): the
+/// core's own centre, whatever unclipped light surrounds it. None when no
+/// pixel clips.
+std::optional<Eigen::Vector2d> clipped_centroid(const Window& w) {
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  int n = 0;
+  for (int r = 0; r < w.size; ++r)
+    for (int c = 0; c < w.size; ++c)
+      if (std::isnan(w.at(r, c))) {
+        sum += Eigen::Vector2d(w.origin.x + c, w.origin.y + r);
+        ++n;
+      }
+  if (n == 0) return std::nullopt;
+  return sum / n;
+}
+
 std::string fmt(double value) {
   std::ostringstream out;
   out.precision(2);
@@ -210,7 +227,11 @@ ClippedCentre centre_clipped_spot(const cv::Point& p, int rw, const cv::Mat& cli
                               std::to_string(surrounding) + " of " + std::to_string(kLevels.size()) +
                               " levels make a circle around the core)" + act};
   const Circles joint = fit_circles(x, all);
-  const double spread = (hi - lo).norm(), core = joint.centre.norm();
+  // The ring's centre against the clipped core's own centroid (not the
+  // window's centroid, which a halo around the core pulls along with it).
+  const std::optional<Eigen::Vector2d> core_at = clipped_centroid(w);
+  const double spread = (hi - lo).norm();
+  const double core = core_at ? (centroid + joint.centre - *core_at).norm() : joint.centre.norm();
   if (!joint.ok) return {std::nullopt, over + "its ring gives no centre" + act};
   if (spread > kLevelsAgreePx)
     return {std::nullopt, over + "the levels of its ring disagree on the centre by " + fmt(spread) + " px" + act};

@@ -55,7 +55,9 @@ struct ClippedCentre {
 /// with one centre. None (the reason says why and what to do) when fewer than
 /// two levels' crossings make a circle around the core, when the levels alone
 /// disagree on the centre by more than 0.3 px, or when it lies more than 1 px
-/// from `centroid` (the plateau's weighted centroid). A core of at most 20
+/// from the centroid of the clipped pixels (the core's own). `centroid` (the
+/// window's weighted centroid) is where the crossings are searched from and
+/// the centre of a small core (below). A core of at most 20
 /// clipped pixels (`clipped_px`) whose ring makes no two circles keeps the
 /// centroid. docs/COLOUR.md.
 ClippedCentre centre_clipped_spot(const cv::Point& p, int rw, const cv::Mat& clipped_source, double saturation_level,
