@@ -1031,14 +1031,17 @@ std::vector<std::string> weak_offsets_at(Built& built, const SolverOptions& opti
   return weak_reason;
 }
 
-/// The covariance of the free parameters, (J^T J)^+ in the tangent space,
+/// The covariance of the free parameters, (J^T J)^-1 in the tangent space,
 /// from the SVD of the column-scaled whitened Jacobian J D^-1 = U S V^T at
-/// the solution (the one the analysis made): D^-1 V S^-2 V^T D^-1, with the
-/// last `null_rank` singular values dropped (a pseudo-inverse across the
-/// nuisance's null directions). None when a kept singular value is below
-/// 1e-7 of the largest: rank deficient (Ceres' DENSE_SVD test, its
-/// min_reciprocal_condition_number of 1e-14 on the squares, here on the
-/// scaled Jacobian, where units do not count).
+/// the solution (the one the analysis made): D^-1 V S^-2 V^T D^-1. With
+/// `null_rank` > 0 the last singular values are dropped: a pseudo-inverse
+/// across the nuisance's null directions in the scaled metric (not J^T J's
+/// Moore-Penrose inverse; the offsets' block nearly the same, their
+/// components in those directions being below 0.01). None when a kept singular value is
+/// below 1e-7 of the largest: rank deficient (Ceres' DENSE_SVD threshold,
+/// its min_reciprocal_condition_number of 1e-14 on the squares, here on the
+/// scaled Jacobian, where units do not count: a badly scaled problem of
+/// full rank gets its covariance, which ceres::Covariance refused).
 std::optional<Eigen::MatrixXd> covariance_from(const Svd& svd, int null_rank) {
   const Eigen::Index m = svd.singular_values.size();
   if (m == 0 || svd.V.cols() != m || svd.scale.size() != m || null_rank >= m) return std::nullopt;

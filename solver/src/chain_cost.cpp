@@ -114,7 +114,9 @@ ceres::CostFunction* ChainResidual::Create(const ChainResidual& residual) {
 
 bool ChainResidual::at_evaluated(double const* const* parameters) const {
   if (!last_.valid) return false;
-  std::size_t at = 0;
+  std::size_t at = 0, count = 0;
+  for (int size : block_sizes_) count += static_cast<std::size_t>(size);
+  if (last_.values.size() != count) return false;  // (a moved-from residual keeps nothing)
   for (std::size_t b = 0; b < block_sizes_.size(); ++b)
     for (int c = 0; c < block_sizes_[b]; ++c)
       if (parameters[b][c] != last_.values[at++]) return false;
