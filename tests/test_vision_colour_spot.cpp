@@ -341,6 +341,40 @@ TEST_F(ColourFrames, ACoreOffTheCentreOfItsHaloIsRefusedOrKeptNearItsCore) {
   EXPECT_LE(centred, 4);
 }
 
+TEST_F(ColourFrames, AClippedGlintBesideAnUnclippedSpotIsNotRefusedAsOverExposed) {
+  // A neutral glint that clips every channel 4 px from a spot that clips
+  // nowhere, inside the spot's centre window: the spot is found and centred
+  // as an unclipped one, not refused as over-exposed because something else
+  // clipped beside it. (The glint's light inside the centre window still
+  // pulls the centre, by 0.27-0.36 px here: printed, not asserted; a limit
+  // of its own.)
+  int exercised = 0;
+  for (int plate = 0; plate < static_cast<int>(std::size(kPlates)); ++plate) {
+    FrameSpec s = frame(plate, 6);
+    s.spots[0].peak = 120.0;
+    s.spots[0].sigma_px = 1.6;
+    s.glints.push_back({s.spots[0].centre_px + Eigen::Vector2d(4.5, 2.2), 1.2, 5000.0});
+    const cv::Mat on = renderer().render(s), off = renderer().render(laser_off(s));
+    const cv::Point centre(static_cast<int>(std::lround(s.spots[0].centre_px.x())),
+                           static_cast<int>(std::lround(s.spots[0].centre_px.y())));
+    if (on.at<cv::Vec3b>(centre)[2] == 255) {  // the red channel: on the white plate the spot clips on its own
+      std::cout << kPlates[plate].name << ": the spot clips on its own here, not the case of this test\n";
+      continue;
+    }
+    for (const auto& result : {vision::locate_laser_spot_single(on, {}), vision::locate_laser_spot(on, off)}) {
+      EXPECT_NE(result.reason.rfind("over-exposed spot: ", 0), 0u) << kPlates[plate].name << ": " << result.reason;
+      if (!result.spot) {  // too dim for this plate's chroma (blue): another refusal, not this test's case
+        std::cout << kPlates[plate].name << ": " << result.reason << "\n";
+        continue;
+      }
+      std::cout << kPlates[plate].name << ": " << result.spot->saturated_px << " clipped px in the window, centred "
+                << (result.spot->pixel_px - s.spots[0].centre_px).norm() << " px from the truth\n";
+      exercised += result.spot->saturated_px > 0;
+    }
+  }
+  EXPECT_GE(exercised, 3);  // found with the glint's clipped pixels in its window, on three cases at least
+}
+
 TEST(LaserChannel, WavelengthsMapToTheChannelThatSeesThem) {
   EXPECT_EQ(vision::laser_channel(650.0), vision::LaserChannel::red);
   EXPECT_EQ(vision::laser_channel(635.0), vision::LaserChannel::red);

@@ -235,12 +235,14 @@ LaserSpotResult spot_from_contrast(const cv::Mat& contrast, const cv::Mat& satur
   if (search.centre_clipped_from_ring && spot.saturated_px > 0) {
     // Whatever the method: a Gaussian through a clipped core is the wrong
     // model, and the filled plateau's centroid is biased by its rim.
+    // (A glint or a lamp that clips beside an unclipped spot: the method's centre.)
     const ClippedCentre centre =
-        centre_clipped_spot(p, rw, saturation_source, saturation_level, signed_at, k.peaks[best], spot.pixel_px,
-                            spot.saturated_px);
-    if (!centre.centre) return none(centre.reason);
-    spot.pixel_px = *centre.centre;
-    return {spot, ""};
+        centre_clipped_spot(p, rw, saturation_source, saturation_level, signed_at, k.peaks[best], spot.pixel_px);
+    if (centre.core_clips) {
+      if (!centre.centre) return none(centre.reason);
+      spot.pixel_px = *centre.centre;
+      return {spot, ""};
+    }
   }
   if (o.method == SpotCentreMethod::gaussian_fit &&
       !(search.centre_clipped_from_ring

@@ -80,7 +80,9 @@ std::vector<Crossing> level_crossings(const Window& w, const Eigen::Vector2d& ce
         const bool a_inner = (pa - centre).squaredNorm() < (pb - centre).squaredNorm();
         for (int k = 0; k < static_cast<int>(kLevels.size()); ++k) {
           const double level = kLevels[static_cast<std::size_t>(k)] * plateau;
-          if ((a - level) * (b - level) >= 0 || (a > b) != a_inner) continue;
+          // Half-open: a pixel exactly at the level (whole-number contrast,
+          // whole-number levels) counts as above it, so its pairs still cross.
+          if ((a >= level) == (b >= level) || (a > b) != a_inner) continue;
           const double t = (a - level) / (a - b);
           out.push_back({pa + t * (pb - pa) - centre, k, std::abs(a - b)});
         }
@@ -159,24 +161,54 @@ bool surrounds(const std::vector<Crossing>& x, const std::vector<bool>& used, in
   return n >= kMinCrossings && octants == 0xffu;
 }
 
-/// The centroid of the window's clipped pixels (image coordinates): the
-/// core's own centre, whatever unclipped light surrounds it. None when no
-/// pixel clips.
-std::optional<Eigen::Vector2d> clipped_centroid(const Window& w) {
-  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
-  int n = 0;
+/// The spot's own clipped core: the 8-connected clipped pixels around the
+/// clipped pixel nearest the window's centroid, if that one lies within
+/// kCoreReachPx of it (else the spot does not clip: what clips in the window
+/// is something else, a glint or a lamp beside it). Its centroid and size.
+struct Core {
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();  // image coordinates
+  int pixels = 0;                                      // 0: the spot's core does not clip
+};
+constexpr double kCoreReachPx = 1.5;
+
+Core clipped_core(const Window& w, const Eigen::Vector2d& centroid) {
+  const Eigen::Vector2d at = centroid - Eigen::Vector2d(w.origin.x, w.origin.y);
+  int seed = -1;
+  double nearest = kCoreReachPx;
   for (int r = 0; r < w.size; ++r)
     for (int c = 0; c < w.size; ++c)
-      if (std::isnan(w.at(r, c))) {
-        sum += Eigen::Vector2d(w.origin.x + c, w.origin.y + r);
-        ++n;
+      if (std::isnan(w.at(r, c)) && (Eigen::Vector2d(c, r) - at).norm() <= nearest) {
+        nearest = (Eigen::Vector2d(c, r) - at).norm();
+        seed = r * w.size + c;
       }
-  if (n == 0) return std::nullopt;
-  return sum / n;
+  Core core;
+  if (seed < 0) return core;
+  std::vector<bool> seen(w.value.size(), false);
+  std::vector<int> todo{seed};
+  seen[static_cast<std::size_t>(seed)] = true;
+  while (!todo.empty()) {
+    const int i = todo.back();
+    todo.pop_back();
+    const int r = i / w.size, c = i % w.size;
+    core.centroid += Eigen::Vector2d(w.origin.x + c, w.origin.y + r);
+    ++core.pixels;
+    for (int dr = -1; dr <= 1; ++dr)
+      for (int dc = -1; dc <= 1; ++dc) {
+        const int rr = r + dr, cc = c + dc, j = rr * w.size + cc;
+        if (rr < 0 || cc < 0 || rr >= w.size || cc >= w.size || seen[static_cast<std::size_t>(j)]) continue;
+        if (!std::isnan(w.at(rr, cc))) continue;
+        seen[static_cast<std::size_t>(j)] = true;
+        todo.push_back(j);
+      }
+  }
+  core.centroid /= core.pixels;
+  return core;
 }
 
+/// A distance in px with two decimals (a limit of 1 px is not "1" at 1.04).
 std::string fmt(double value) {
   std::ostringstream out;
+  out.setf(std::ios::fixed);
   out.precision(2);
   out << value;
   return out.str();
@@ -202,9 +234,10 @@ Circles fit_level(const std::vector<Crossing>& x, int level, std::vector<bool>& 
 }  // namespace
 
 ClippedCentre centre_clipped_spot(const cv::Point& p, int rw, const cv::Mat& clipped_source, double saturation_level,
-                                  const SignedContrast& signed_at, double plateau, const Eigen::Vector2d& centroid,
-                                  int clipped_px) {
+                                  const SignedContrast& signed_at, double plateau, const Eigen::Vector2d& centroid) {
   const Window w = read_window(p, rw, clipped_source, saturation_level, signed_at);
+  const Core core_px = clipped_core(w, centroid);
+  if (core_px.pixels == 0) return {std::nullopt, "", false};  // the spot itself does not clip
   const std::vector<Crossing> x = level_crossings(w, centroid, plateau);
   // Each level alone: an independent estimate of the same centre. A level
   // whose crossings do not surround it (a thin ring: most pixel pairs there
@@ -221,7 +254,7 @@ ClippedCentre centre_clipped_spot(const cv::Point& p, int rw, const cv::Mat& cli
   }
   const std::string over = "over-exposed spot: ";
   const std::string act = "; reduce the exposure or the laser power";
-  if (surrounding < 2 && clipped_px <= kSmallCorePx) return {centroid, ""};
+  if (surrounding < 2 && core_px.pixels <= kSmallCorePx) return {centroid, ""};
   if (surrounding < 2)
     return {std::nullopt, over + "its ring is too thin, broken or lopsided to centre it (" +
                               std::to_string(surrounding) + " of " + std::to_string(kLevels.size()) +
@@ -229,14 +262,15 @@ ClippedCentre centre_clipped_spot(const cv::Point& p, int rw, const cv::Mat& cli
   const Circles joint = fit_circles(x, all);
   // The ring's centre against the clipped core's own centroid (not the
   // window's centroid, which a halo around the core pulls along with it).
-  const std::optional<Eigen::Vector2d> core_at = clipped_centroid(w);
   const double spread = (hi - lo).norm();
-  const double core = core_at ? (centroid + joint.centre - *core_at).norm() : joint.centre.norm();
+  const double core = (centroid + joint.centre - core_px.centroid).norm();
   if (!joint.ok) return {std::nullopt, over + "its ring gives no centre" + act};
   if (spread > kLevelsAgreePx)
-    return {std::nullopt, over + "the levels of its ring disagree on the centre by " + fmt(spread) + " px" + act};
+    return {std::nullopt, over + "the levels of its ring disagree on the centre by " + fmt(spread) + " px (at most " +
+                              fmt(kLevelsAgreePx) + ")" + act};
   if (core > kCoreAgreesPx)
-    return {std::nullopt, over + "its clipped core and its ring disagree on the centre by " + fmt(core) + " px" + act};
+    return {std::nullopt, over + "its clipped core and its ring disagree on the centre by " + fmt(core) + " px (at most " +
+                              fmt(kCoreAgreesPx) + ")" + act};
   return {centroid + joint.centre, ""};
 }
 

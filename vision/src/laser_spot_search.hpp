@@ -20,8 +20,9 @@ using SignedContrast = std::function<double(int row, int col)>;
 struct ContrastSearch {
   double min_contrast = 25.0;     ///< the spot's peak contrast at least
   int max_saturated_px = 60;      ///< more clipped pixels in the window: no spot
-  /// Centre window at least the candidate's extent + 2 px (an over-exposed
-  /// colour spot is wider than the grey window); false: the fixed window.
+  /// Centre window at least half the candidate's extent + 3 px about its
+  /// box's centre (an over-exposed colour spot is wider than the grey
+  /// window); false: the fixed window about the peak.
   bool window_fits_blob = false;
   /// A spot with clipped pixels is centred from its unclipped ring
   /// (centre_clipped_spot: the clipped plateau's sharp rim, sampled by the
@@ -45,7 +46,8 @@ LaserSpotResult spot_from_contrast(const cv::Mat& contrast, const cv::Mat& satur
 /// A centre, or none and the reason.
 struct ClippedCentre {
   std::optional<Eigen::Vector2d> centre;
-  std::string reason;  ///< empty when `centre` is set
+  std::string reason;      ///< empty when `centre` is set
+  bool core_clips = true;  ///< false: what clips in the window is not the spot's core; centre it as unclipped
 };
 
 /// The centre of a spot whose core clips (laser_spot_clipped.cpp): circles
@@ -55,14 +57,14 @@ struct ClippedCentre {
 /// with one centre. None (the reason says why and what to do) when fewer than
 /// two levels' crossings make a circle around the core, when the levels alone
 /// disagree on the centre by more than 0.3 px, or when it lies more than 1 px
-/// from the centroid of the clipped pixels (the core's own). `centroid` (the
-/// window's weighted centroid) is where the crossings are searched from and
-/// the centre of a small core (below). A core of at most 20
-/// clipped pixels (`clipped_px`) whose ring makes no two circles keeps the
-/// centroid. docs/COLOUR.md.
+/// from the centroid of the spot's clipped core (the 8-connected clipped
+/// pixels at the window's weighted centroid `centroid`, from which the
+/// crossings are also searched). A core of at most 20 clipped pixels whose
+/// ring makes no two circles keeps `centroid`. When no clipped pixel lies
+/// within 1.5 px of `centroid`, the spot itself does not clip (`core_clips`
+/// false: a glint or a lamp clips beside it). docs/COLOUR.md.
 ClippedCentre centre_clipped_spot(const cv::Point& p, int rw, const cv::Mat& clipped_source, double saturation_level,
-                                  const SignedContrast& signed_at, double plateau, const Eigen::Vector2d& centroid,
-                                  int clipped_px);
+                                  const SignedContrast& signed_at, double plateau, const Eigen::Vector2d& centroid);
 
 /// The colour paths (laser_spot_colour.cpp); images are CV_8UC3, checked by the caller.
 LaserSpotResult locate_colour_pair(const cv::Mat& laser_on, const cv::Mat& laser_off, const LaserSpotOptions& options);
