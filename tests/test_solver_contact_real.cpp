@@ -71,19 +71,30 @@ pointcal::solver::ContactProblem problem_of(const pointcal::datasets::Dataset& a
   return pointcal::app::contact_problem_from_dataset(part, {});
 }
 
-TEST(ContactRealPanda, FitOnePlacementJudgeOnTheOthers) {
-  if (!fs::is_directory(data_dir())) GTEST_SKIP() << "no recordings at " << data_dir();
+// The 559 postures as `pointcal import-contacts` reads them for docs/CONTACT.md.
+pointcal::datasets::Dataset recordings() {
   const auto robot = pointcal::datasets::load_robot_file(POINTCAL_SOURCE_DIR "/data/robots/panda-mdh.yaml");
   pointcal::datasets::ContactImportOptions import;
   import.tool_tolerance_mm = 10.0;
   import.socket_distance_mm = 50.0;
   import.joint_noise_rad = 1.0e-4;
   import.contact_noise_mm = 0.05;
-  const auto dataset = pointcal::datasets::import_contact_folder(data_dir(), robot, import);
-  ASSERT_EQ(dataset.records.size(), 559u);
+  return pointcal::datasets::import_contact_folder(data_dir(), robot, import);
+}
+
+// The placements (socket groups) in the order of the sockets.
+std::vector<std::string> placements(const pointcal::datasets::Dataset& dataset) {
   std::vector<std::string> groups;
   for (const auto& s : dataset.contact->sockets)
     if (groups.empty() || groups.back() != s.group) groups.push_back(s.group);
+  return groups;
+}
+
+TEST(ContactRealPanda, FitOnePlacementJudgeOnTheOthers) {
+  if (!fs::is_directory(data_dir())) GTEST_SKIP() << "no recordings at " << data_dir();
+  const auto dataset = recordings();
+  ASSERT_EQ(dataset.records.size(), 559u);
+  const std::vector<std::string> groups = placements(dataset);
   ASSERT_EQ(groups.size(), 9u);
 
   // The best offsets and ball centre can do on these data: fit on all, judge on all.
@@ -144,6 +155,35 @@ TEST(ContactRealPanda, FitOnePlacementJudgeOnTheOthers) {
   EXPECT_LT(held_sum, nominal_sum); // offsets and ball centre help held out
   EXPECT_LE(best_sum, held_sum);
   EXPECT_LT(held_sum, ball_sum);    // the offsets add to the ball centre held out
+}
+
+TEST(ContactRealPanda, LeaveOnePlacementOutAgainstTheAllPlacementsFit) {
+  // Offsets and ball centre fitted on eight placements, judged on the ninth
+  // (the README's metric, by the URDF chain), against the all-placements fit
+  // on that placement: the best offsets and ball centre can do there.
+  if (!fs::is_directory(data_dir())) GTEST_SKIP() << "no recordings at " << data_dir();
+  const auto dataset = recordings();
+  const std::vector<std::string> groups = placements(dataset);
+  ASSERT_EQ(groups.size(), 9u);
+  const auto all = pointcal::solver::calibrate_contacts(problem_of(dataset, groups));
+  ASSERT_TRUE(all.converged);
+  const Model best{all.offsets_rad, all.tool_point_tip_mm};
+  std::printf("\n| held out | fitted on the other 8, on it | all-placements fit, on it | ratio |\n|---|---|---|---|\n");
+  double held_sum = 0, best_sum = 0;
+  for (const std::string& out : groups) {
+    std::vector<std::string> others;
+    for (const std::string& g : groups)
+      if (g != out) others.push_back(g);
+    const auto fit = pointcal::solver::calibrate_contacts(problem_of(dataset, others));
+    ASSERT_TRUE(fit.converged) << out;
+    const double held = score(dataset, out, Model{fit.offsets_rad, fit.tool_point_tip_mm}).consistency_mm;
+    const double in_sample = score(dataset, out, best).consistency_mm;
+    std::printf("| %s | %.3f | %.3f | %.3f |\n", out.c_str(), held, in_sample, held / in_sample);
+    held_sum += held / 9.0;
+    best_sum += in_sample / 9.0;
+  }
+  std::printf("| **mean** | **%.3f** | **%.3f** | **%.3f** |\n", held_sum, best_sum, held_sum / best_sum);
+  EXPECT_LT(held_sum, 1.05 * best_sum);  // issue 19: within 5 % of the best offsets and ball centre can do
 }
 
 }  // namespace
