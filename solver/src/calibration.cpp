@@ -279,21 +279,7 @@ class FullModel {
   /// Raw residual (mm) of record r and its Jacobian with respect to the
   /// readings q (= with respect to the offsets, since theta = q + delta).
   bool raw_residual(std::size_t r, State& s, Eigen::VectorXd& e, Eigen::MatrixXd* J_q) const {
-    // One unwhitened cost function per record, made on first use and kept
-    // (its arm's pose stays cached between calls at the same values).
-    if (raw_costs_.empty()) raw_costs_.resize(records_.size());
-    std::unique_ptr<ceres::CostFunction>& cost = raw_costs_[r];
-    const int rows = 2 * static_cast<int>(records_[r].readings_mm.size());
-    if (!cost) cost.reset(ChainResidual::Create(residual(r, Eigen::MatrixXd::Identity(rows, rows))));
-    const std::vector<double*> blocks = blocks_of(r, s);
-    const int n = robot_->joint_count();
-    e.resize(rows);
-    std::vector<double*> jacobians(blocks.size(), nullptr);
-    if (J_q) {  // column i of the (column-major) rows x n matrix is the rows x 1 block of offset i
-      J_q->resize(rows, n);
-      for (int i = 0; i < n; ++i) jacobians[static_cast<std::size_t>(i)] = J_q->col(i).data();
-    }
-    return cost->Evaluate(blocks.data(), e.data(), J_q ? jacobians.data() : nullptr);
+    return evaluate_offsets(kept_cost(raw_costs_, r, nullptr), r, s, e, J_q);
   }
 
   /// The raw residual's Jacobian with respect to the joint readings of
@@ -302,18 +288,10 @@ class FullModel {
   /// that cost already holds the Jacobian at the solution (ChainResidual::
   /// Evaluate keeps it), where the raw one would evaluate the record again.
   bool joint_jacobian(std::size_t r, State& s, Eigen::MatrixXd& J_q) const {
-    if (r >= whitened_costs_.size() || !whitened_costs_[r]) {
-      Eigen::VectorXd e;
-      return raw_residual(r, s, e, &J_q);
-    }
-    const ceres::CostFunction& cost = *whitened_costs_[r];
-    const std::vector<double*> blocks = blocks_of(r, s);
-    const int n = robot_->joint_count(), rows = cost.num_residuals();
-    Eigen::VectorXd whitened(rows);
-    Eigen::MatrixXd J_w(rows, n);
-    std::vector<double*> jacobians(blocks.size(), nullptr);
-    for (int i = 0; i < n; ++i) jacobians[static_cast<std::size_t>(i)] = J_w.col(i).data();
-    if (!cost.Evaluate(blocks.data(), whitened.data(), jacobians.data())) return false;
+    Eigen::VectorXd e;
+    if (r >= whitened_costs_.size() || !whitened_costs_[r]) return raw_residual(r, s, e, &J_q);
+    Eigen::MatrixXd J_w;
+    if (!evaluate_offsets(*whitened_costs_[r], r, s, e, &J_w)) return false;
     J_q = sqrt_information_[r].partialPivLu().solve(J_w);  // W is square and invertible (whitening)
     return true;
   }
@@ -321,10 +299,7 @@ class FullModel {
   /// Record r's whitened cost function (its current sqrt_information_),
   /// made on first use and kept until its weights change (update_weights).
   const ceres::CostFunction& whitened_cost(std::size_t r) const {
-    if (whitened_costs_.empty()) whitened_costs_.resize(records_.size());
-    std::unique_ptr<ceres::CostFunction>& cost = whitened_costs_[r];
-    if (!cost) cost.reset(ChainResidual::Create(residual(r, sqrt_information_[r])));
-    return *cost;
+    return kept_cost(whitened_costs_, r, &sqrt_information_[r]);
   }
 
   /// Whether every record's beam reaches each PSD of its chain at `s`.
@@ -504,6 +479,35 @@ class FullModel {
   detail::ParameterLayout layout_;
   std::vector<Eigen::MatrixXd> sqrt_information_;
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> tilt_axes_;  // `--model full` only
+  /// Record r's cost function of `costs` (whitened by *W, unwhitened when
+  /// null), made on first use and kept (its arm's pose and last Jacobian
+  /// stay cached with it).
+  const ceres::CostFunction& kept_cost(std::vector<std::unique_ptr<ceres::CostFunction>>& costs, std::size_t r,
+                                       const Eigen::MatrixXd* W) const {
+    if (costs.empty()) costs.resize(records_.size());
+    if (!costs[r]) {
+      const Eigen::Index rows = 2 * static_cast<Eigen::Index>(records_[r].readings_mm.size());
+      costs[r].reset(ChainResidual::Create(residual(r, W ? *W : Eigen::MatrixXd::Identity(rows, rows))));
+    }
+    return *costs[r];
+  }
+
+  /// `cost` (record r's) at `s`: its residual into `e` and, with `J`, its
+  /// Jacobian with respect to the offsets (column i of the column-major
+  /// rows x n matrix is offset i's rows x 1 block).
+  bool evaluate_offsets(const ceres::CostFunction& cost, std::size_t r, State& s, Eigen::VectorXd& e,
+                        Eigen::MatrixXd* J) const {
+    const std::vector<double*> blocks = blocks_of(r, s);
+    const int n = robot_->joint_count(), rows = cost.num_residuals();
+    e.resize(rows);
+    std::vector<double*> jacobians(blocks.size(), nullptr);
+    if (J) {
+      J->resize(rows, n);
+      for (int i = 0; i < n; ++i) jacobians[static_cast<std::size_t>(i)] = J->col(i).data();
+    }
+    return cost.Evaluate(blocks.data(), e.data(), J ? jacobians.data() : nullptr);
+  }
+
   std::shared_ptr<const kinematics::RobotModel> general_;                 // `--model full` only: the general chain
   mutable std::vector<std::unique_ptr<ceres::CostFunction>> raw_costs_;    // raw_residual's, one per record
   mutable std::vector<std::unique_ptr<ceres::CostFunction>> whitened_costs_;  // whitened_cost's, one per record
